@@ -1,0 +1,4 @@
+//! Everything a user of generated robot code needs in scope: `use robodyn::prelude::*;`.
+
+pub use crate::model::MassMatrix;
+pub use nalgebra::{DMatrix, DVector, SMatrix, SVector};

@@ -1,0 +1,1 @@
+//! Generated code for every model in `models/`, included exactly as a user would.
