@@ -5,3 +5,9 @@
 //!
 //! The pipeline, one module per stage:
 //! 1. [`model`]: parse and validate model files into a typed [`model::Robot`].
+//! 2. [`expr`]: the hash-consed symbolic engine.
+pub mod derivation;
+pub mod expr;
+pub mod mechanics;
+pub mod model;
+pub mod regressor;

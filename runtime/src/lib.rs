@@ -29,6 +29,11 @@ macro_rules! include_model {
         include!(concat!(env!("OUT_DIR"), "/robodyn/", $name, ".rs"));
     };
     ($name:ident) => {
-        include!(concat!(env!("OUT_DIR"), "/robodyn/", stringify!($name), ".rs"));
+        include!(concat!(
+            env!("OUT_DIR"),
+            "/robodyn/",
+            stringify!($name),
+            ".rs"
+        ));
     };
 }

@@ -6,8 +6,8 @@
 //! back to TOML (used by the URDF importer), so the schema documented in `docs/model-format.md`
 //! is this file.
 
-use serde::{Deserialize, Serialize};
 use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
 /// A scalar field: a number or an arithmetic expression over parameters (`"l1/2"`, `"0.5*m2"`).

@@ -1,0 +1,327 @@
+//! The table of contents of code generation: from a validated [`Robot`] to every symbolic output
+//! that the emitter writes and `robodyn eval` evaluates, in one pass.
+//!
+//! 1. chain in body frames; physical dynamics of links and rotors;
+//! 2. grouped parameters (symbolic merging along the chain);
+//! 3. regressor columns of the grouped parameters (exact derivatives of the recursive algorithms);
+//! 4. base coefficients by numerical rank (one set for `M(q)`, one for the full model);
+//! 5. `M`, `C`, `c`, `g`, `τ`, `Y_M`, `Y` expressed with those coefficients;
+//! 6. kinematics of the named frames.
+//!
+//! Coefficients whose closed form is a constant are folded into the expressions; the others stay
+//! as `Var::Coef(k)` (k = grouped-parameter index) and become fields of the generated robot.
+
+use crate::expr::transform::{Differentiator, Substitution};
+use crate::expr::{Arena, Id, Number, Var, eval::Program};
+use crate::mechanics::chain::Chain;
+use crate::mechanics::rnea::{self, Terms};
+use crate::mechanics::{bodies, crba};
+use crate::model::Robot;
+use crate::regressor::base::{self, Basis, BasisError, SplitMix};
+use crate::regressor::grouping::{self, Grouped};
+
+/// A minimal coefficient set.
+#[derive(Debug, Clone)]
+pub struct CoefficientSet {
+    /// Names (those of the grouped parameters they extend).
+    pub names: Vec<String>,
+    /// Grouped-parameter index of each coefficient.
+    pub grouped: Vec<usize>,
+    /// Closed forms in the model parameters.
+    pub values: Vec<Id>,
+    /// The rank analysis behind it.
+    pub basis: Basis,
+}
+
+impl CoefficientSet {
+    /// Number of coefficients `p`.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+    /// True if empty.
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+    /// Position of grouped parameter `k` in this set.
+    pub fn position(&self, k: usize) -> Option<usize> {
+        self.grouped.iter().position(|&g| g == k)
+    }
+}
+
+/// Every symbolic output of a model.
+#[derive(Debug, Clone)]
+pub struct Derivation {
+    /// The model.
+    pub robot: Robot,
+    /// The arena holding every expression below.
+    pub arena: Arena,
+    /// The chain in body frames.
+    pub chain: Chain,
+    /// Grouped parameters.
+    pub grouped: Grouped,
+    /// Coefficients of `M(q)` (and `Y_M`).
+    pub inertial: CoefficientSet,
+    /// Coefficients of the full model (and `Y`).
+    pub dynamic: CoefficientSet,
+    /// `M(q)`, with inertial coefficients.
+    pub mass_matrix: Vec<Vec<Id>>,
+    /// `Y_M(q, q̈)`, `nq × p_M`.
+    pub inertial_regressor: Vec<Vec<Id>>,
+    /// `τ(q, q̇, q̈)`, with dynamic coefficients.
+    pub inverse_dynamics: Vec<Id>,
+    /// `g(q)`.
+    pub gravity: Vec<Id>,
+    /// `c(q, q̇)` (Coriolis and centrifugal).
+    pub coriolis: Vec<Id>,
+    /// Elastic and friction forces `τ_e(q) + τ_f(q̇)`.
+    pub joint_forces: Vec<Id>,
+    /// `C(q, q̇)` from Christoffel symbols of `M`.
+    pub coriolis_matrix: Vec<Vec<Id>>,
+    /// `Y(q, q̇, q̈)`, `nq × p`.
+    pub regressor: Vec<Vec<Id>>,
+}
+
+/// Errors of the derivation.
+#[derive(Debug, thiserror::Error)]
+pub enum DerivationError {
+    /// The base-parameter analysis failed.
+    #[error("model `{model}`: {source}")]
+    Basis {
+        /// Model name.
+        model: String,
+        /// Cause.
+        source: BasisError,
+    },
+}
+
+fn vars(a: &mut Arena, n: usize, f: fn(u32) -> Var) -> Vec<Id> {
+    (0..n).map(|i| a.var(f(i as u32))).collect()
+}
+
+impl Derivation {
+    /// Derives everything for `robot`.
+    pub fn new(robot: &Robot) -> Result<Self, DerivationError> {
+        let mut a = Arena::new();
+        let chain = Chain::new(&mut a, robot);
+        let phys = bodies::physical(&mut a, robot, &chain);
+        let grouped = grouping::group(&mut a, robot, &chain, &phys);
+        let nq = robot.dof();
+        let k = grouped.names.len();
+        let qd = vars(&mut a, nq, Var::Qd);
+        let qdd = vars(&mut a, nq, Var::Qdd);
+        let sym = &grouped.symbolic;
+        let m_sym = crba::mass_matrix(&mut a, &chain, sym);
+        let tau_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &qd, &qdd, Terms::ALL);
+
+        // regressor columns of the grouped parameters
+        let mut tau_cols: Vec<Vec<Id>> = Vec::with_capacity(k); // [k][row]
+        let mut m_cols: Vec<Vec<Id>> = Vec::with_capacity(k); // [k][upper-triangle entry]
+        for c in 0..k {
+            let mut d = Differentiator::new(Var::Coef(c as u32));
+            tau_cols.push(tau_sym.iter().map(|&t| d.diff(&mut a, t)).collect());
+            let mut upper = Vec::new();
+            for i in 0..nq {
+                for j in i..nq {
+                    upper.push(d.diff(&mut a, m_sym[i][j]));
+                }
+            }
+            m_cols.push(upper);
+        }
+        let model = robot.name.clone();
+        let err = |source| DerivationError::Basis {
+            model: model.clone(),
+            source,
+        };
+        let order: Vec<usize> = (0..k).collect();
+        let n_states = 12 + 4 * nq;
+        let tau_prog = Program::new(&a, &tau_cols.concat());
+        let m_prog = Program::new(&a, &m_cols.concat());
+        let stacks = |prog: &Program, rows: usize, seed: u64| -> base::Stack {
+            let mut rng = SplitMix(seed);
+            let params: Vec<f64> = robot
+                .symbols
+                .iter()
+                .map(|_| rng.uniform(0.5, 1.5))
+                .collect();
+            let mut out = Vec::new();
+            let mut scratch = Vec::new();
+            for _ in 0..n_states {
+                let q: Vec<f64> = (0..nq).map(|_| rng.uniform(-3.1, 3.1)).collect();
+                let v: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
+                let w: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
+                let vals = prog.eval_into(
+                    &|var| match var {
+                        Var::Param(i) => params[i as usize],
+                        Var::Q(i) => q[i as usize],
+                        Var::Qd(i) => v[i as usize],
+                        Var::Qdd(i) => w[i as usize],
+                        _ => 0.0,
+                    },
+                    &mut scratch,
+                );
+                for r in 0..rows {
+                    out.push((0..k).map(|c| vals[c * rows + r]).collect());
+                }
+            }
+            out
+        };
+        let upper_len = nq * (nq + 1) / 2;
+        let dyn_basis = base::find_basis(
+            &stacks(&tau_prog, nq, 1),
+            &stacks(&tau_prog, nq, 2),
+            &order,
+            &grouped.names,
+        )
+        .map_err(err)?;
+        let m_basis = base::find_basis(
+            &stacks(&m_prog, upper_len, 3),
+            &stacks(&m_prog, upper_len, 4),
+            &order,
+            &grouped.names,
+        )
+        .map_err(err)?;
+        let dynamic = coefficient_set(&mut a, &grouped, dyn_basis);
+        let inertial = coefficient_set(&mut a, &grouped, m_basis);
+
+        // substitute: coefficients outside a set -> 0, constant coefficients -> their value
+        let restrict = |a: &mut Arena, set: &CoefficientSet, exprs: &[Id]| -> Vec<Id> {
+            let consts: Vec<Option<Number>> = set.values.iter().map(|&v| a.as_num(v)).collect();
+            let map = |a: &mut Arena, v: Var| -> Option<Id> {
+                let Var::Coef(c) = v else { return None };
+                match set.position(c as usize) {
+                    None => Some(a.zero()),
+                    Some(p) => consts[p].map(|n| a.num(n)),
+                }
+            };
+            let mut s = Substitution::new(&map);
+            exprs.iter().map(|&e| s.apply(a, e)).collect()
+        };
+        let m_flat: Vec<Id> = m_sym.concat();
+        let m_r = restrict(&mut a, &inertial, &m_flat);
+        let mass_matrix: Vec<Vec<Id>> = m_r.chunks(nq).map(|c| c.to_vec()).collect();
+        let inverse_dynamics = restrict(&mut a, &dynamic, &tau_sym);
+        let zeros: Vec<Id> = vec![a.zero(); nq];
+        let g_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &zeros, &zeros, Terms::RIGID);
+        let gravity = restrict(&mut a, &dynamic, &g_sym);
+        let c_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &qd, &zeros, Terms::INERTIAL);
+        let coriolis = restrict(&mut a, &dynamic, &c_sym);
+        let mut jf = zeros.clone();
+        rnea::extra_forces(&mut a, sym, &qd, Terms::ALL, &mut jf);
+        let joint_forces = restrict(&mut a, &dynamic, &jf);
+
+        // regressors: the columns of the kept parameters
+        let regressor: Vec<Vec<Id>> = (0..nq)
+            .map(|r| dynamic.grouped.iter().map(|&c| tau_cols[c][r]).collect())
+            .collect();
+        let inertial_regressor: Vec<Vec<Id>> = (0..nq)
+            .map(|r| {
+                inertial
+                    .grouped
+                    .iter()
+                    .map(|&c| {
+                        let mut d = Differentiator::new(Var::Coef(c as u32));
+                        let terms: Vec<Id> = (0..nq)
+                            .map(|j| {
+                                let mij = d.diff(&mut a, m_sym[r][j]);
+                                a.mul2(mij, qdd[j])
+                            })
+                            .collect();
+                        a.add(terms)
+                    })
+                    .collect()
+            })
+            .collect();
+
+        // C(q, q̇) from Christoffel symbols of M
+        let q = vars(&mut a, nq, Var::Q);
+        let dm: Vec<Vec<Vec<Id>>> = (0..nq)
+            .map(|kk| {
+                let mut d = Differentiator::new(Var::Q(kk as u32));
+                mass_matrix
+                    .iter()
+                    .map(|row| row.iter().map(|&e| d.diff(&mut a, e)).collect())
+                    .collect()
+            })
+            .collect();
+        let _ = q;
+        let half = a.num(Number::ratio(1, 2));
+        let coriolis_matrix: Vec<Vec<Id>> = (0..nq)
+            .map(|i| {
+                (0..nq)
+                    .map(|j| {
+                        let terms: Vec<Id> = (0..nq)
+                            .map(|kk| {
+                                let t1 = dm[kk][i][j];
+                                let t2 = dm[j][i][kk];
+                                let t3 = dm[i][j][kk];
+                                let s = a.add2(t1, t2);
+                                let g = a.sub(s, t3);
+                                a.mul([half, g, qd[kk]])
+                            })
+                            .collect();
+                        a.add(terms)
+                    })
+                    .collect()
+            })
+            .collect();
+
+        Ok(Derivation {
+            robot: robot.clone(),
+            arena: a,
+            chain,
+            grouped,
+            inertial,
+            dynamic,
+            mass_matrix,
+            inertial_regressor,
+            inverse_dynamics,
+            gravity,
+            coriolis,
+            joint_forces,
+            coriolis_matrix,
+            regressor,
+        })
+    }
+
+    /// Numerical values of the grouped parameters for parameter values `params`.
+    pub fn grouped_values(&self, params: &[f64]) -> Vec<f64> {
+        let prog = Program::new(&self.arena, &self.grouped.values);
+        prog.eval(&|v| match v {
+            Var::Param(i) => params[i as usize],
+            _ => f64::NAN,
+        })
+    }
+    /// Numerical values of a coefficient set for parameter values `params`.
+    pub fn coefficient_values(&self, set: &CoefficientSet, params: &[f64]) -> Vec<f64> {
+        let prog = Program::new(&self.arena, &set.values);
+        prog.eval(&|v| match v {
+            Var::Param(i) => params[i as usize],
+            _ => f64::NAN,
+        })
+    }
+}
+
+fn coefficient_set(a: &mut Arena, g: &Grouped, basis: Basis) -> CoefficientSet {
+    let mut names = Vec::new();
+    let mut values = Vec::new();
+    for (i, &k) in basis.kept.iter().enumerate() {
+        names.push(g.names[k].clone());
+        let mut terms = vec![g.values[k]];
+        for &(d, beta) in &basis.absorbs[i] {
+            let b = a.num(beta);
+            terms.push(a.mul2(b, g.values[d]));
+        }
+        let v = a.add(terms);
+        let v = match crate::expr::poly::expand(a, v, 20_000) {
+            Ok(p) => crate::expr::poly::to_expr(a, &p),
+            Err(_) => v,
+        };
+        values.push(v);
+    }
+    CoefficientSet {
+        names,
+        grouped: basis.kept.clone(),
+        values,
+        basis,
+    }
+}

@@ -1,0 +1,402 @@
+//! The hash-consed expression arena: a flat vector of nodes addressed by [`Id`], children always
+//! created before their parents (like egg's `RecExpr`), so ids are a topological order.
+//!
+//! Every node goes through a smart constructor that folds constants, flattens and sorts commutative
+//! operations, collects like terms and applies the trigonometric rules of [`crate::expr::rules`].
+//! Two structurally equal expressions therefore get the same id. Iteration never depends on hash
+//! order: the hash map only answers "does this node exist already", ids come from creation order.
+
+use super::number::Number;
+use super::rules;
+use std::collections::{BTreeMap, HashMap};
+
+/// Index of a node in an [`Arena`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Id(pub u32);
+
+impl Id {
+    /// The index as `usize`.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// A leaf variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Var {
+    /// A symbolic model parameter (index into the robot's symbol list).
+    Param(u32),
+    /// Generalized coordinate `q_i`.
+    Q(u32),
+    /// Generalized velocity `q̇_i`.
+    Qd(u32),
+    /// Generalized acceleration `q̈_i`.
+    Qdd(u32),
+    /// A dynamic-parameter symbol (grouped standard parameter or coefficient), meaning set by the
+    /// derivation stage that creates it.
+    Coef(u32),
+    /// An extra input of a generated function (meaning set by its creator).
+    Input(u32),
+}
+
+/// One node of the expression DAG.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Node {
+    /// A constant.
+    Num(Number),
+    /// A variable.
+    Var(Var),
+    /// Sum of two or more terms, sorted by id (a constant, if any, first).
+    Add(Box<[Id]>),
+    /// Product of two or more factors, sorted by id (a constant, if any, first); repeated factors
+    /// are powers.
+    Mul(Box<[Id]>),
+    /// Sine.
+    Sin(Id),
+    /// Cosine.
+    Cos(Id),
+    /// Square root.
+    Sqrt(Id),
+    /// Reciprocal `1/x`.
+    Recip(Id),
+    /// Sign with `sign(0) = 0`.
+    Sign(Id),
+}
+
+impl Node {
+    /// The children of this node.
+    pub fn children(&self) -> &[Id] {
+        match self {
+            Node::Num(_) | Node::Var(_) => &[],
+            Node::Add(c) | Node::Mul(c) => c,
+            Node::Sin(x) | Node::Cos(x) | Node::Sqrt(x) | Node::Recip(x) | Node::Sign(x) => {
+                std::slice::from_ref(x)
+            }
+        }
+    }
+}
+
+/// The arena of hash-consed nodes.
+#[derive(Debug, Default, Clone)]
+pub struct Arena {
+    nodes: Vec<Node>,
+    index: HashMap<Node, Id>,
+}
+
+impl Arena {
+    /// An empty arena.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+    /// True if no nodes.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+    /// The node behind an id.
+    pub fn node(&self, id: Id) -> &Node {
+        &self.nodes[id.index()]
+    }
+    /// Looks a node up without creating it.
+    pub fn lookup(&self, node: &Node) -> Option<Id> {
+        self.index.get(node).copied()
+    }
+    fn intern(&mut self, node: Node) -> Id {
+        if let Some(&id) = self.index.get(&node) {
+            return id;
+        }
+        let id = Id(self.nodes.len() as u32);
+        self.nodes.push(node.clone());
+        self.index.insert(node, id);
+        id
+    }
+
+    /// The constant of a node, if it is one.
+    pub fn as_num(&self, id: Id) -> Option<Number> {
+        match self.node(id) {
+            Node::Num(n) => Some(*n),
+            _ => None,
+        }
+    }
+    /// True if the node is the constant zero.
+    pub fn is_zero(&self, id: Id) -> bool {
+        self.as_num(id).is_some_and(|n| n.is_zero())
+    }
+
+    /// A constant.
+    pub fn num(&mut self, n: Number) -> Id {
+        self.intern(Node::Num(n))
+    }
+    /// An integer constant.
+    pub fn int(&mut self, n: i64) -> Id {
+        self.num(Number::int(n))
+    }
+    /// A float constant.
+    pub fn float(&mut self, x: f64) -> Id {
+        self.num(Number::float(x))
+    }
+    /// Zero.
+    pub fn zero(&mut self) -> Id {
+        self.int(0)
+    }
+    /// One.
+    pub fn one(&mut self) -> Id {
+        self.int(1)
+    }
+    /// A variable.
+    pub fn var(&mut self, v: Var) -> Id {
+        self.intern(Node::Var(v))
+    }
+
+    /// Splits a term into its constant coefficient and the rest (`3·x·y` → `(3, x·y)`).
+    pub fn split_coef(&mut self, id: Id) -> (Number, Option<Id>) {
+        match self.node(id).clone() {
+            Node::Num(n) => (n, None),
+            Node::Mul(f) => match self.as_num(f[0]) {
+                Some(c) => {
+                    let rest = if f.len() == 2 {
+                        f[1]
+                    } else {
+                        self.intern(Node::Mul(f[1..].into()))
+                    };
+                    (c, Some(rest))
+                }
+                None => (Number::one(), Some(id)),
+            },
+            _ => (Number::one(), Some(id)),
+        }
+    }
+
+    /// The sum of `terms`, folded and canonical.
+    pub fn add(&mut self, terms: impl IntoIterator<Item = Id>) -> Id {
+        let mut constant = Number::zero();
+        let mut collected: BTreeMap<Id, Number> = BTreeMap::new();
+        let mut stack: Vec<Id> = terms.into_iter().collect();
+        while let Some(t) = stack.pop() {
+            if let Node::Add(inner) = self.node(t) {
+                stack.extend(inner.iter().copied());
+                continue;
+            }
+            match self.split_coef(t) {
+                (c, None) => constant = constant.add(c),
+                (c, Some(rest)) => {
+                    let e = collected.entry(rest).or_insert_with(Number::zero);
+                    *e = e.add(c);
+                }
+            }
+        }
+        collected.retain(|_, c| !c.is_zero());
+        rules::merge_pythagorean(self, &mut collected, &mut constant);
+        let mut out: Vec<Id> = Vec::with_capacity(collected.len() + 1);
+        for (rest, c) in collected {
+            out.push(self.scale(c, rest));
+        }
+        out.sort();
+        if !constant.is_zero() {
+            let c = self.num(constant);
+            out.insert(0, c);
+        }
+        match out.len() {
+            0 => self.zero(),
+            1 => out[0],
+            _ => self.intern(Node::Add(out.into())),
+        }
+    }
+
+    /// `c · x` without re-flattening `x` when `c` is one.
+    pub fn scale(&mut self, c: Number, x: Id) -> Id {
+        if c.is_one() {
+            x
+        } else if c.is_zero() {
+            self.zero()
+        } else {
+            let cid = self.num(c);
+            self.mul([cid, x])
+        }
+    }
+
+    /// The product of `factors`, folded and canonical.
+    pub fn mul(&mut self, factors: impl IntoIterator<Item = Id>) -> Id {
+        let mut constant = Number::one();
+        let mut out: Vec<Id> = Vec::new();
+        let mut stack: Vec<Id> = factors.into_iter().collect();
+        while let Some(f) = stack.pop() {
+            match self.node(f) {
+                Node::Num(n) => constant = constant.mul(*n),
+                Node::Mul(inner) => stack.extend(inner.iter().copied()),
+                _ => out.push(f),
+            }
+        }
+        if constant.is_zero() {
+            return self.zero();
+        }
+        out.sort();
+        // x · (1/x) = 1 (the engine only builds reciprocals of quantities that are never zero).
+        let mut i = 0;
+        while i < out.len() {
+            if let Node::Recip(inner) = *self.node(out[i]) {
+                if let Some(j) = out.iter().position(|&o| o == inner) {
+                    let (a, b) = if i > j { (i, j) } else { (j, i) };
+                    out.remove(a);
+                    out.remove(b);
+                    i = 0;
+                    continue;
+                }
+            }
+            i += 1;
+        }
+        if !constant.is_one() {
+            let c = self.num(constant);
+            out.insert(0, c);
+        }
+        match out.len() {
+            0 => self.one(),
+            1 => out[0],
+            _ => self.intern(Node::Mul(out.into())),
+        }
+    }
+
+    /// `-x`.
+    pub fn neg(&mut self, x: Id) -> Id {
+        self.scale(Number::int(-1), x)
+    }
+    /// `a - b`.
+    pub fn sub(&mut self, a: Id, b: Id) -> Id {
+        let nb = self.neg(b);
+        self.add([a, nb])
+    }
+    /// `a · b`.
+    pub fn mul2(&mut self, a: Id, b: Id) -> Id {
+        self.mul([a, b])
+    }
+    /// `a + b`.
+    pub fn add2(&mut self, a: Id, b: Id) -> Id {
+        self.add([a, b])
+    }
+    /// `1/x`; `None` for a constant zero.
+    pub fn recip(&mut self, x: Id) -> Option<Id> {
+        match self.node(x).clone() {
+            Node::Num(n) => Number::one().div(n).map(|r| self.num(r)),
+            Node::Recip(inner) => Some(inner),
+            _ => Some(self.intern(Node::Recip(x))),
+        }
+    }
+    /// `a / b`; `None` for a constant zero divisor.
+    pub fn div(&mut self, a: Id, b: Id) -> Option<Id> {
+        let r = self.recip(b)?;
+        Some(self.mul([a, r]))
+    }
+    /// `x^n` for a small integer `n ≥ 0`.
+    pub fn powi(&mut self, x: Id, n: u32) -> Id {
+        let f = vec![x; n as usize];
+        self.mul(f)
+    }
+    /// `sin x`.
+    pub fn sin(&mut self, x: Id) -> Id {
+        if let Some(n) = self.as_num(x) {
+            return self.float_trig(n.to_f64().sin());
+        }
+        if let (c, Some(rest)) = self.split_coef(x) {
+            if c.is_negative() {
+                let pos = self.scale(c.neg(), rest);
+                let s = self.sin(pos);
+                return self.neg(s);
+            }
+        }
+        self.intern(Node::Sin(x))
+    }
+    /// `cos x`.
+    pub fn cos(&mut self, x: Id) -> Id {
+        if let Some(n) = self.as_num(x) {
+            return self.float_trig(n.to_f64().cos());
+        }
+        if let (c, Some(rest)) = self.split_coef(x) {
+            if c.is_negative() {
+                let pos = self.scale(c.neg(), rest);
+                return self.cos(pos);
+            }
+        }
+        self.intern(Node::Cos(x))
+    }
+    /// A sine or cosine value of a constant angle: values within 1e-10 of 0 or ±1 are snapped to
+    /// exact (angles such as `1.570796327` from a URDF mean π/2; `1.5708` is left alone).
+    fn float_trig(&mut self, v: f64) -> Id {
+        if v.abs() < 1e-10 {
+            self.zero()
+        } else if (v.abs() - 1.0).abs() < 1e-10 {
+            self.int(v.signum() as i64)
+        } else {
+            self.float(v)
+        }
+    }
+    /// `√x`.
+    pub fn sqrt(&mut self, x: Id) -> Id {
+        if let Some(n) = self.as_num(x) {
+            if let Some(r) = n.as_rational() {
+                let (p, q) = (*r.numer(), *r.denom());
+                if p >= 0 {
+                    let (sp, sq) = (isqrt(p), isqrt(q));
+                    if sp * sp == p && sq * sq == q {
+                        return self.num(Number::ratio(sp, sq));
+                    }
+                }
+            }
+            return self.float(n.to_f64().sqrt());
+        }
+        self.intern(Node::Sqrt(x))
+    }
+    /// `sign x` with `sign(0) = 0`.
+    pub fn sign(&mut self, x: Id) -> Id {
+        if let Some(n) = self.as_num(x) {
+            let v = n.to_f64();
+            return self.int(if v > 0.0 {
+                1
+            } else if v < 0.0 {
+                -1
+            } else {
+                0
+            });
+        }
+        self.intern(Node::Sign(x))
+    }
+
+    /// Ids of every node reachable from `roots`, in topological (creation) order.
+    pub fn reachable(&self, roots: &[Id]) -> Vec<Id> {
+        let mut seen = vec![false; self.nodes.len()];
+        let mut stack: Vec<Id> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if std::mem::replace(&mut seen[id.index()], true) {
+                continue;
+            }
+            stack.extend(self.node(id).children().iter().copied());
+        }
+        (0..self.nodes.len())
+            .filter(|&i| seen[i])
+            .map(|i| Id(i as u32))
+            .collect()
+    }
+
+    /// True if the expression mentions a variable for which `pred` holds.
+    pub fn depends_on(&self, root: Id, pred: impl Fn(Var) -> bool) -> bool {
+        self.reachable(&[root])
+            .into_iter()
+            .any(|id| matches!(self.node(id), Node::Var(v) if pred(*v)))
+    }
+}
+
+fn isqrt(n: i128) -> i128 {
+    if n < 2 {
+        return n;
+    }
+    let mut x = (n as f64).sqrt() as i128;
+    while x * x > n {
+        x -= 1;
+    }
+    while (x + 1) * (x + 1) <= n {
+        x += 1;
+    }
+    x
+}

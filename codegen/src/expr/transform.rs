@@ -1,0 +1,164 @@
+//! Structural transformations of expressions: symbolic differentiation and substitution of
+//! variables, both memoized over the DAG so that shared subexpressions are processed once.
+
+use super::arena::{Arena, Id, Node, Var};
+use super::number::Number;
+use std::collections::HashMap;
+
+/// Memoized differentiation with respect to one variable.
+pub struct Differentiator {
+    var: Var,
+    memo: HashMap<Id, Id>,
+}
+
+impl Differentiator {
+    /// Differentiates with respect to `var`.
+    pub fn new(var: Var) -> Self {
+        Differentiator {
+            var,
+            memo: HashMap::new(),
+        }
+    }
+
+    /// `∂x/∂var`.
+    pub fn diff(&mut self, a: &mut Arena, x: Id) -> Id {
+        if let Some(&d) = self.memo.get(&x) {
+            return d;
+        }
+        let node = a.node(x).clone();
+        let d = match node {
+            Node::Num(_) => a.zero(),
+            Node::Var(v) => {
+                if v == self.var {
+                    a.one()
+                } else {
+                    a.zero()
+                }
+            }
+            Node::Add(terms) => {
+                let ds: Vec<Id> = terms.iter().map(|&t| self.diff(a, t)).collect();
+                a.add(ds)
+            }
+            Node::Mul(f) => {
+                let mut sum = Vec::new();
+                for i in 0..f.len() {
+                    let di = self.diff(a, f[i]);
+                    if a.is_zero(di) {
+                        continue;
+                    }
+                    let mut prod: Vec<Id> = f
+                        .iter()
+                        .enumerate()
+                        .filter(|&(j, _)| j != i)
+                        .map(|(_, &y)| y)
+                        .collect();
+                    prod.push(di);
+                    sum.push(a.mul(prod));
+                }
+                a.add(sum)
+            }
+            Node::Sin(u) => {
+                let du = self.diff(a, u);
+                if a.is_zero(du) {
+                    a.zero()
+                } else {
+                    let c = a.cos(u);
+                    a.mul([c, du])
+                }
+            }
+            Node::Cos(u) => {
+                let du = self.diff(a, u);
+                if a.is_zero(du) {
+                    a.zero()
+                } else {
+                    let s = a.sin(u);
+                    let m = a.neg(s);
+                    a.mul([m, du])
+                }
+            }
+            Node::Sqrt(u) => {
+                let du = self.diff(a, u);
+                if a.is_zero(du) {
+                    a.zero()
+                } else {
+                    // d√u = du / (2√u)
+                    let two = a.num(Number::ratio(1, 2));
+                    let r = a.recip(x).unwrap_or(x);
+                    a.mul([two, r, du])
+                }
+            }
+            Node::Recip(u) => {
+                let du = self.diff(a, u);
+                if a.is_zero(du) {
+                    a.zero()
+                } else {
+                    let m1 = a.int(-1);
+                    a.mul([m1, x, x, du])
+                }
+            }
+            Node::Sign(_) => a.zero(),
+        };
+        self.memo.insert(x, d);
+        d
+    }
+}
+
+/// Memoized substitution of variables by expressions.
+pub struct Substitution<'f> {
+    map: &'f dyn Fn(&mut Arena, Var) -> Option<Id>,
+    memo: HashMap<Id, Id>,
+}
+
+impl<'f> Substitution<'f> {
+    /// Replaces every variable `v` for which `map` returns `Some(e)` by `e`.
+    pub fn new(map: &'f dyn Fn(&mut Arena, Var) -> Option<Id>) -> Self {
+        Substitution {
+            map,
+            memo: HashMap::new(),
+        }
+    }
+
+    /// The substituted (and re-folded) expression.
+    pub fn apply(&mut self, a: &mut Arena, x: Id) -> Id {
+        if let Some(&d) = self.memo.get(&x) {
+            return d;
+        }
+        let node = a.node(x).clone();
+        let r = match node {
+            Node::Num(_) => x,
+            Node::Var(v) => (self.map)(a, v).unwrap_or(x),
+            Node::Add(t) => {
+                let t: Vec<Id> = t.iter().map(|&y| self.apply(a, y)).collect();
+                a.add(t)
+            }
+            Node::Mul(f) => {
+                let f: Vec<Id> = f.iter().map(|&y| self.apply(a, y)).collect();
+                a.mul(f)
+            }
+            Node::Sin(u) => {
+                let u = self.apply(a, u);
+                a.sin(u)
+            }
+            Node::Cos(u) => {
+                let u = self.apply(a, u);
+                a.cos(u)
+            }
+            Node::Sqrt(u) => {
+                let u = self.apply(a, u);
+                a.sqrt(u)
+            }
+            Node::Recip(u) => {
+                let u = self.apply(a, u);
+                // A reciprocal whose argument folds to zero stays symbolic (cannot happen for the
+                // quantities the engine divides by: masses of rotors are never divided).
+                a.recip(u).unwrap_or(x)
+            }
+            Node::Sign(u) => {
+                let u = self.apply(a, u);
+                a.sign(u)
+            }
+        };
+        self.memo.insert(x, r);
+        r
+    }
+}

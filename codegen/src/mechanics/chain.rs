@@ -1,0 +1,195 @@
+//! The kinematic chain in "body frames": every joint, whatever its geometry convention (standard
+//! DH, modified DH, URDF origin + axis), is rewritten so that it moves about or along the local z
+//! axis of its body frame `F_j`:
+//!
+//! `F_j = F_{j−1} · C_j · Motion_z(q_j)`, and the model's link frame is `L_j = F_j · P_j`.
+//!
+//! `C_j` (fixed) also places the rotor of joint `j` on body `j−1` (the rotor spins about the z
+//! axis of `F_{j−1} · C_j`). With `A_j`, `B_j` the convention's pre/post transforms and `R_a`
+//! the rotation taking z to the joint axis: `C_j = P_{j−1} A_j R_a`, `P_j = R_aᵀ B_j`.
+
+use super::spatial::{self, Mat3, Transform, Vec3};
+use crate::expr::{Arena, Id, Var};
+use crate::model::{Geometry, JointKind, Robot, Scalar, scalar::lower};
+
+/// The chain of a robot in body frames.
+#[derive(Debug, Clone)]
+pub struct Chain {
+    /// Joint kinds.
+    pub kinds: Vec<JointKind>,
+    /// Fixed transform from body `j−1` (or the base) to the joint frame of `j`.
+    pub c: Vec<Transform>,
+    /// Link frame of `j` in body frame `j`.
+    pub post: Vec<Transform>,
+    /// `cos q_j`, `sin q_j` of revolute joints (shared by all derivations).
+    pub trig: Vec<Option<(Id, Id)>>,
+}
+
+fn trig_of(a: &mut Arena, s: &Scalar) -> (Id, Id) {
+    let c = lower(&Scalar::Cos(Box::new(s.clone())), a);
+    let sn = lower(&Scalar::Sin(Box::new(s.clone())), a);
+    (c, sn)
+}
+
+fn rot_x_s(a: &mut Arena, s: &Scalar) -> Mat3 {
+    let (c, sn) = trig_of(a, s);
+    spatial::rot_x(a, c, sn)
+}
+
+fn rot_z_s(a: &mut Arena, s: &Scalar) -> Mat3 {
+    let (c, sn) = trig_of(a, s);
+    spatial::rot_z(a, c, sn)
+}
+
+fn trans(a: &mut Arena, x: &Scalar, y: &Scalar, z: &Scalar) -> Transform {
+    let p = [lower(x, a), lower(y, a), lower(z, a)];
+    Transform::translation(a, p)
+}
+
+/// A fixed pose from xyz + rpy scalars.
+pub fn pose(a: &mut Arena, xyz: &[Scalar; 3], rpy: &[Scalar; 3]) -> Transform {
+    let roll = trig_of(a, &rpy[0]);
+    let pitch = trig_of(a, &rpy[1]);
+    let yaw = trig_of(a, &rpy[2]);
+    let r = spatial::rpy(a, roll, pitch, yaw);
+    let p = [lower(&xyz[0], a), lower(&xyz[1], a), lower(&xyz[2], a)];
+    Transform { r, p }
+}
+
+impl Chain {
+    /// Builds the chain of `robot`.
+    pub fn new(a: &mut Arena, robot: &Robot) -> Self {
+        let z = Scalar::zero();
+        let mut c = Vec::new();
+        let mut post = Vec::new();
+        let mut kinds = Vec::new();
+        let mut prev_post = Transform::identity(a);
+        for j in &robot.joints {
+            let prismatic = j.kind == JointKind::Prismatic;
+            let (pre, b, ra): (Transform, Transform, Mat3) = match &j.geometry {
+                Geometry::Dh {
+                    a: len,
+                    alpha,
+                    d,
+                    theta,
+                } => {
+                    let rz = rot_z_s(a, theta);
+                    let rz = Transform::rotation(a, rz);
+                    let tx = trans(a, len, &z, &z);
+                    let rx = rot_x_s(a, alpha);
+                    let rx = Transform::rotation(a, rx);
+                    let tz = trans(a, &z, &z, d);
+                    let txrx = tx.then(a, &rx);
+                    if prismatic {
+                        (rz.then(a, &tz), txrx, spatial::identity(a))
+                    } else {
+                        (rz, tz.then(a, &txrx), spatial::identity(a))
+                    }
+                }
+                Geometry::Mdh {
+                    a: len,
+                    alpha,
+                    d,
+                    theta,
+                } => {
+                    let rx = rot_x_s(a, alpha);
+                    let rx = Transform::rotation(a, rx);
+                    let tx = trans(a, len, &z, &z);
+                    let rz = rot_z_s(a, theta);
+                    let rz = Transform::rotation(a, rz);
+                    let tz = trans(a, &z, &z, d);
+                    let base = rx.then(a, &tx).then(a, &rz);
+                    if prismatic {
+                        (
+                            base.then(a, &tz),
+                            Transform::identity(a),
+                            spatial::identity(a),
+                        )
+                    } else {
+                        (base, tz, spatial::identity(a))
+                    }
+                }
+                Geometry::Origin { xyz, rpy, axis } => {
+                    let o = pose(a, xyz, rpy);
+                    let ra = spatial::axis_to_z(a, *axis);
+                    (o, Transform::identity(a), ra)
+                }
+            };
+            let ra_t = Transform::rotation(a, ra);
+            let ra_inv = Transform::rotation(a, spatial::transpose(&ra));
+            let cj = prev_post.then(a, &pre).then(a, &ra_t);
+            let pj = ra_inv.then(a, &b);
+            c.push(cj);
+            post.push(pj);
+            kinds.push(j.kind);
+            prev_post = pj;
+        }
+        let trig = (0..robot.joints.len())
+            .map(|i| {
+                if kinds[i] == JointKind::Revolute {
+                    let q = a.var(Var::Q(i as u32));
+                    Some((a.cos(q), a.sin(q)))
+                } else {
+                    None
+                }
+            })
+            .collect();
+        Chain {
+            kinds,
+            c,
+            post,
+            trig,
+        }
+    }
+
+    /// Number of joints.
+    pub fn len(&self) -> usize {
+        self.kinds.len()
+    }
+    /// True for an empty chain.
+    pub fn is_empty(&self) -> bool {
+        self.kinds.is_empty()
+    }
+
+    /// The transform from body `j−1` to body `j` at the current `q_j`: `C_j · Motion_z(q_j)`.
+    pub fn step(&self, a: &mut Arena, j: usize) -> Transform {
+        let cj = self.c[j];
+        match self.kinds[j] {
+            JointKind::Revolute => {
+                let (c, s) = self.trig[j].unwrap_or_else(|| (a.one(), a.zero()));
+                let rz = spatial::rot_z(a, c, s);
+                Transform {
+                    r: spatial::mat_mul(a, &cj.r, &rz),
+                    p: cj.p,
+                }
+            }
+            JointKind::Prismatic => {
+                let q = a.var(Var::Q(j as u32));
+                let z = spatial::ez(a);
+                let dz = spatial::scale(a, q, &z);
+                let off = spatial::mat_vec(a, &cj.r, &dz);
+                Transform {
+                    r: cj.r,
+                    p: spatial::add(a, &cj.p, &off),
+                }
+            }
+        }
+    }
+
+    /// Poses of all body frames in the base frame.
+    pub fn body_poses(&self, a: &mut Arena) -> Vec<Transform> {
+        let mut out: Vec<Transform> = Vec::with_capacity(self.len());
+        let mut t = Transform::identity(a);
+        for j in 0..self.len() {
+            let s = self.step(a, j);
+            t = t.then(a, &s);
+            out.push(t);
+        }
+        out
+    }
+}
+
+/// `R_z(q)`-style unit vector helper: the z axis of a transform, in parent coordinates.
+pub fn z_axis(t: &Transform) -> Vec3 {
+    [t.r[0][2], t.r[1][2], t.r[2][2]]
+}

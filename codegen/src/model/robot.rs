@@ -1,0 +1,208 @@
+//! The typed, validated robot that every later stage works from: a serial chain of joints, each
+//! with its geometry, the link it moves and the motor that drives it, plus symbolic parameters,
+//! gravity and named frames. Scalars are [`Scalar`] trees over the symbolic parameters only.
+
+use super::scalar::Scalar;
+
+/// A symbolic parameter: a field of the generated `Params` struct.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Symbol {
+    /// Name (a Rust identifier).
+    pub name: String,
+    /// Nominal value, if the model gives one.
+    pub nominal: Option<f64>,
+    /// Documentation (meaning and unit).
+    pub doc: Option<String>,
+}
+
+/// Revolute or prismatic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the joint axis [rad].
+    Revolute,
+    /// Translation along the joint axis [m].
+    Prismatic,
+}
+
+/// How a joint's frame is placed relative to the preceding link frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Geometry {
+    /// Standard DH: `T = Rz(θ0 + q) Tz(d) Tx(a) Rx(α)` (prismatic: `d0 + q`).
+    Dh {
+        /// Link length.
+        a: Scalar,
+        /// Twist.
+        alpha: Scalar,
+        /// Offset along z.
+        d: Scalar,
+        /// Offset about z.
+        theta: Scalar,
+    },
+    /// Modified DH (Craig): `T = Rx(α) Tx(a) Rz(θ0 + q) Tz(d)`.
+    Mdh {
+        /// Link length.
+        a: Scalar,
+        /// Twist.
+        alpha: Scalar,
+        /// Offset along z.
+        d: Scalar,
+        /// Offset about z.
+        theta: Scalar,
+    },
+    /// URDF style: `T = Trans(xyz) Rot(rpy) · Motion(axis, q)`.
+    Origin {
+        /// Translation.
+        xyz: [Scalar; 3],
+        /// Roll, pitch, yaw.
+        rpy: [Scalar; 3],
+        /// Unit axis (numeric).
+        axis: [f64; 3],
+    },
+}
+
+/// Mass properties of a link in its link frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    /// Mass.
+    pub mass: Scalar,
+    /// Centre of mass.
+    pub com: [Scalar; 3],
+    /// Inertia about the centre of mass: `[xx, yy, zz, xy, xz, yz]`.
+    pub inertia: [Scalar; 6],
+}
+
+/// A motor on the joint axis, carried by the preceding link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Motor {
+    /// Rotor mass (balanced).
+    pub mass: Scalar,
+    /// Axial rotor inertia.
+    pub inertia: Scalar,
+    /// Transverse rotor inertia.
+    pub transverse: Scalar,
+    /// Reduction ratio (rotor angle / joint-side angle).
+    pub ratio: Scalar,
+}
+
+/// Friction on the actuated coordinate.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Friction {
+    /// Viscous coefficient.
+    pub viscous: Option<Scalar>,
+    /// Coulomb coefficient.
+    pub coulomb: Option<Scalar>,
+}
+
+/// Joint limits (numeric, nominal values).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Limits {
+    /// Lower position limit.
+    pub lower: Option<f64>,
+    /// Upper position limit.
+    pub upper: Option<f64>,
+    /// Velocity limit.
+    pub velocity: Option<f64>,
+    /// Acceleration limit.
+    pub acceleration: Option<f64>,
+    /// Effort limit.
+    pub effort: Option<f64>,
+}
+
+/// One joint of the chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Coordinate name.
+    pub name: String,
+    /// Kind.
+    pub kind: JointKind,
+    /// Placement.
+    pub geometry: Geometry,
+    /// The link it moves.
+    pub link: Link,
+    /// The motor that drives it.
+    pub motor: Option<Motor>,
+    /// Stiffness: `Some` makes the joint elastic.
+    pub stiffness: Option<Scalar>,
+    /// Friction on the actuated coordinate.
+    pub friction: Friction,
+    /// Limits.
+    pub limits: Limits,
+}
+
+/// A named frame on a link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Name.
+    pub name: String,
+    /// Index of the joint whose link carries it; `None` for the base.
+    pub parent: Option<usize>,
+    /// Translation in the parent link frame.
+    pub xyz: [Scalar; 3],
+    /// Orientation (roll, pitch, yaw) in the parent link frame.
+    pub rpy: [Scalar; 3],
+}
+
+/// A validated robot model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    /// Model name (snake_case).
+    pub name: String,
+    /// Path of the model file as given (relative paths stay relative).
+    pub path: String,
+    /// Description.
+    pub description: Option<String>,
+    /// Source citation.
+    pub source: Option<String>,
+    /// Symbolic parameters, in file order.
+    pub symbols: Vec<Symbol>,
+    /// Gravity in the base frame.
+    pub gravity: [Scalar; 3],
+    /// Neglect the carrier's angular velocity in rotor kinetic energy.
+    pub simplified_rotors: bool,
+    /// The chain.
+    pub joints: Vec<Joint>,
+    /// Named frames.
+    pub frames: Vec<Frame>,
+}
+
+impl Robot {
+    /// Indices of the elastic joints, in order; motor coordinate `k` belongs to joint `elastic()[k]`.
+    pub fn elastic(&self) -> Vec<usize> {
+        (0..self.joints.len())
+            .filter(|&j| self.joints[j].stiffness.is_some())
+            .collect()
+    }
+    /// Number of generalized coordinates (links, then motors of elastic joints).
+    pub fn dof(&self) -> usize {
+        self.joints.len() + self.elastic().len()
+    }
+    /// Names of the generalized coordinates: joint names, then `<motor coordinate>` names
+    /// (`thetam<i>` style: the joint name with `m` inserted as in the seed, see [`motor_name`]).
+    pub fn coordinate_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = self.joints.iter().map(|j| j.name.clone()).collect();
+        for j in self.elastic() {
+            v.push(motor_name(&self.joints[j].name));
+        }
+        v
+    }
+    /// Nominal values of all symbols (`None` if some symbol has none).
+    pub fn nominal_values(&self) -> Option<Vec<f64>> {
+        self.symbols.iter().map(|s| s.nominal).collect()
+    }
+}
+
+/// Name of the motor coordinate of an elastic joint: `theta1` → `thetam1`, `q2` → `qm2`,
+/// `elbow` → `elbow_m`.
+pub fn motor_name(joint: &str) -> String {
+    let digits = joint
+        .chars()
+        .rev()
+        .take_while(|c| c.is_ascii_digit())
+        .count();
+    if digits > 0 && digits < joint.len() {
+        let (head, tail) = joint.split_at(joint.len() - digits);
+        format!("{head}m{tail}")
+    } else {
+        format!("{joint}_m")
+    }
+}
