@@ -6,8 +6,17 @@
 //! The pipeline, one module per stage:
 //! 1. [`model`]: parse and validate model files into a typed [`model::Robot`].
 //! 2. [`expr`]: the hash-consed symbolic engine.
+//! 3. [`mechanics`]: the chain in body frames, inertia matrix and inverse dynamics, symbolically.
+//! 4. [`regressor`]: grouped and base (minimal) dynamic parameters.
+//! 5. [`derivation`]: every output of one model, in one pass.
+//! 6. [`emit`]: formatted, documented Rust.
+//! 7. [`builder`]: the build-script API.
+pub mod builder;
 pub mod derivation;
+pub mod emit;
 pub mod expr;
 pub mod mechanics;
 pub mod model;
 pub mod regressor;
+
+pub use builder::{Builder, Error, Generated, generate_str};

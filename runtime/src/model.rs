@@ -1,20 +1,158 @@
-//! The traits that generated robot modules implement, so that user code can be generic over robots.
+//! The traits that generated robot modules implement, so that user code can be generic over
+//! robots, and the few numerical helpers that generated code calls.
 //!
 //! Conventions (shared by every generated module):
-//! - `q` is the vector of generalized coordinates in model order: link (joint) coordinates first, then,
+//! - `q` holds the generalized coordinates in model order: link (joint) coordinates first, then,
 //!   for elastic joints, the motor coordinates in joint order (`q = (θ, θm)`).
-//! - Motor coordinates are motor angles reflected through the gear: `θm = θ_rotor / r`, so that the
-//!   elastic torque of joint `i` is `k_i (θ_i − θm_i)` on the link side and its opposite on the motor side.
-//! - SI units throughout (m, kg, s, rad, N, N·m).
+//! - Motor coordinates are motor angles reflected through the gear, `θm = θ_rotor / r`, so that the
+//!   elastic torque of joint `i` is `k_i (θ_i − θm_i)` on the link side and its opposite on the
+//!   motor side.
+//! - `τ` is the vector of generalized forces: `M(q) q̈ + c(q, q̇) + g(q) + τ_j(q, q̇) = τ` where
+//!   `τ_j` collects elastic and friction forces. For an elastic joint the link rows of `τ` are
+//!   forces that no actuator provides (zero in free motion); the motor rows are the motor torques.
+//! - SI units throughout (m, kg, s, rad, N, N·m). Non-finite inputs propagate as NaN through the
+//!   closed-form functions; [`solve_forward`] (forward dynamics) rejects them with an error.
 
 use nalgebra::{SMatrix, SVector};
+use std::fmt;
+
+/// `sign(x)` with `sign(0) = 0` (Coulomb friction); NaN stays NaN.
+#[inline]
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        x * 0.0
+    }
+}
+
+/// Why forward dynamics could not be computed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DynamicsError {
+    /// An input component is NaN or infinite.
+    NonFinite {
+        /// Which input (`"q"`, `"qd"`, `"tau"`).
+        input: &'static str,
+        /// Index of the offending component.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// The inertia matrix is not positive definite (non-physical parameters).
+    NotPositiveDefinite,
+}
+
+impl fmt::Display for DynamicsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DynamicsError::NonFinite {
+                input,
+                index,
+                value,
+            } => write!(f, "{input}[{index}] = {value} is not a finite number"),
+            DynamicsError::NotPositiveDefinite => write!(
+                f,
+                "the inertia matrix is not positive definite: check masses and inertias"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for DynamicsError {}
+
+/// Checks that every component of `v` is finite.
+pub fn check_finite<const N: usize>(
+    input: &'static str,
+    v: &SVector<f64, N>,
+) -> Result<(), DynamicsError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(DynamicsError::NonFinite {
+            input,
+            index,
+            value: v[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Solves `M q̈ = rhs` by Cholesky factorization.
+pub fn solve_forward<const N: usize>(
+    m: SMatrix<f64, N, N>,
+    rhs: SVector<f64, N>,
+) -> Result<SVector<f64, N>, DynamicsError> {
+    let chol = m.cholesky().ok_or(DynamicsError::NotPositiveDefinite)?;
+    let x = chol.solve(&rhs);
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(x)
+    } else {
+        Err(DynamicsError::NotPositiveDefinite)
+    }
+}
 
 /// A robot whose generated code knows the joint-space inertia matrix.
 pub trait MassMatrix<const N: usize> {
     /// Names of the generalized coordinates, in order.
     const COORDINATES: [&'static str; N];
 
-    /// The symmetric positive-definite inertia matrix `M(q)` such that the kinetic energy is
-    /// `T = ½ q̇ᵀ M(q) q̇`.
+    /// The symmetric positive-definite inertia matrix `M(q)`: `T = ½ q̇ᵀ M(q) q̇`.
     fn mass_matrix(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+}
+
+/// The full dynamic model.
+pub trait Dynamics<const N: usize>: MassMatrix<N> {
+    /// `τ = M(q) q̈ + c(q, q̇) + g(q) + τ_j(q, q̇)`.
+    fn inverse_dynamics(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+    ) -> SVector<f64, N>;
+    /// Gravity term `g(q) = ∂U/∂q`.
+    fn gravity(&self, q: &SVector<f64, N>) -> SVector<f64, N>;
+    /// Coriolis and centrifugal term `c(q, q̇) = C(q, q̇) q̇`.
+    fn coriolis(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N>;
+    /// Factorization `C(q, q̇)` from the Christoffel symbols of `M` (`Ṁ − 2C` is skew-symmetric).
+    fn coriolis_matrix(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    /// Elastic and friction forces `τ_j(q, q̇)`.
+    fn joint_forces(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N>;
+    /// `q̈ = M(q)⁻¹ (τ − c − g − τ_j)`.
+    fn forward_dynamics(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> Result<SVector<f64, N>, DynamicsError> {
+        check_finite("q", q)?;
+        check_finite("qd", qd)?;
+        check_finite("tau", tau)?;
+        let rhs = tau - self.coriolis(q, qd) - self.gravity(q) - self.joint_forces(q, qd);
+        solve_forward(self.mass_matrix(q), rhs)
+    }
+}
+
+/// Linear parametrization of the full model, `τ = Y(q, q̇, q̈) a`, with a minimal coefficient set.
+pub trait Regressor<const N: usize, const P: usize> {
+    /// Names of the coefficients.
+    const COEFFICIENTS: [&'static str; P];
+    /// The coefficient values `a` of this robot.
+    fn coefficients(&self) -> SVector<f64, P>;
+    /// The regressor `Y(q, q̇, q̈)`.
+    fn regressor(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+    ) -> SMatrix<f64, N, P>;
+}
+
+/// Linear parametrization of the inertial term, `M(q) q̈ = Y_M(q, q̈) a_M`, minimal.
+pub trait InertialRegressor<const N: usize, const P: usize> {
+    /// Names of the coefficients.
+    const INERTIAL_COEFFICIENTS: [&'static str; P];
+    /// The coefficient values `a_M`.
+    fn inertial_coefficients(&self) -> SVector<f64, P>;
+    /// The regressor `Y_M(q, q̈)`.
+    fn inertial_regressor(&self, q: &SVector<f64, N>, qdd: &SVector<f64, N>) -> SMatrix<f64, N, P>;
 }

@@ -1,4 +1,4 @@
 //! Everything a user of generated robot code needs in scope: `use robodyn::prelude::*;`.
 
-pub use crate::model::MassMatrix;
+pub use crate::model::{Dynamics, DynamicsError, InertialRegressor, MassMatrix, Regressor};
 pub use nalgebra::{DMatrix, DVector, SMatrix, SVector};

@@ -1,1 +1,5 @@
-//! Generated code for every model in `models/`, included exactly as a user would.
+//! Generated code for every model in `models/`, included exactly as a user would, plus small
+//! numerical helpers shared by the tests.
+#![allow(missing_docs)]
+
+include!(concat!(env!("OUT_DIR"), "/robodyn/models.rs"));

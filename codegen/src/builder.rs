@@ -1,0 +1,207 @@
+//! The build-script API, in the style of `prost-build`: a [`Builder`] with chained options;
+//! [`Builder::generate`] returns the generated sources without writing anything, and
+//! [`Builder::compile`] writes `$OUT_DIR/robodyn/<model>.rs` (only when the content changed) and
+//! prints `cargo:rerun-if-changed` for every model file.
+//!
+//! ```no_run
+//! // build.rs
+//! fn main() {
+//!     robodyn_codegen::Builder::new()
+//!         .model("models/planar_2r_elastic.toml")
+//!         .compile_or_exit();
+//! }
+//! ```
+
+use crate::derivation::{Derivation, DerivationError};
+use crate::emit::module::{self, EmitOptions};
+use crate::model::{self, ModelError, Robot};
+use std::path::{Path, PathBuf};
+
+/// Errors of code generation.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A model file is invalid (the message lists every problem with file:line:column).
+    #[error("{0}")]
+    Model(#[from] ModelError),
+    /// The derivation failed.
+    #[error("{0}")]
+    Derivation(#[from] DerivationError),
+    /// The emitted tokens did not parse (a bug in robodyn: please report it).
+    #[error("internal error: generated code for `{model}` does not parse: {message}")]
+    Emit {
+        /// Model name.
+        model: String,
+        /// Parser message.
+        message: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// `compile` needs an output directory.
+    #[error("OUT_DIR is not set: call `compile` from a build script or set `Builder::out_dir`")]
+    NoOutDir,
+    /// Two models share a name.
+    #[error("two models are named `{0}`: model names must be unique within one build")]
+    DuplicateModel(String),
+}
+
+/// One generated module.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Generated {
+    /// Model name (module name).
+    pub name: String,
+    /// The model file it comes from, as given.
+    pub path: String,
+    /// The formatted Rust source (a single `pub mod <name> { ... }` item).
+    pub source: String,
+}
+
+/// Configures and runs code generation.
+#[derive(Debug, Clone, Default)]
+pub struct Builder {
+    models: Vec<PathBuf>,
+    dirs: Vec<PathBuf>,
+    out_dir: Option<PathBuf>,
+    index: Option<String>,
+    emit: EmitOptions,
+}
+
+impl Builder {
+    /// A builder with no models.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Adds a model file (TOML).
+    pub fn model(mut self, path: impl AsRef<Path>) -> Self {
+        self.models.push(path.as_ref().to_path_buf());
+        self
+    }
+    /// Adds every `*.toml` file of a directory (sorted by name).
+    pub fn model_dir(mut self, dir: impl AsRef<Path>) -> Self {
+        self.dirs.push(dir.as_ref().to_path_buf());
+        self
+    }
+    /// Writes into `dir` instead of `$OUT_DIR/robodyn`.
+    pub fn out_dir(mut self, dir: impl AsRef<Path>) -> Self {
+        self.out_dir = Some(dir.as_ref().to_path_buf());
+        self
+    }
+    /// Also writes an index file `<name>` that includes every generated module, for
+    /// `include!(concat!(env!("OUT_DIR"), "/robodyn/<name>"))`.
+    pub fn index(mut self, name: impl Into<String>) -> Self {
+        self.index = Some(name.into());
+        self
+    }
+
+    fn model_paths(&self) -> Result<Vec<PathBuf>, Error> {
+        let mut out = self.models.clone();
+        for d in &self.dirs {
+            let rd = std::fs::read_dir(d).map_err(|source| Error::Io {
+                path: d.display().to_string(),
+                source,
+            })?;
+            let mut found: Vec<PathBuf> = rd
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                .collect();
+            found.sort();
+            out.extend(found);
+        }
+        Ok(out)
+    }
+
+    /// Generates every model's source; reads model files, writes nothing.
+    pub fn generate(&self) -> Result<Vec<Generated>, Error> {
+        let mut out: Vec<Generated> = Vec::new();
+        for p in self.model_paths()? {
+            let robot = model::load(&p)?;
+            if out.iter().any(|g| g.name == robot.name) {
+                return Err(Error::DuplicateModel(robot.name));
+            }
+            let source = generate_robot(&robot, &self.emit)?;
+            out.push(Generated {
+                name: robot.name.clone(),
+                path: robot.path.clone(),
+                source,
+            });
+        }
+        Ok(out)
+    }
+
+    /// Generates and writes every model into the output directory; prints
+    /// `cargo:rerun-if-changed` lines for the model files and directories.
+    pub fn compile(&self) -> Result<(), Error> {
+        let dir = match &self.out_dir {
+            Some(d) => d.clone(),
+            None => {
+                PathBuf::from(std::env::var_os("OUT_DIR").ok_or(Error::NoOutDir)?).join("robodyn")
+            }
+        };
+        std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
+            path: dir.display().to_string(),
+            source,
+        })?;
+        for d in &self.dirs {
+            println!("cargo:rerun-if-changed={}", d.display());
+        }
+        for p in self.model_paths()? {
+            println!("cargo:rerun-if-changed={}", p.display());
+        }
+        let generated = self.generate()?;
+        for g in &generated {
+            write_if_changed(&dir.join(format!("{}.rs", g.name)), &g.source)?;
+        }
+        if let Some(index) = &self.index {
+            let mut s =
+                String::from("// @generated by robodyn-codegen: every model of this build.\n");
+            for g in &generated {
+                s.push_str(&format!(
+                    "include!(concat!(env!(\"OUT_DIR\"), \"/robodyn/{}.rs\"));\n",
+                    g.name
+                ));
+            }
+            write_if_changed(&dir.join(index), &s)?;
+        }
+        Ok(())
+    }
+
+    /// [`Builder::compile`], printing the error and exiting with status 1 instead of returning
+    /// it (a readable message from build.rs, no panic backtrace).
+    pub fn compile_or_exit(&self) {
+        if let Err(e) = self.compile() {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    }
+}
+
+/// Generates the module source for a resolved robot (pure).
+pub fn generate_robot(robot: &Robot, opts: &EmitOptions) -> Result<String, Error> {
+    let d = Derivation::new(robot)?;
+    module::module(&d, opts).map_err(|e| Error::Emit {
+        model: robot.name.clone(),
+        message: e.to_string(),
+    })
+}
+
+/// Generates the module source for model text (pure: no file access). `path` labels messages
+/// and the header; `default_name` is used when the model has no `[model] name`.
+pub fn generate_str(text: &str, path: &str, default_name: &str) -> Result<String, Error> {
+    let robot = model::parse_str(text, path, default_name)?;
+    generate_robot(&robot, &EmitOptions::default())
+}
+
+fn write_if_changed(path: &Path, content: &str) -> Result<(), Error> {
+    if std::fs::read_to_string(path).is_ok_and(|old| old == content) {
+        return Ok(());
+    }
+    std::fs::write(path, content).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}

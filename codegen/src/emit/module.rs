@@ -1,0 +1,365 @@
+//! The generated module of one model: header, constants, `Params`, the robot type with its
+//! coefficient arrays, one documented method per derived quantity, and the runtime trait impls.
+//! Output goes through `syn` and `prettyplease`; the header is the only text outside the token tree.
+
+use super::code::{self, Lowered};
+use super::names;
+use crate::derivation::{CoefficientSet, Derivation};
+use crate::expr::print::{Style, render};
+use crate::expr::{Id, Var};
+use proc_macro2::{Ident, Span, TokenStream};
+use quote::quote;
+
+/// Options of the emitted code.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct EmitOptions {}
+
+/// Which coefficient array a function reads.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Coefs {
+    Inertial,
+    Dynamic,
+}
+
+struct Ctx<'d> {
+    d: &'d Derivation,
+}
+
+/// An unsuffixed integer literal (`3`, not `3usize`).
+pub fn idx(i: usize) -> proc_macro2::Literal {
+    proc_macro2::Literal::usize_unsuffixed(i)
+}
+
+fn ident(s: &str) -> Ident {
+    Ident::new(s, Span::call_site())
+}
+
+impl Ctx<'_> {
+    fn leaf(&self, coefs: Coefs) -> impl Fn(Var) -> TokenStream + '_ {
+        move |v| match v {
+            Var::Q(i) => {
+                let i = idx(i as usize);
+                quote! { q[#i] }
+            }
+            Var::Qd(i) => {
+                let i = idx(i as usize);
+                quote! { qd[#i] }
+            }
+            Var::Qdd(i) => {
+                let i = idx(i as usize);
+                quote! { qdd[#i] }
+            }
+            Var::Param(i) => {
+                let f = ident(&self.d.robot.symbols[i as usize].name);
+                quote! { self.params.#f }
+            }
+            Var::Coef(k) => {
+                let (set, arr) = match coefs {
+                    Coefs::Inertial => (&self.d.inertial, quote! { self.inertial }),
+                    Coefs::Dynamic => (&self.d.dynamic, quote! { self.dynamic }),
+                };
+                let p = idx(set.position(k as usize).unwrap_or(usize::MAX));
+                quote! { #arr[#p] }
+            }
+            Var::Input(i) => {
+                let i = idx(i as usize);
+                quote! { input[#i] }
+            }
+        }
+    }
+
+    fn body(&self, outputs: &[Id], coefs: Coefs) -> Lowered {
+        let leaf = self.leaf(coefs);
+        code::lower(&self.d.arena, outputs, &leaf)
+    }
+
+    /// A function body returning an `R × C` matrix built from `rows`.
+    fn matrix_fn(&self, rows: &[Vec<Id>], coefs: Coefs) -> TokenStream {
+        let r = idx(rows.len());
+        let c = idx(rows.first().map_or(0, |x| x.len()));
+        let flat: Vec<Id> = rows.concat();
+        let Lowered { stmts, outputs } = self.body(&flat, coefs);
+        quote! {
+            #(#stmts)*
+            ::robodyn::nalgebra::SMatrix::<f64, #r, #c>::from_row_slice(&[#(#outputs),*])
+        }
+    }
+
+    fn vector_fn(&self, v: &[Id], coefs: Coefs) -> TokenStream {
+        let n = idx(v.len());
+        let Lowered { stmts, outputs } = self.body(v, coefs);
+        quote! {
+            #(#stmts)*
+            ::robodyn::nalgebra::SVector::<f64, #n>::from_column_slice(&[#(#outputs),*])
+        }
+    }
+
+    fn params_leaf(&self) -> impl Fn(Var) -> TokenStream + '_ {
+        move |v| match v {
+            Var::Param(i) => {
+                let f = ident(&self.d.robot.symbols[i as usize].name);
+                quote! { params.#f }
+            }
+            _ => quote! { f64::NAN },
+        }
+    }
+
+    fn coefficient_docs(&self, set: &CoefficientSet) -> String {
+        let syms = &self.d.robot.symbols;
+        let namer = |v: Var| match v {
+            Var::Param(i) => syms[i as usize].name.clone(),
+            _ => "?".into(),
+        };
+        let mut s = String::new();
+        for (k, (n, &v)) in set.names.iter().zip(&set.values).enumerate() {
+            s.push_str(&format!(
+                "\n- `a[{k}]` = `{n}` = `{}`",
+                render(&self.d.arena, v, Style::Text, &namer)
+            ));
+        }
+        s
+    }
+}
+
+/// Renders the module for `d` as formatted Rust source.
+pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error> {
+    let ctx = Ctx { d };
+    let robot = &d.robot;
+    let nq = idx(robot.dof());
+    let modname = ident(&robot.name);
+    let tname = ident(&names::camel_case(&robot.name));
+    let coords = robot.coordinate_names();
+    let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
+    let (p, pm) = (idx(p_n), idx(pm_n));
+    let dyn_names = &d.dynamic.names;
+    let in_names = &d.inertial.names;
+    let sym_names: Vec<&str> = robot.symbols.iter().map(|s| s.name.as_str()).collect();
+    let nsym = idx(sym_names.len());
+
+    // Params
+    let fields: Vec<TokenStream> = robot
+        .symbols
+        .iter()
+        .map(|s| {
+            let f = ident(&s.name);
+            let doc = match (&s.doc, s.nominal) {
+                (Some(doc), Some(v)) => format!("{doc} (nominal {v})."),
+                (Some(doc), None) => format!("{doc}."),
+                (None, Some(v)) => format!("Parameter `{}` (nominal {v}).", s.name),
+                (None, None) => format!("Parameter `{}`.", s.name),
+            };
+            quote! { #[doc = #doc] pub #f: f64 }
+        })
+        .collect();
+    let default_impl = match robot.nominal_values() {
+        Some(vals) => {
+            let inits: Vec<TokenStream> = robot
+                .symbols
+                .iter()
+                .zip(vals)
+                .map(|(s, v)| {
+                    let f = ident(&s.name);
+                    let lit = code::float_lit(v.abs());
+                    if v < 0.0 {
+                        quote! { #f: -#lit }
+                    } else {
+                        quote! { #f: #lit }
+                    }
+                })
+                .collect();
+            quote! {
+                impl Default for Params {
+                    /// The nominal values given in the model file.
+                    fn default() -> Self { Params { #(#inits),* } }
+                }
+                impl Default for #tname {
+                    /// The robot with nominal parameters.
+                    fn default() -> Self { Self::new(Params::default()) }
+                }
+            }
+        }
+        None => quote! {},
+    };
+
+    // coefficient closed forms
+    let pleaf = ctx.params_leaf();
+    let coef_body = |set: &CoefficientSet| {
+        let Lowered { stmts, outputs } = code::lower(&d.arena, &set.values, &pleaf);
+        quote! { { #(#stmts)* [#(#outputs),*] } }
+    };
+    let dyn_init = coef_body(&d.dynamic);
+    let in_init = coef_body(&d.inertial);
+
+    let m_body = ctx.matrix_fn(&d.mass_matrix, Coefs::Inertial);
+    let ym_body = ctx.matrix_fn(&d.inertial_regressor, Coefs::Inertial);
+    let y_body = ctx.matrix_fn(&d.regressor, Coefs::Dynamic);
+    let tau_body = ctx.vector_fn(&d.inverse_dynamics, Coefs::Dynamic);
+    let g_body = ctx.vector_fn(&d.gravity, Coefs::Dynamic);
+    let c_body = ctx.vector_fn(&d.coriolis, Coefs::Dynamic);
+    let cm_body = ctx.matrix_fn(&d.coriolis_matrix, Coefs::Inertial);
+    let jf_body = ctx.vector_fn(&d.joint_forces, Coefs::Dynamic);
+
+    let mod_doc = format!(
+        "Generated dynamics of `{}`{}.\n\nCoordinates `q` = ({}). {}",
+        robot.name,
+        robot
+            .description
+            .as_ref()
+            .map(|s| format!(": {s}"))
+            .unwrap_or_default(),
+        coords.join(", "),
+        robot
+            .source
+            .as_ref()
+            .map(|s| format!("Source: {s}."))
+            .unwrap_or_default()
+    );
+    let type_doc = format!(
+        "The `{}` robot: its parameters and the coefficient values computed from them.",
+        robot.name
+    );
+    let dyn_doc = format!(
+        "Names of the {p_n} coefficients `a` of the full model, `τ = Y(q, q̇, q̈) a`; closed forms:{}",
+        ctx.coefficient_docs(&d.dynamic)
+    );
+    let in_doc = format!(
+        "Names of the {pm_n} coefficients `a_M` of the inertial term, `M(q) q̈ = Y_M(q, q̈) a_M`; closed forms:{}",
+        ctx.coefficient_docs(&d.inertial)
+    );
+
+    let tokens = quote! {
+        #[doc = #mod_doc]
+        pub mod #modname {
+            // Parameter and coordinate names follow the model file (I1, Im2, ...), as in textbooks.
+            #![allow(non_snake_case)]
+            // Geometry and inertia from data files carry all the digits they were given.
+            #![allow(clippy::excessive_precision)]
+            // Numeric model values such as 1.5707963 are data, not approximations of constants.
+            #![allow(clippy::approx_constant)]
+            // Straight-line code from a symbolic derivation: long bodies, many locals.
+            #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
+            // Terms come out of the symbolic engine in canonical order, `-x + y` included.
+            #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
+            // `let` bindings keep the symbolic structure visible even when used once.
+            #![allow(clippy::let_and_return)]
+            #![allow(unused_variables)]
+
+            use ::robodyn::nalgebra::{SMatrix, SVector};
+
+            /// Number of generalized coordinates.
+            pub const NQ: usize = #nq;
+            /// Names of the generalized coordinates, in order (links, then motors of elastic joints).
+            pub const COORDINATES: [&str; NQ] = [#(#coords),*];
+            /// Names of the symbolic parameters (the fields of [`Params`]).
+            pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
+            /// Number of coefficients of the full model.
+            pub const P: usize = #p;
+            /// Number of coefficients of the inertial term.
+            pub const P_INERTIAL: usize = #pm;
+            #[doc = #dyn_doc]
+            pub const COEFFICIENTS: [&str; P] = [#(#dyn_names),*];
+            #[doc = #in_doc]
+            pub const INERTIAL_COEFFICIENTS: [&str; P_INERTIAL] = [#(#in_names),*];
+
+            /// Symbolic parameters of the model (SI units).
+            #[derive(Debug, Clone, Copy, PartialEq)]
+            pub struct Params { #(#fields),* }
+
+            #[doc = #type_doc]
+            #[derive(Debug, Clone, PartialEq)]
+            pub struct #tname {
+                params: Params,
+                inertial: [f64; P_INERTIAL],
+                dynamic: [f64; P],
+            }
+
+            #default_impl
+
+            impl #tname {
+                /// The robot with the given parameters; computes the coefficient values once.
+                pub fn new(params: Params) -> Self {
+                    let inertial = #in_init;
+                    let dynamic = #dyn_init;
+                    #tname { params, inertial, dynamic }
+                }
+
+                /// The parameters.
+                pub fn params(&self) -> &Params { &self.params }
+
+                /// The coefficients `a` of the full model (see [`COEFFICIENTS`]).
+                pub fn coefficients(&self) -> SVector<f64, P> { SVector::<f64, P>::from_column_slice(&self.dynamic) }
+
+                /// The coefficients `a_M` of the inertial term (see [`INERTIAL_COEFFICIENTS`]).
+                pub fn inertial_coefficients(&self) -> SVector<f64, P_INERTIAL> { SVector::<f64, P_INERTIAL>::from_column_slice(&self.inertial) }
+
+                /// Joint-space inertia matrix `M(q)`, symmetric positive definite, such that the
+                /// kinetic energy of links and rotors is `T = ½ q̇ᵀ M(q) q̇`.
+                pub fn mass_matrix(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ> { #m_body }
+
+                /// Inertial regressor `Y_M(q, q̈)`: `M(q) q̈ = Y_M(q, q̈) a_M`.
+                pub fn inertial_regressor(&self, q: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, P_INERTIAL> { #ym_body }
+
+                /// Full regressor `Y(q, q̇, q̈)`: `τ = Y(q, q̇, q̈) a` (inertia, Coriolis, gravity,
+                /// elasticity, friction).
+                pub fn regressor(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, P> { #y_body }
+
+                /// Inverse dynamics: generalized forces `τ = M(q) q̈ + c(q, q̇) + g(q) + τ_j(q, q̇)`.
+                pub fn inverse_dynamics(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #tau_body }
+
+                /// Gravity term `g(q) = ∂U/∂q` (links and rotors).
+                pub fn gravity(&self, q: &SVector<f64, NQ>) -> SVector<f64, NQ> { #g_body }
+
+                /// Coriolis and centrifugal term `c(q, q̇) = C(q, q̇) q̇`.
+                pub fn coriolis(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #c_body }
+
+                /// `C(q, q̇)` from the Christoffel symbols of `M`:
+                /// `C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k`, so `Ṁ − 2C` is skew-symmetric.
+                pub fn coriolis_matrix(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ> { #cm_body }
+
+                /// Elastic and friction forces `τ_j(q, q̇)`: `k (θ − θm)` on link rows and its
+                /// opposite on motor rows; `fv q̇ + fc sign(q̇)` on actuated coordinates.
+                pub fn joint_forces(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #jf_body }
+
+                /// Forward dynamics `q̈ = M(q)⁻¹ (τ − c − g − τ_j)` (Cholesky); rejects non-finite
+                /// inputs and a non-positive-definite `M`.
+                pub fn forward_dynamics(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>, tau: &SVector<f64, NQ>) -> Result<SVector<f64, NQ>, ::robodyn::model::DynamicsError> {
+                    ::robodyn::model::Dynamics::forward_dynamics(self, q, qd, tau)
+                }
+            }
+
+            impl ::robodyn::model::MassMatrix<NQ> for #tname {
+                const COORDINATES: [&'static str; NQ] = COORDINATES;
+                fn mass_matrix(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ> { #tname::mass_matrix(self, q) }
+            }
+
+            impl ::robodyn::model::Dynamics<NQ> for #tname {
+                fn inverse_dynamics(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #tname::inverse_dynamics(self, q, qd, qdd) }
+                fn gravity(&self, q: &SVector<f64, NQ>) -> SVector<f64, NQ> { #tname::gravity(self, q) }
+                fn coriolis(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #tname::coriolis(self, q, qd) }
+                fn coriolis_matrix(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ> { #tname::coriolis_matrix(self, q, qd) }
+                fn joint_forces(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #tname::joint_forces(self, q, qd) }
+            }
+
+            impl ::robodyn::model::Regressor<NQ, P> for #tname {
+                const COEFFICIENTS: [&'static str; P] = COEFFICIENTS;
+                fn coefficients(&self) -> SVector<f64, P> { #tname::coefficients(self) }
+                fn regressor(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, P> { #tname::regressor(self, q, qd, qdd) }
+            }
+
+            impl ::robodyn::model::InertialRegressor<NQ, P_INERTIAL> for #tname {
+                const INERTIAL_COEFFICIENTS: [&'static str; P_INERTIAL] = INERTIAL_COEFFICIENTS;
+                fn inertial_coefficients(&self) -> SVector<f64, P_INERTIAL> { #tname::inertial_coefficients(self) }
+                fn inertial_regressor(&self, q: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, P_INERTIAL> { #tname::inertial_regressor(self, q, qdd) }
+            }
+        }
+    };
+    let file: syn::File = syn::parse2(tokens)?;
+    let body = prettyplease::unparse(&file);
+    let header = format!(
+        "// @generated by robodyn-codegen {} from {}. Do not edit: change the model file and rebuild.\n// Coordinates: {}. Coefficients: p = {p_n} (full model), p_M = {pm_n} (inertial term).\n\n",
+        env!("CARGO_PKG_VERSION"),
+        robot.path,
+        coords.join(", ")
+    );
+    Ok(header + &body)
+}
