@@ -5,3 +5,5 @@
 //!
 //! The pipeline, one module per stage:
 //! 1. [`model`]: parse and validate model files into a typed [`model::Robot`].
+
+pub mod model;

@@ -1,3 +1,4 @@
 //! Model files: the raw schema ([`file`]) and the typed, validated robot it resolves to.
 
 pub mod file;
+pub mod urdf;

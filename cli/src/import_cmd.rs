@@ -1,0 +1,131 @@
+//! `robodyn import`: converts the serial chain between two links of a URDF into a robodyn model
+//! file (TOML), written to a file or to standard output.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use robodyn_codegen::model::urdf::{self, ImportOptions, UrdfSource};
+
+/// Arguments of `robodyn import`.
+#[derive(Args, Debug)]
+pub struct ImportArgs {
+    /// The URDF file.
+    pub urdf: PathBuf,
+    /// The base link (fixed to the world).
+    #[arg(long)]
+    pub base: String,
+    /// The tip link (becomes the frame `tool`).
+    #[arg(long)]
+    pub tip: String,
+    /// Hold a movable joint fixed at a value [rad or m], e.g. `--lock panda_finger_joint1=0`;
+    /// repeat for several joints.
+    #[arg(long = "lock", value_name = "JOINT=VALUE", value_parser = parse_lock)]
+    pub locks: Vec<(String, f64)>,
+    /// Make each link's mass, centre of mass and inertia symbolic parameters.
+    #[arg(long)]
+    pub symbolic_inertia: bool,
+    /// Model name (default: the URDF robot name as an identifier).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Output file (default: standard output).
+    #[arg(short = 'o', long = "output", value_name = "MODEL.toml")]
+    pub output: Option<PathBuf>,
+}
+
+/// Parses `JOINT=VALUE` (the value a finite number).
+fn parse_lock(text: &str) -> Result<(String, f64), String> {
+    let Some((joint, value)) = text.split_once('=') else {
+        return Err(format!("'{text}' is not of the form JOINT=VALUE"));
+    };
+    let joint = joint.trim();
+    if joint.is_empty() {
+        return Err(format!("'{text}' names no joint"));
+    }
+    let value: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{}' in '{text}' is not a number", value.trim()))?;
+    if !value.is_finite() {
+        return Err(format!("'{text}': the value must be finite"));
+    }
+    Ok((joint.to_string(), value))
+}
+
+/// The command line that reproduces this import, for the file header.
+fn command_line(args: &ImportArgs) -> String {
+    let mut parts = vec![
+        "robodyn import".to_string(),
+        args.urdf.display().to_string(),
+        format!("--base {}", args.base),
+        format!("--tip {}", args.tip),
+    ];
+    for (joint, value) in &args.locks {
+        parts.push(format!("--lock {joint}={value}"));
+    }
+    if args.symbolic_inertia {
+        parts.push("--symbolic-inertia".to_string());
+    }
+    if let Some(name) = &args.name {
+        parts.push(format!("--name {name}"));
+    }
+    if let Some(out) = &args.output {
+        parts.push(format!("-o {}", out.display()));
+    }
+    parts.join(" ")
+}
+
+/// Runs the import; the error is the message to print.
+pub fn run(args: &ImportArgs) -> Result<(), String> {
+    let options = ImportOptions {
+        symbolic_inertia: args.symbolic_inertia,
+        name: args.name.clone(),
+        ..ImportOptions::default()
+    };
+    let model = urdf::import(
+        UrdfSource::Path(&args.urdf),
+        &args.base,
+        &args.tip,
+        &args.locks,
+        &options,
+    )
+    .map_err(|e| e.to_string())?;
+    let text = urdf::to_toml(
+        &model,
+        &args.urdf.display().to_string(),
+        &command_line(args),
+    )
+    .map_err(|e| e.to_string())?;
+    match &args.output {
+        Some(path) => {
+            std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+        }
+        None => {
+            print!("{text}");
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lock_arguments_parse() {
+        assert_eq!(parse_lock("finger=0.01"), Ok(("finger".to_string(), 0.01)));
+        assert_eq!(parse_lock(" j = -1e-3 "), Ok(("j".to_string(), -0.001)));
+        assert_eq!(
+            parse_lock("finger"),
+            Err("'finger' is not of the form JOINT=VALUE".to_string())
+        );
+        assert_eq!(parse_lock("=1"), Err("'=1' names no joint".to_string()));
+        assert_eq!(
+            parse_lock("j=open"),
+            Err("'open' in 'j=open' is not a number".to_string())
+        );
+        assert_eq!(
+            parse_lock("j=inf"),
+            Err("'j=inf': the value must be finite".to_string())
+        );
+    }
+}

@@ -1,0 +1,322 @@
+//! URDF import: turns the serial chain between two links of a URDF into a robodyn [`ModelFile`].
+//!
+//! Rules:
+//! - the chain is the path of joints from the base link down to the tip link; its revolute,
+//!   continuous (written as revolute) and prismatic joints become `[[joints]]`, in order;
+//! - fixed joints are merged: the child link's mass properties are folded into the moving link
+//!   that carries it (rotation and parallel-axis theorem), and the fixed transform is composed
+//!   into the next joint's origin; fixed subtrees off the chain are merged the same way;
+//! - a locked joint (`locks`, e.g. gripper fingers) is treated as fixed at the given value
+//!   (radians or metres along its axis), together with its subtree;
+//! - any other movable joint whose subtree moves with a chain link is an error asking for
+//!   `--lock NAME=VALUE`; mechanisms rigidly mounted on the base itself are ignored (they exert
+//!   no force on the chain's coordinates), and so is everything outside the base's subtree;
+//! - the tip link becomes the frame `tool`, attached to the last moving joint's link;
+//! - a link without `<inertial>` has mass 0;
+//! - with [`ImportOptions::symbolic_inertia`], each link's mass, centre of mass and inertia become
+//!   symbolic parameters `<joint>_m`, `<joint>_cx`, `_cy`, `_cz`, `<joint>_ixx`, `_iyy`, `_izz`,
+//!   `_ixy`, `_ixz`, `_iyz` with the URDF's (merged) values as nominal values.
+//!
+//! Joint names become coordinate names after [`names::identifier`]. Origins copied unchanged from
+//! the URDF keep their exact text values; composed ones are written as xyz plus roll-pitch-yaw
+//! with full round-trip precision. URDF carries no gravity: the base z axis is taken as up
+//! ([`ImportOptions::gravity`]). URDF `<dynamics>` damping and friction are not imported.
+//!
+//! ```
+//! use robodyn_codegen::model::urdf::{import, ImportOptions, UrdfSource};
+//! let urdf = r#"<robot name="arm">
+//!   <link name="base"/>
+//!   <link name="l1"><inertial><mass value="2"/><origin xyz="0.5 0 0"/>
+//!     <inertia ixx="0" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+//!   <joint name="j1" type="continuous"><parent link="base"/><child link="l1"/>
+//!     <axis xyz="0 0 1"/></joint>
+//! </robot>"#;
+//! let model = import(UrdfSource::Text { text: urdf, name: "arm.urdf" }, "base", "l1", &[],
+//!                    &ImportOptions::default()).unwrap();
+//! assert_eq!(model.joints.len(), 1);
+//! assert_eq!(model.joints[0].get_ref().name.get_ref(), "j1");
+//! ```
+
+mod chain;
+mod error;
+pub mod names;
+pub mod rigid;
+
+use std::path::Path;
+
+use indexmap::IndexMap;
+use toml::Spanned;
+
+pub use error::UrdfImportError;
+
+use self::chain::{Chain, ChainJoint, MotionKind};
+use self::rigid::Vec3;
+use super::file::{
+    FrameSpec, InertiaSpec, JointSpec, LimitsSpec, LinkSpec, ModelFile, ModelSection, OriginSpec,
+    ParamSpec, SScalar, Scalar, SymbolSpec,
+};
+
+/// Where the URDF comes from.
+#[derive(Debug, Clone, Copy)]
+pub enum UrdfSource<'a> {
+    /// A file to read.
+    Path(&'a Path),
+    /// URDF text, with a name used in messages and in the model's `source`.
+    Text {
+        /// The XML.
+        text: &'a str,
+        /// A label for messages (a file name).
+        name: &'a str,
+    },
+}
+
+/// Choices of [`import`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportOptions {
+    /// Make each link's mass, centre of mass and inertia symbolic parameters.
+    pub symbolic_inertia: bool,
+    /// Model name; default: the URDF robot name as an identifier.
+    pub name: Option<String>,
+    /// Gravity in the base frame [m/s²]; default `[0, 0, -9.81]`.
+    pub gravity: [f64; 3],
+}
+
+impl Default for ImportOptions {
+    fn default() -> Self {
+        ImportOptions {
+            symbolic_inertia: false,
+            name: None,
+            gravity: [0.0, 0.0, -9.81],
+        }
+    }
+}
+
+/// Imports the chain from link `base` to link `tip`, holding each `(joint, value)` of `locks`
+/// fixed. See the module documentation for the rules.
+pub fn import(
+    source: UrdfSource<'_>,
+    base: &str,
+    tip: &str,
+    locks: &[(String, f64)],
+    options: &ImportOptions,
+) -> Result<ModelFile, UrdfImportError> {
+    let (text, file) = match source {
+        UrdfSource::Path(path) => {
+            let file = path.display().to_string();
+            let text = std::fs::read_to_string(path).map_err(|source| UrdfImportError::Read {
+                file: file.clone(),
+                source,
+            })?;
+            (text, file)
+        }
+        UrdfSource::Text { text, name } => (text.to_string(), name.to_string()),
+    };
+    let robot = urdf_rs::read_from_string(&text).map_err(|e| UrdfImportError::Malformed {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    let chain = chain::extract(&robot, &file, base, tip, locks)?;
+    build_model(&chain, &file, base, tip, locks, options)
+}
+
+/// The model as TOML text, opening with comment lines naming the URDF and the command that
+/// produced it.
+pub fn to_toml(model: &ModelFile, urdf: &str, command: &str) -> Result<String, UrdfImportError> {
+    let body = toml::to_string(model).map_err(|e| UrdfImportError::Serialize(e.to_string()))?;
+    let one_line = |s: &str| s.replace(['\n', '\r'], " ");
+    Ok(format!(
+        "# Generated by `robodyn import` from the URDF {}; edit the URDF and re-run rather than\n\
+         # editing this file.\n# Command: {}\n\n{body}",
+        one_line(urdf),
+        one_line(command)
+    ))
+}
+
+fn spanned<T>(value: T) -> Spanned<T> {
+    Spanned::new(0..0, value)
+}
+
+/// A float scalar, with −0 written as 0.
+fn num(x: f64) -> SScalar {
+    spanned(Scalar::Float(if x == 0.0 { 0.0 } else { x }))
+}
+
+fn vec3(v: &Vec3) -> Spanned<Vec<SScalar>> {
+    spanned(v.iter().map(|&x| num(x)).collect())
+}
+
+fn finite_positive(x: f64) -> Option<SScalar> {
+    (x.is_finite() && x > 0.0).then(|| num(x))
+}
+
+fn limits(joint: &ChainJoint) -> Option<Spanned<LimitsSpec>> {
+    let l = &joint.limit;
+    let bounded = joint.kind != MotionKind::Continuous
+        && l.lower.is_finite()
+        && l.upper.is_finite()
+        && l.lower < l.upper;
+    let spec = LimitsSpec {
+        lower: bounded.then(|| num(l.lower)),
+        upper: bounded.then(|| num(l.upper)),
+        velocity: finite_positive(l.velocity),
+        acceleration: finite_positive(l.acceleration),
+        effort: finite_positive(l.effort),
+    };
+    let empty = spec.lower.is_none()
+        && spec.velocity.is_none()
+        && spec.acceleration.is_none()
+        && spec.effort.is_none();
+    (!empty).then(|| spanned(spec))
+}
+
+struct Parameters<'a> {
+    file: &'a str,
+    map: IndexMap<String, Spanned<ParamSpec>>,
+}
+
+impl Parameters<'_> {
+    /// A symbolic parameter named `name`, returned as the scalar that refers to it.
+    fn symbol(
+        &mut self,
+        name: String,
+        nominal: f64,
+        doc: String,
+    ) -> Result<SScalar, UrdfImportError> {
+        let spec = ParamSpec::Symbol(SymbolSpec {
+            nominal: Some(if nominal == 0.0 { 0.0 } else { nominal }),
+            doc: Some(doc),
+        });
+        if self.map.insert(name.clone(), spanned(spec)).is_some() {
+            return Err(UrdfImportError::NameClash {
+                file: self.file.to_string(),
+                name,
+            });
+        }
+        Ok(spanned(Scalar::Expr(name)))
+    }
+}
+
+fn link_spec(
+    joint: &ChainJoint,
+    coordinate: &str,
+    params: &mut Option<Parameters<'_>>,
+) -> Result<LinkSpec, UrdfImportError> {
+    let m = &joint.mass;
+    let i = &m.inertia;
+    let links = joint.links.join(" + ");
+    let mut field = |suffix: &str, value: f64, what: &str| match params {
+        Some(p) => p.symbol(
+            format!("{coordinate}_{suffix}"),
+            value,
+            format!("Link moved by {coordinate} (URDF {links}): {what}, link frame"),
+        ),
+        None => Ok(num(value)),
+    };
+    let mass = field("m", m.mass, "mass [kg]")?;
+    let com = spanned(vec![
+        field("cx", m.com[0], "centre of mass x [m]")?,
+        field("cy", m.com[1], "centre of mass y [m]")?,
+        field("cz", m.com[2], "centre of mass z [m]")?,
+    ]);
+    let about = "about the centre of mass [kg m^2]";
+    let inertia = InertiaSpec {
+        ixx: Some(field("ixx", i[0][0], &format!("inertia I_xx {about}"))?),
+        iyy: Some(field("iyy", i[1][1], &format!("inertia I_yy {about}"))?),
+        izz: Some(field("izz", i[2][2], &format!("inertia I_zz {about}"))?),
+        ixy: Some(field("ixy", i[0][1], &format!("inertia I_xy {about}"))?),
+        ixz: Some(field("ixz", i[0][2], &format!("inertia I_xz {about}"))?),
+        iyz: Some(field("iyz", i[1][2], &format!("inertia I_yz {about}"))?),
+    };
+    Ok(LinkSpec {
+        mass: Some(mass),
+        com: Some(com),
+        inertia: Some(spanned(inertia)),
+    })
+}
+
+fn build_model(
+    chain: &Chain,
+    file: &str,
+    base: &str,
+    tip: &str,
+    locks: &[(String, f64)],
+    options: &ImportOptions,
+) -> Result<ModelFile, UrdfImportError> {
+    let coordinates =
+        names::distinct_identifiers(chain.joints.iter().map(|j| j.urdf_name.as_str()));
+    let mut params = options.symbolic_inertia.then(|| Parameters {
+        file,
+        map: IndexMap::new(),
+    });
+    let mut joints = Vec::with_capacity(chain.joints.len());
+    for (joint, coordinate) in chain.joints.iter().zip(&coordinates) {
+        let (xyz, rpy) = joint.origin.xyz_rpy();
+        let kind = match joint.kind {
+            MotionKind::Revolute | MotionKind::Continuous => "revolute",
+            MotionKind::Prismatic => "prismatic",
+        };
+        let axis = joint.axis;
+        joints.push(spanned(JointSpec {
+            name: spanned(coordinate.clone()),
+            kind: spanned(kind.to_string()),
+            dh: None,
+            mdh: None,
+            origin: Some(spanned(OriginSpec {
+                xyz: Some(vec3(&xyz)),
+                rpy: Some(vec3(&rpy)),
+            })),
+            axis: Some(vec3(&axis)),
+            stiffness: None,
+            friction: None,
+            limits: limits(joint),
+            link: spanned(link_spec(joint, coordinate, &mut params)?),
+            motor: None,
+        }));
+    }
+    let (tool_xyz, tool_rpy) = chain.tool.xyz_rpy();
+    let last = coordinates
+        .last()
+        .cloned()
+        .unwrap_or_else(|| "base".to_string());
+    let frames = vec![spanned(FrameSpec {
+        name: spanned("tool".to_string()),
+        parent: spanned(last),
+        xyz: Some(vec3(&tool_xyz)),
+        rpy: Some(vec3(&tool_rpy)),
+    })];
+
+    let name = options
+        .name
+        .clone()
+        .unwrap_or_else(|| names::identifier(&chain.robot_name));
+    let locked = if locks.is_empty() {
+        String::new()
+    } else {
+        let list: Vec<String> = locks.iter().map(|(j, v)| format!("{j} = {v}")).collect();
+        format!("; locked: {}", list.join(", "))
+    };
+    let description = format!(
+        "URDF robot '{}', chain {base} -> {tip} ({} joints{locked})",
+        chain.robot_name,
+        chain.joints.len()
+    );
+    let source = format!(
+        "URDF {file} (robot '{}'), imported by robodyn import",
+        chain.robot_name
+    );
+    Ok(ModelFile {
+        model: ModelSection {
+            name: Some(spanned(name)),
+            description: Some(description),
+            source: Some(source),
+            gravity: Some(vec3(&options.gravity)),
+            simplified_rotors: None,
+        },
+        parameters: params.map(|p| p.map).unwrap_or_default(),
+        joints,
+        frames,
+    })
+}
+
+#[cfg(test)]
+mod tests;
