@@ -123,7 +123,11 @@ impl Builder {
             if out.iter().any(|g| g.name == robot.name) {
                 return Err(Error::DuplicateModel(robot.name));
             }
-            let source = generate_robot(&robot, &self.emit)?;
+            let d = Derivation::new(&robot)?;
+            for w in warnings(&d) {
+                println!("cargo:warning={w}");
+            }
+            let source = module::module(&d, &self.emit).map_err(|e| Error::Emit { model: robot.name.clone(), message: e.to_string() })?;
             out.push(Generated {
                 name: robot.name.clone(),
                 path: robot.path.clone(),
@@ -187,6 +191,20 @@ pub fn generate_robot(robot: &Robot, opts: &EmitOptions) -> Result<String, Error
         model: robot.name.clone(),
         message: e.to_string(),
     })
+}
+
+/// Warnings about a derivation that a user should see (nearly dependent parameters).
+pub fn warnings(d: &Derivation) -> Vec<String> {
+    let mut out = Vec::new();
+    for (label, set) in [("inertial", &d.inertial), ("dynamic", &d.dynamic)] {
+        for &(k, res) in &set.basis.near {
+            out.push(format!(
+                "model `{}`: {label} coefficient `{}` is nearly dependent on the others (relative residual {res:.1e}); the model probably rounds an angle (1.5708 for pi/2): it is kept so that the model stays exact",
+                d.robot.name, d.grouped.names[k]
+            ));
+        }
+    }
+    out
 }
 
 /// Generates the module source for model text (pure: no file access). `path` labels messages

@@ -6,6 +6,7 @@ pub mod file;
 pub mod resolve;
 pub mod robot;
 pub mod scalar;
+pub mod urdf;
 
 pub use diagnostics::ModelError;
 pub use resolve::{load, parse_str};

@@ -46,7 +46,14 @@ pub struct Basis {
     /// The smallest relative residual among kept columns and the largest among dependent ones
     /// (a wide gap means a clear-cut rank decision).
     pub gap: (f64, f64),
+    /// Kept columns that are *nearly* dependent (relative residual below [`NEAR_TOL`]), with their
+    /// residual: typically rounded angles in a URDF (`1.5708` for π/2). They are kept so that the
+    /// model stays exact; a tolerance-based rank (as Pinocchio's at 1e-4) would not count them.
+    pub near: Vec<(usize, f64)>,
 }
+
+/// Relative residual below which a kept column is reported as nearly dependent.
+pub const NEAR_TOL: f64 = 1e-4;
 
 /// Why no basis could be established.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -62,16 +69,6 @@ pub enum BasisError {
         a: f64,
         /// Coefficient in the second sample.
         b: f64,
-    },
-    /// The rank decision is ambiguous.
-    #[error(
-        "the numerical rank of the regressor is ambiguous (residual {residual:e} for `{column}`); the model may contain nearly-dependent geometry such as rounded angles"
-    )]
-    Ambiguous {
-        /// Column name.
-        column: String,
-        /// Its relative residual.
-        residual: f64,
     },
 }
 
@@ -116,6 +113,7 @@ pub fn find_basis(
         absorbs,
         zero: b1.zero,
         gap: b1.gap,
+        near: b1.near,
     })
 }
 
@@ -135,6 +133,7 @@ struct Raw {
     absorbs: Vec<Vec<(usize, f64)>>,
     zero: Vec<usize>,
     gap: (f64, f64),
+    near: Vec<(usize, f64)>,
 }
 
 fn analyze(stack: &Stack, order: &[usize], names: &[String]) -> Result<Raw, BasisError> {
@@ -149,6 +148,7 @@ fn analyze(stack: &Stack, order: &[usize], names: &[String]) -> Result<Raw, Basi
     let mut dependent: Vec<(usize, Vec<f64>)> = Vec::new();
     let mut zero = Vec::new();
     let (mut min_kept, mut max_dep) = (f64::INFINITY, 0.0f64);
+    let mut near = Vec::new();
     for &k in order {
         if norms[k] <= ZERO_TOL * max || max == 0.0 {
             zero.push(k);
@@ -167,11 +167,8 @@ fn analyze(stack: &Stack, order: &[usize], names: &[String]) -> Result<Raw, Basi
         }
         let res = norm(&v);
         if res > RANK_TOL {
-            if res < 1e-4 {
-                return Err(BasisError::Ambiguous {
-                    column: names[k].clone(),
-                    residual: res,
-                });
+            if res < NEAR_TOL {
+                near.push((k, res));
             }
             min_kept = min_kept.min(res);
             for (i, c) in coefs.iter().enumerate() {
@@ -216,5 +213,6 @@ fn analyze(stack: &Stack, order: &[usize], names: &[String]) -> Result<Raw, Basi
         absorbs,
         zero,
         gap: (min_kept, max_dep),
+        near,
     })
 }
