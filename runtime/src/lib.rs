@@ -8,6 +8,7 @@
 //! This crate never depends on the code generator: the contract between the two is the set of paths
 //! (`::robodyn::...`) that generated code names.
 
+pub mod constrained;
 pub mod model;
 pub mod prelude;
 pub mod visual;
