@@ -1,31 +1,59 @@
-//! The `robodyn` command-line tool.
+//! The `robodyn` command-line tool: one module per subcommand (`*_cmd.rs`).
+//!
+//! Exit status: 0 on success, 1 when the input is wrong (a model file, a value, an infeasible
+//! request; the message says what and where), 2 for command-line usage errors.
 
+mod eval_cmd;
+mod generate_cmd;
 mod import_cmd;
+mod interaction_cmd;
+mod model_arg;
+mod show_cmd;
 
 use clap::{Parser, Subcommand};
+use std::process::ExitCode;
 
 /// robodyn: symbolic robot dynamics to specialized Rust code.
+///
+/// Without a subcommand, shows the bundled default model (the elastic-joint planar 2R of the
+/// seed's Exercise 1): its coordinates, parameters, minimal coefficients and M(q).
 #[derive(Parser, Debug)]
-#[command(name = "robodyn", version, about)]
+#[command(name = "robodyn", version, about, long_about)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 /// The subcommands.
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Print a model's coordinates, parameters, coefficients and M(q) for people (text or LaTeX).
+    Show(show_cmd::ShowArgs),
+    /// Write the generated Rust module of a model.
+    Generate(generate_cmd::GenerateArgs),
+    /// Evaluate a model's dynamics at a state and print JSON.
+    Eval(eval_cmd::EvalArgs),
     /// Convert the chain between two links of a URDF into a robodyn model file.
     Import(import_cmd::ImportArgs),
+    /// Interaction matrices (image Jacobians) of point features for visual servoing, as JSON.
+    Interaction(interaction_cmd::InteractionArgs),
 }
 
-fn main() {
+fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Import(args) => import_cmd::run(args),
+        None => show_cmd::run(&show_cmd::ShowArgs::default_model()),
+        Some(Command::Show(args)) => show_cmd::run(args),
+        Some(Command::Generate(args)) => generate_cmd::run(args),
+        Some(Command::Eval(args)) => eval_cmd::run(args),
+        Some(Command::Import(args)) => import_cmd::run(args),
+        Some(Command::Interaction(args)) => interaction_cmd::run(args),
     };
-    if let Err(message) = result {
-        eprintln!("error: {message}");
-        std::process::exit(2);
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
     }
 }

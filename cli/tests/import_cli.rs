@@ -53,7 +53,7 @@ fn stderr(out: &Output) -> String {
 
 fn assert_fails_with(out: &Output, needle: &str) {
     let err = stderr(out);
-    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(out.status.code(), Some(1), "stderr: {err}");
     assert!(err.contains(needle), "stderr lacks {needle:?}: {err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(out.stdout.is_empty());

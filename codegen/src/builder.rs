@@ -127,7 +127,10 @@ impl Builder {
             for w in warnings(&d) {
                 println!("cargo:warning={w}");
             }
-            let source = module::module(&d, &self.emit).map_err(|e| Error::Emit { model: robot.name.clone(), message: e.to_string() })?;
+            let source = module::module(&d, &self.emit).map_err(|e| Error::Emit {
+                model: robot.name.clone(),
+                message: e.to_string(),
+            })?;
             out.push(Generated {
                 name: robot.name.clone(),
                 path: robot.path.clone(),

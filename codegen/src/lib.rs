@@ -17,6 +17,7 @@ pub mod emit;
 pub mod expr;
 pub mod mechanics;
 pub mod model;
+pub mod numeric;
 pub mod regressor;
 
 pub use builder::{Builder, Error, Generated, generate_str};

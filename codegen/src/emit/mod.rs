@@ -4,3 +4,4 @@
 pub mod code;
 pub mod module;
 pub mod names;
+pub mod stats;

@@ -32,7 +32,7 @@ impl Printer<'_> {
             Node::Var(v) => (self.name)(*v),
             Node::Add(terms) => {
                 let mut s = String::new();
-                for (k, &t) in terms.iter().rev().enumerate() {
+                for (k, &t) in terms.iter().enumerate() {
                     let (neg, body) = self.signed_term(t);
                     if k == 0 {
                         if neg {

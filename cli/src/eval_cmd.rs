@@ -1,0 +1,70 @@
+//! `robodyn eval MODEL --q ... [--qd ...] [--qdd ...] [--set NAME=VALUE ...]`: evaluates the
+//! model's dynamics at one state and prints one JSON object.
+
+use crate::model_arg;
+use robodyn_codegen::numeric::Evaluator;
+use serde_json::{Value, json};
+
+/// Arguments of `robodyn eval`.
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Example:\n  robodyn eval models/planar_2r_elastic.toml --q=0.1,0.2,0.1,0.2 --qd=1,0,0,0 --set m2=2.0"
+)]
+pub struct EvalArgs {
+    /// Model file (`default` for the bundled seed model).
+    pub model: String,
+    /// Generalized coordinates, comma-separated (links, then motors). Default: zeros.
+    #[arg(long, allow_hyphen_values = true)]
+    pub q: Option<String>,
+    /// Generalized velocities. Default: zeros.
+    #[arg(long, allow_hyphen_values = true)]
+    pub qd: Option<String>,
+    /// Generalized accelerations. Default: zeros.
+    #[arg(long, allow_hyphen_values = true)]
+    pub qdd: Option<String>,
+    /// Overrides a symbolic parameter's nominal value (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
+}
+
+fn matrix(m: &[Vec<f64>]) -> Value {
+    Value::from(m.iter().map(|r| Value::from(r.clone())).collect::<Vec<_>>())
+}
+
+/// Runs the subcommand.
+pub fn run(args: &EvalArgs) -> Result<(), String> {
+    let d = model_arg::derive(&args.model)?;
+    let robot = &d.robot;
+    let names = robot.coordinate_names();
+    let n = names.len();
+    let q = model_arg::vector_of(args.q.as_deref(), n, "--q", &names)?;
+    let qd = model_arg::vector_of(args.qd.as_deref(), n, "--qd", &names)?;
+    let qdd = model_arg::vector_of(args.qdd.as_deref(), n, "--qdd", &names)?;
+    let params = model_arg::parameter_values(robot, &args.set)?;
+    let ev = Evaluator::new(&d, params.clone());
+    let out = json!({
+        "model": robot.name,
+        "coordinates": names,
+        "parameters": robot.symbols.iter().zip(&params).map(|(s, v)| (s.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "q": q, "qd": qd, "qdd": qdd,
+        "M": matrix(&ev.mass_matrix(&q)),
+        "tau": ev.inverse_dynamics(&q, &qd, &qdd),
+        "c": ev.coriolis(&q, &qd),
+        "g": ev.gravity(&q),
+        "inertial": {
+            "names": d.inertial.names,
+            "values": ev.inertial_coefficients(),
+            "Y_M": matrix(&ev.inertial_regressor(&q, &qdd)),
+        },
+        "dynamic": {
+            "names": d.dynamic.names,
+            "values": ev.coefficients(),
+            "Y": matrix(&ev.regressor(&q, &qd, &qdd)),
+        },
+    });
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
+    );
+    Ok(())
+}

@@ -1,0 +1,372 @@
+//! `robodyn show MODEL [--format text|latex] [--stats]`: the model for people — coordinates,
+//! parameters, the minimal coefficients with their closed forms, `M(q)` and `Y_M(q, q̈)` written
+//! with those coefficients, the way a textbook solution does; `--stats` adds operation counts of
+//! every generated function.
+
+use crate::model_arg;
+use robodyn_codegen::derivation::{CoefficientSet, Derivation};
+use robodyn_codegen::emit::stats;
+use robodyn_codegen::expr::poly;
+use robodyn_codegen::expr::print::{Style, render};
+use robodyn_codegen::expr::{Arena, Id, Var};
+
+/// Output format.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Format {
+    /// Plain text.
+    #[default]
+    Text,
+    /// LaTeX (a body to paste into a document: `aligned` environments).
+    Latex,
+}
+
+/// Arguments of `robodyn show`.
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Examples:\n  robodyn show models/planar_2r_elastic.toml\n  robodyn show models/planar_2r_elastic.toml --format latex\n  robodyn show models/panda.toml --stats"
+)]
+pub struct ShowArgs {
+    /// Model file (`default` for the bundled seed model).
+    pub model: String,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Print operation counts (multiplications, additions, sin/cos) of every generated function.
+    #[arg(long)]
+    pub stats: bool,
+}
+
+impl ShowArgs {
+    /// What `robodyn` without a subcommand shows.
+    pub fn default_model() -> Self {
+        ShowArgs {
+            model: "default".into(),
+            format: Format::Text,
+            stats: false,
+        }
+    }
+}
+
+/// Largest expansion printed as a formula.
+const TERM_BUDGET: usize = 48;
+
+struct Printer<'d> {
+    d: &'d Derivation,
+    style: Style,
+}
+
+impl Printer<'_> {
+    fn coord(&self, i: usize) -> String {
+        let n = &self.d.robot.coordinate_names()[i];
+        match self.style {
+            Style::Text => n.clone(),
+            Style::Latex => latex_name(n),
+        }
+    }
+    fn name(&self, v: Var, set: Option<&CoefficientSet>) -> String {
+        match v {
+            Var::Param(i) => {
+                let n = &self.d.robot.symbols[i as usize].name;
+                if self.style == Style::Latex {
+                    latex_name(n)
+                } else {
+                    n.clone()
+                }
+            }
+            Var::Q(i) => self.coord(i as usize),
+            Var::Qd(i) => match self.style {
+                Style::Text => format!("d{}", self.coord(i as usize)),
+                Style::Latex => format!("\\dot{{{}}}", self.coord(i as usize)),
+            },
+            Var::Qdd(i) => match self.style {
+                Style::Text => format!("dd{}", self.coord(i as usize)),
+                Style::Latex => format!("\\ddot{{{}}}", self.coord(i as usize)),
+            },
+            Var::Coef(k) => {
+                let pos = set
+                    .and_then(|s| s.position(k as usize))
+                    .map_or(0, |p| p + 1);
+                match self.style {
+                    Style::Text => format!("a{pos}"),
+                    Style::Latex => format!("a_{{{pos}}}"),
+                }
+            }
+            Var::Input(i) => format!("u{i}"),
+        }
+    }
+    /// An expression, expanded into a canonical sum when small enough.
+    fn expr(&self, arena: &mut Arena, e: Id, set: Option<&CoefficientSet>) -> String {
+        let shown = match poly::expand(arena, e, TERM_BUDGET) {
+            Ok(p) => poly::to_expr(arena, &p),
+            Err(_) => {
+                let c = stats::count(arena, &[e]);
+                return format!(
+                    "({} mul, {} add, {} sin/cos: see `robodyn generate`)",
+                    c.mul, c.add, c.trig
+                );
+            }
+        };
+        render(arena, shown, self.style, &|v| self.name(v, set))
+    }
+}
+
+fn latex_name(n: &str) -> String {
+    // theta1 -> \theta_{1}, thetam2 -> \theta_{m2}, dc1 -> d_{c1}, Im2 -> I_{m2}, l1 -> l_{1}
+    let greek = [
+        "alpha", "beta", "gamma", "delta", "theta", "lambda", "mu", "phi", "psi", "omega",
+    ];
+    let split = n
+        .find(|c: char| c.is_ascii_digit() || c == '_')
+        .unwrap_or(n.len());
+    let (mut head, mut tail) = (
+        n[..split].to_string(),
+        n[split..].trim_start_matches('_').to_string(),
+    );
+    for g in greek {
+        if head.starts_with(g) && head.len() > g.len() {
+            tail = format!("{}{tail}", &head[g.len()..]);
+            head = g.to_string();
+        }
+    }
+    if head.len() > 1 && !greek.contains(&head.as_str()) {
+        tail = format!("{}{tail}", &head[1..]);
+        head = head[..1].to_string();
+    }
+    let head = if greek.contains(&head.as_str()) {
+        format!("\\{head}")
+    } else {
+        head
+    };
+    if tail.is_empty() {
+        head
+    } else {
+        format!("{head}_{{{tail}}}")
+    }
+}
+
+/// Runs the subcommand.
+pub fn run(args: &ShowArgs) -> Result<(), String> {
+    let d = model_arg::derive(&args.model)?;
+    let style = match args.format {
+        Format::Text => Style::Text,
+        Format::Latex => Style::Latex,
+    };
+    let p = Printer { d: &d, style };
+    let mut arena = d.arena.clone();
+    let r = &d.robot;
+    let coords: Vec<String> = (0..r.dof()).map(|i| p.coord(i)).collect();
+    let mut out = String::new();
+    let latex = style == Style::Latex;
+    let line = |out: &mut String, s: String| {
+        out.push_str(&s);
+        out.push('\n');
+    };
+    if latex {
+        line(
+            &mut out,
+            format!("% robodyn show {} --format latex", r.path),
+        );
+        line(
+            &mut out,
+            format!(
+                "\\paragraph{{Model \\texttt{{{}}}.}} {}",
+                r.name.replace('_', "\\_"),
+                r.description.clone().unwrap_or_default()
+            ),
+        );
+        line(
+            &mut out,
+            format!("Coordinates $q = ({})$.\n", coords.join(", ")),
+        );
+    } else {
+        line(
+            &mut out,
+            format!(
+                "model {}{}",
+                r.name,
+                r.description
+                    .as_ref()
+                    .map(|s| format!(": {s}"))
+                    .unwrap_or_default()
+            ),
+        );
+        if let Some(s) = &r.source {
+            line(&mut out, format!("source: {s}"));
+        }
+        line(
+            &mut out,
+            format!("coordinates: q = ({})", coords.join(", ")),
+        );
+        if !r.elastic().is_empty() {
+            line(&mut out, "  (link coordinates, then motor coordinates of the elastic joints, reflected through the gear)".into());
+        }
+        line(
+            &mut out,
+            format!(
+                "rotor model: {}",
+                if r.simplified_rotors {
+                    "simplified (carrier angular velocity neglected in rotor kinetic energy)"
+                } else {
+                    "complete (rotor spin coupled with the carrying link)"
+                }
+            ),
+        );
+        line(&mut out, "parameters:".into());
+        for s in &r.symbols {
+            line(
+                &mut out,
+                format!(
+                    "  {:<8} nominal {:<10} {}",
+                    s.name,
+                    s.nominal.map_or("-".into(), |v| v.to_string()),
+                    s.doc.clone().unwrap_or_default()
+                ),
+            );
+        }
+    }
+    for (title, set, is_inertial) in [
+        ("inertial term M(q) q'' = Y_M(q, q'') a", &d.inertial, true),
+        ("full model tau = Y(q, q', q'') a", &d.dynamic, false),
+    ] {
+        if latex {
+            line(
+                &mut out,
+                format!(
+                    "\\paragraph{{Coefficients of the {}.}} $p = {}$:",
+                    if is_inertial {
+                        "inertial term $M(q)\\ddot q = Y_M(q,\\ddot q)\\,a$"
+                    } else {
+                        "full model $\\tau = Y(q,\\dot q,\\ddot q)\\,a$"
+                    },
+                    set.len()
+                ),
+            );
+            line(&mut out, "\\begin{align*}".into());
+            for (k, &v) in set.values.iter().enumerate() {
+                let sep = if k + 1 < set.len() { " \\\\" } else { "" };
+                line(
+                    &mut out,
+                    format!("a_{{{}}} &= {}{sep}", k + 1, p.expr(&mut arena, v, None)),
+                );
+            }
+            line(&mut out, "\\end{align*}".into());
+        } else {
+            line(
+                &mut out,
+                format!("\ncoefficients of the {title}: p = {}", set.len()),
+            );
+            for (k, (n, &v)) in set.names.iter().zip(&set.values).enumerate() {
+                line(
+                    &mut out,
+                    format!("  a{} = {}  [{n}]", k + 1, p.expr(&mut arena, v, None)),
+                );
+            }
+        }
+    }
+    let n = r.dof();
+    if latex {
+        line(
+            &mut out,
+            "\\paragraph{Inertia matrix} (upper triangle, with the inertial coefficients):".into(),
+        );
+        line(&mut out, "\\begin{align*}".into());
+    } else {
+        line(
+            &mut out,
+            "\ninertia matrix M(q) (upper triangle; a_i are the inertial coefficients):".into(),
+        );
+    }
+    let mut rows = Vec::new();
+    for i in 0..n {
+        for j in i..n {
+            let e = p.expr(&mut arena, d.mass_matrix[i][j], Some(&d.inertial));
+            rows.push(if latex {
+                format!("M_{{{}{}}} &= {e}", i + 1, j + 1)
+            } else {
+                format!("  M{}{} = {e}", i + 1, j + 1)
+            });
+        }
+    }
+    if latex {
+        let len = rows.len();
+        for (k, r) in rows.into_iter().enumerate() {
+            line(&mut out, if k + 1 < len { format!("{r} \\\\") } else { r });
+        }
+        line(&mut out, "\\end{align*}".into());
+        line(
+            &mut out,
+            "\\paragraph{Inertial regressor} $Y_M(q, \\ddot q)$, nonzero entries:".into(),
+        );
+        line(&mut out, "\\begin{align*}".into());
+    } else {
+        for r in rows {
+            line(&mut out, r);
+        }
+        line(
+            &mut out,
+            "\ninertial regressor Y_M(q, q'') (nonzero entries; column k multiplies a_k):".into(),
+        );
+    }
+    let mut ym = Vec::new();
+    for i in 0..n {
+        for (k, &e) in d.inertial_regressor[i].iter().enumerate() {
+            if arena.is_zero(e) {
+                continue;
+            }
+            let s = p.expr(&mut arena, e, Some(&d.inertial));
+            ym.push(if latex {
+                format!("Y_{{M,{}{}}} &= {s}", i + 1, k + 1)
+            } else {
+                format!("  Y_M[{}][{}] = {s}", i + 1, k + 1)
+            });
+        }
+    }
+    if latex {
+        let len = ym.len();
+        for (k, r) in ym.into_iter().enumerate() {
+            line(&mut out, if k + 1 < len { format!("{r} \\\\") } else { r });
+        }
+        line(&mut out, "\\end{align*}".into());
+    } else {
+        for r in ym {
+            line(&mut out, r);
+        }
+    }
+    if args.stats {
+        line(&mut out, String::new());
+        line(
+            &mut out,
+            format!(
+                "{:<22} {:>8} {:>8} {:>8}",
+                "function", "mul", "add", "sin/cos"
+            ),
+        );
+        let fns: [(&str, Vec<Id>); 7] = [
+            ("mass_matrix", upper(&d.mass_matrix)),
+            ("inverse_dynamics", d.inverse_dynamics.clone()),
+            ("gravity", d.gravity.clone()),
+            ("coriolis", d.coriolis.clone()),
+            ("coriolis_matrix", d.coriolis_matrix.concat()),
+            ("inertial_regressor", d.inertial_regressor.concat()),
+            ("regressor", d.regressor.concat()),
+        ];
+        for (name, outs) in fns {
+            let c = stats::count(&d.arena, &outs);
+            line(
+                &mut out,
+                format!("{name:<22} {:>8} {:>8} {:>8}", c.mul, c.add, c.trig),
+            );
+        }
+    }
+    print!("{out}");
+    Ok(())
+}
+
+/// The upper triangle of a symmetric matrix (what generated code computes).
+fn upper(m: &[Vec<Id>]) -> Vec<Id> {
+    let mut v = Vec::new();
+    for (i, row) in m.iter().enumerate() {
+        v.extend_from_slice(&row[i..]);
+    }
+    v
+}

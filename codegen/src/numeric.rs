@@ -1,0 +1,125 @@
+//! Numerical evaluation of a [`Derivation`] without compiling generated code: what `robodyn eval`,
+//! `robodyn reduce` and `robodyn sns MODEL` use. Each quantity is a compiled straight-line
+//! [`Program`] over the same expressions the emitter writes, so the two agree by construction
+//! (and the tests compare them anyway).
+
+use crate::derivation::Derivation;
+use crate::expr::{Id, Var, eval::Program};
+
+/// Evaluates the quantities of one model at fixed parameter values.
+pub struct Evaluator<'d> {
+    d: &'d Derivation,
+    params: Vec<f64>,
+    inertial: Vec<f64>,
+    dynamic: Vec<f64>,
+    programs: Programs,
+}
+
+struct Programs {
+    m: Program,
+    tau: Program,
+    g: Program,
+    c: Program,
+    y: Program,
+    ym: Program,
+}
+
+/// Which coefficient values a quantity uses.
+#[derive(Clone, Copy)]
+enum Set {
+    Inertial,
+    Dynamic,
+}
+
+impl<'d> Evaluator<'d> {
+    /// An evaluator for parameter values `params` (one per symbol, in model order).
+    pub fn new(d: &'d Derivation, params: Vec<f64>) -> Self {
+        let inertial = d.coefficient_values(&d.inertial, &params);
+        let dynamic = d.coefficient_values(&d.dynamic, &params);
+        let a = &d.arena;
+        let programs = Programs {
+            m: Program::new(a, &d.mass_matrix.concat()),
+            tau: Program::new(a, &d.inverse_dynamics),
+            g: Program::new(a, &d.gravity),
+            c: Program::new(a, &d.coriolis),
+            y: Program::new(a, &d.regressor.concat()),
+            ym: Program::new(a, &d.inertial_regressor.concat()),
+        };
+        Evaluator {
+            d,
+            params,
+            inertial,
+            dynamic,
+            programs,
+        }
+    }
+
+    /// Inertial coefficient values `a_M`.
+    pub fn inertial_coefficients(&self) -> &[f64] {
+        &self.inertial
+    }
+    /// Dynamic coefficient values `a`.
+    pub fn coefficients(&self) -> &[f64] {
+        &self.dynamic
+    }
+
+    fn run(&self, p: &Program, set: Set, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64> {
+        let (coefs, s) = match set {
+            Set::Inertial => (&self.inertial, &self.d.inertial),
+            Set::Dynamic => (&self.dynamic, &self.d.dynamic),
+        };
+        p.eval(&|v| match v {
+            Var::Param(i) => self.params[i as usize],
+            Var::Q(i) => q[i as usize],
+            Var::Qd(i) => qd[i as usize],
+            Var::Qdd(i) => qdd[i as usize],
+            Var::Coef(k) => s.position(k as usize).map_or(f64::NAN, |p| coefs[p]),
+            Var::Input(_) => f64::NAN,
+        })
+    }
+
+    fn rows(v: Vec<f64>, n: usize) -> Vec<Vec<f64>> {
+        if n == 0 {
+            return vec![Vec::new(); v.len()];
+        }
+        v.chunks(n).map(|c| c.to_vec()).collect()
+    }
+
+    /// `M(q)`, row-major.
+    pub fn mass_matrix(&self, q: &[f64]) -> Vec<Vec<f64>> {
+        let n = self.d.robot.dof();
+        Self::rows(self.run(&self.programs.m, Set::Inertial, q, &[], &[]), n)
+    }
+    /// `τ(q, q̇, q̈)`.
+    pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64> {
+        self.run(&self.programs.tau, Set::Dynamic, q, qd, qdd)
+    }
+    /// `g(q)`.
+    pub fn gravity(&self, q: &[f64]) -> Vec<f64> {
+        self.run(&self.programs.g, Set::Dynamic, q, &[], &[])
+    }
+    /// `c(q, q̇)`.
+    pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> Vec<f64> {
+        self.run(&self.programs.c, Set::Dynamic, q, qd, &[])
+    }
+    /// `Y(q, q̇, q̈)`, `nq × p`.
+    pub fn regressor(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<Vec<f64>> {
+        Self::rows(
+            self.run(&self.programs.y, Set::Dynamic, q, qd, qdd),
+            self.d.dynamic.len(),
+        )
+    }
+    /// `Y_M(q, q̈)`, `nq × p_M`.
+    pub fn inertial_regressor(&self, q: &[f64], qdd: &[f64]) -> Vec<Vec<f64>> {
+        Self::rows(
+            self.run(&self.programs.ym, Set::Inertial, q, &[], qdd),
+            self.d.inertial.len(),
+        )
+    }
+    /// Evaluates arbitrary expressions of the derivation (positions `q`, velocities `qd`; dynamic
+    /// coefficients).
+    pub fn expressions(&self, exprs: &[Id], q: &[f64], qd: &[f64]) -> Vec<f64> {
+        let p = Program::new(&self.d.arena, exprs);
+        self.run(&p, Set::Dynamic, q, qd, &[])
+    }
+}
