@@ -4,12 +4,10 @@
 //! prints `cargo:rerun-if-changed` for every model file.
 //!
 //! ```no_run
-//! // build.rs
-//! fn main() {
-//!     robodyn_codegen::Builder::new()
-//!         .model("models/planar_2r_elastic.toml")
-//!         .compile_or_exit();
-//! }
+//! // in build.rs, inside `fn main()`:
+//! robodyn_codegen::Builder::new()
+//!     .model("models/planar_2r_elastic.toml")
+//!     .compile_or_exit();
 //! ```
 
 use crate::derivation::{Derivation, DerivationError};

@@ -11,6 +11,9 @@
 //! 5. [`derivation`]: every output of one model, in one pass.
 //! 6. [`emit`]: formatted, documented Rust.
 //! 7. [`builder`]: the build-script API.
+// Symbolic matrices are indexed by coordinate numbers throughout: index loops read like the math.
+#![allow(clippy::needless_range_loop)]
+
 pub mod builder;
 pub mod derivation;
 pub mod emit;

@@ -248,6 +248,23 @@ impl Arena {
             }
             i += 1;
         }
+        // A constant times a single sum is distributed (`2·(x + y) → 2x + 2y`), so that linear
+        // combinations are canonical and cancel (`s − s` with `s` a sum folds to zero).
+        if out.len() == 1 && !constant.is_one() {
+            if let Node::Add(terms) = self.node(out[0]).clone() {
+                let scaled: Vec<Id> = terms
+                    .iter()
+                    .map(|&t| {
+                        let (c, rest) = self.split_coef(t);
+                        match rest {
+                            None => self.num(c.mul(constant)),
+                            Some(r) => self.scale(c.mul(constant), r),
+                        }
+                    })
+                    .collect();
+                return self.add(scaled);
+            }
+        }
         if !constant.is_one() {
             let c = self.num(constant);
             out.insert(0, c);

@@ -18,6 +18,8 @@ pub enum Number {
     Float(f64),
 }
 
+// Exact arithmetic with a float fallback; named methods keep call sites explicit about it.
+#[allow(clippy::should_implement_trait)]
 impl Number {
     /// The integer `n`.
     pub fn int(n: i64) -> Self {

@@ -325,9 +325,8 @@ impl Resolver<'_> {
         });
         let mut answers: HashMap<String, Result<Scalar, String>> = HashMap::new();
         for n in names {
-            if !answers.contains_key(&n) {
-                let a = self.lookup(&n);
-                answers.insert(n, a);
+            if let std::collections::hash_map::Entry::Vacant(e) = answers.entry(n.clone()) {
+                e.insert(self.lookup(&n));
             }
         }
         let parsed = scalar::parse(text, &mut |n| {

@@ -6,6 +6,7 @@
 //! - revolute: the mass, the axial first moment `MZ`, and `YY·(1 − e_z e_zᵀ)` (leaving
 //!   `XXR = XX − YY`); kept: `XXR, XY, XZ, YZ, ZZR, MX, MY`;
 //! - prismatic: the whole inertia tensor; kept: `M, MX, MY, MZ`.
+//!
 //! Parameters of the first body merged into the fixed base vanish. What is left, and not
 //! identically zero, becomes one *grouped parameter*: a symbol `Var::Coef(k)` with a closed form
 //! in the model's parameters. Remaining dependencies (parallel axes, gravity, structural zeros of
@@ -213,7 +214,7 @@ pub fn group(a: &mut Arena, robot: &Robot, chain: &Chain, phys: &Dynamics) -> Gr
 
 /// Parameter values for numerical zero tests: nominal where given, otherwise a fixed generic value.
 fn sample_params(robot: &Robot) -> Vec<Vec<f64>> {
-    let mut rng = crate::regressor::base::SplitMix(0x5eed_0f_9a0u64);
+    let mut rng = crate::regressor::base::SplitMix(0x5EED_F9A0_u64);
     (0..3)
         .map(|_| {
             robot
