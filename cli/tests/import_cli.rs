@@ -53,7 +53,9 @@ fn stderr(out: &Output) -> String {
 
 fn assert_fails_with(out: &Output, needle: &str) {
     let err = stderr(out);
-    assert_eq!(out.status.code(), Some(1), "stderr: {err}");
+    // 1: the input is wrong; 2: the command line itself is (clap's usage errors).
+    let expected = if err.contains("For more information, try '--help'") { 2 } else { 1 };
+    assert_eq!(out.status.code(), Some(expected), "stderr: {err}");
     assert!(err.contains(needle), "stderr lacks {needle:?}: {err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(out.stdout.is_empty());
