@@ -42,6 +42,14 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
     let qdd = model_arg::vector_of(args.qdd.as_deref(), n, "--qdd", &names)?;
     let params = model_arg::parameter_values(robot, &args.set)?;
     let ev = Evaluator::new(&d, params.clone());
+    let mut frames = serde_json::Map::new();
+    for (k, f) in d.frames.iter().enumerate() {
+        let v = ev.frame(k, &q, &qd);
+        frames.insert(
+            f.name.clone(),
+            json!({ "position": v.position, "rotation": matrix(&v.rotation), "J": matrix(&v.jacobian), "Jdot_qd": v.jdot_qd }),
+        );
+    }
     let out = json!({
         "model": robot.name,
         "coordinates": names,
@@ -61,6 +69,7 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
             "values": ev.coefficients(),
             "Y": matrix(&ev.regressor(&q, &qd, &qdd)),
         },
+        "frames": frames,
     });
     println!(
         "{}",

@@ -14,6 +14,7 @@
 use crate::expr::transform::{Differentiator, Substitution};
 use crate::expr::{Arena, Id, Number, Var, eval::Program};
 use crate::mechanics::chain::Chain;
+use crate::mechanics::kinematics::{self, FrameKinematics};
 use crate::mechanics::rnea::{self, Terms};
 use crate::mechanics::{bodies, crba};
 use crate::model::Robot;
@@ -79,6 +80,8 @@ pub struct Derivation {
     pub coriolis_matrix: Vec<Vec<Id>>,
     /// `Y(q, q̇, q̈)`, `nq × p`.
     pub regressor: Vec<Vec<Id>>,
+    /// Kinematics of the named frames.
+    pub frames: Vec<FrameKinematics>,
 }
 
 /// Errors of the derivation.
@@ -265,6 +268,7 @@ impl Derivation {
             })
             .collect();
 
+        let frames = kinematics::frames(&mut a, robot, &chain);
         Ok(Derivation {
             robot: robot.clone(),
             arena: a,
@@ -280,6 +284,7 @@ impl Derivation {
             joint_forces,
             coriolis_matrix,
             regressor,
+            frames,
         })
     }
 

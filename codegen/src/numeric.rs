@@ -116,10 +116,43 @@ impl<'d> Evaluator<'d> {
             self.d.inertial.len(),
         )
     }
+    /// Position (3), rotation (3×3, row-major) and Jacobian (6×nq) of frame `k`, and `J̇q̇` (6).
+    pub fn frame(&self, k: usize, q: &[f64], qd: &[f64]) -> FrameValues {
+        let f = &self.d.frames[k];
+        let mut outs: Vec<Id> = f.position.to_vec();
+        outs.extend(f.rotation.iter().flatten());
+        outs.extend(f.jacobian.iter().flatten());
+        outs.extend(&f.jdot_qd);
+        let v = self.expressions(&outs, q, qd);
+        let nq = self.d.robot.dof();
+        FrameValues {
+            position: v[0..3].to_vec(),
+            rotation: v[3..12].chunks(3).map(|c| c.to_vec()).collect(),
+            jacobian: v[12..12 + 6 * nq]
+                .chunks(nq.max(1))
+                .map(|c| c.to_vec())
+                .collect(),
+            jdot_qd: v[12 + 6 * nq..].to_vec(),
+        }
+    }
+
     /// Evaluates arbitrary expressions of the derivation (positions `q`, velocities `qd`; dynamic
     /// coefficients).
     pub fn expressions(&self, exprs: &[Id], q: &[f64], qd: &[f64]) -> Vec<f64> {
         let p = Program::new(&self.d.arena, exprs);
         self.run(&p, Set::Dynamic, q, qd, &[])
     }
+}
+
+/// Numerical kinematics of one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameValues {
+    /// Origin in the base frame.
+    pub position: Vec<f64>,
+    /// Rotation matrix, row-major.
+    pub rotation: Vec<Vec<f64>>,
+    /// Geometric Jacobian, 6 × nq.
+    pub jacobian: Vec<Vec<f64>>,
+    /// `J̇ q̇`.
+    pub jdot_qd: Vec<f64>,
 }

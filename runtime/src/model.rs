@@ -156,3 +156,34 @@ pub trait InertialRegressor<const N: usize, const P: usize> {
     /// The regressor `Y_M(q, q̈)`.
     fn inertial_regressor(&self, q: &SVector<f64, N>, qdd: &SVector<f64, N>) -> SMatrix<f64, N, P>;
 }
+
+/// Position and orientation of a frame in the base frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Origin of the frame in base coordinates [m].
+    pub position: nalgebra::Vector3<f64>,
+    /// Rotation matrix whose columns are the frame's axes in base coordinates.
+    pub rotation: nalgebra::Matrix3<f64>,
+}
+
+/// Kinematics of the named frames of a model.
+///
+/// Jacobians follow Pinocchio's LOCAL_WORLD_ALIGNED convention: rows 0–2 the linear velocity of
+/// the frame origin, rows 3–5 the angular velocity, both in base coordinates. Motor coordinates of
+/// elastic joints have zero columns.
+pub trait Kinematics<const N: usize> {
+    /// The model's frames.
+    type Frame: Copy;
+    /// Pose of `frame`.
+    fn pose(&self, frame: Self::Frame, q: &SVector<f64, N>) -> Pose;
+    /// Geometric Jacobian `J(q)` (6 × N) of `frame`.
+    fn jacobian(&self, frame: Self::Frame, q: &SVector<f64, N>) -> SMatrix<f64, 6, N>;
+    /// Drift `J̇(q, q̇) q̇` of `frame`: the classical acceleration of its origin and its angular
+    /// acceleration when `q̈ = 0`.
+    fn jacobian_dot_qdot(
+        &self,
+        frame: Self::Frame,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> SVector<f64, 6>;
+}

@@ -199,6 +199,8 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
     let cm_body = ctx.matrix_fn(&d.coriolis_matrix, Coefs::Inertial);
     let jf_body = ctx.vector_fn(&d.joint_forces, Coefs::Dynamic);
 
+    let kin = frames_tokens(&ctx, &tname);
+
     let mod_doc = format!(
         "Generated dynamics of `{}`{}.\n\nCoordinates `q` = ({}). {}",
         robot.name,
@@ -327,6 +329,8 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
                 }
             }
 
+            #kin
+
             impl ::robodyn::model::MassMatrix<NQ> for #tname {
                 const COORDINATES: [&'static str; NQ] = COORDINATES;
                 fn mass_matrix(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ> { #tname::mass_matrix(self, q) }
@@ -362,4 +366,132 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
         coords.join(", ")
     );
     Ok(header + &body)
+}
+
+/// The `Frame` enum, per-frame kinematics methods and the `Kinematics` impl.
+fn frames_tokens(ctx: &Ctx<'_>, tname: &Ident) -> TokenStream {
+    let d = ctx.d;
+    let variants: Vec<Ident> = d
+        .frames
+        .iter()
+        .map(|f| ident(&names::camel_case(&f.name)))
+        .collect();
+    let fnames: Vec<&str> = d.frames.iter().map(|f| f.name.as_str()).collect();
+    let nf = idx(d.frames.len());
+    let vdocs: Vec<String> = d
+        .frames
+        .iter()
+        .map(|f| match f.parent {
+            Some(j) => format!(
+                "Frame `{}`, carried by the link of joint `{}`.",
+                f.name, d.robot.joints[j].name
+            ),
+            None => format!("Frame `{}`, fixed to the base.", f.name),
+        })
+        .collect();
+    let mut methods = Vec::new();
+    let mut pose_arms = Vec::new();
+    let mut jac_arms = Vec::new();
+    let mut jd_arms = Vec::new();
+    for (f, v) in d.frames.iter().zip(&variants) {
+        let pose_fn = ident(&format!("{}_pose", f.name));
+        let jac_fn = ident(&format!("{}_jacobian", f.name));
+        let jd_fn = ident(&format!("{}_jacobian_dot_qdot", f.name));
+        let mut outs: Vec<Id> = f.position.to_vec();
+        for r in 0..3 {
+            for c in 0..3 {
+                outs.push(f.rotation[r][c]);
+            }
+        }
+        let leaf = ctx.leaf(Coefs::Dynamic);
+        let Lowered { stmts, outputs } = code::lower(&d.arena, &outs, &leaf);
+        let (p, r) = outputs.split_at(3);
+        let pdoc = format!("Pose of frame `{}` in the base frame.", f.name);
+        let jdoc = format!(
+            "Geometric Jacobian of frame `{}` (6 × NQ): rows 0–2 linear velocity of its origin, rows 3–5 angular velocity, base-frame coordinates.",
+            f.name
+        );
+        let jddoc = format!(
+            "Drift `J̇(q, q̇) q̇` of frame `{}`: classical acceleration of its origin (rows 0–2) and angular acceleration (rows 3–5) at `q̈ = 0`, base-frame coordinates.",
+            f.name
+        );
+        let jac_body = ctx.matrix_fn(&f.jacobian, Coefs::Dynamic);
+        let jd_body = ctx.vector_fn(&f.jdot_qd, Coefs::Dynamic);
+        methods.push(quote! {
+            #[doc = #pdoc]
+            pub fn #pose_fn(&self, q: &SVector<f64, NQ>) -> ::robodyn::model::Pose {
+                #(#stmts)*
+                ::robodyn::model::Pose {
+                    position: ::robodyn::nalgebra::Vector3::new(#(#p),*),
+                    rotation: ::robodyn::nalgebra::Matrix3::new(#(#r),*),
+                }
+            }
+            #[doc = #jdoc]
+            pub fn #jac_fn(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NQ> { #jac_body }
+            #[doc = #jddoc]
+            pub fn #jd_fn(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, 6> { #jd_body }
+        });
+        if f.planar {
+            let pl_fn = ident(&format!("{}_planar_jacobian", f.name));
+            let rows = vec![
+                f.jacobian[0].clone(),
+                f.jacobian[1].clone(),
+                f.jacobian[5].clone(),
+            ];
+            let body = ctx.matrix_fn(&rows, Coefs::Dynamic);
+            let doc = format!(
+                "Planar task Jacobian of frame `{}` (3 × NQ): rows x, y of its origin and its orientation angle about the base z axis (rows 0, 1 and 5 of the geometric Jacobian).",
+                f.name
+            );
+            methods.push(quote! {
+                #[doc = #doc]
+                pub fn #pl_fn(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, 3, NQ> { #body }
+            });
+        }
+        pose_arms.push(quote! { Frame::#v => self.#pose_fn(q) });
+        jac_arms.push(quote! { Frame::#v => self.#jac_fn(q) });
+        jd_arms.push(quote! { Frame::#v => self.#jd_fn(q, qd) });
+    }
+    quote! {
+        /// The named frames of the model.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Frame { #(#[doc = #vdocs] #variants),* }
+
+        impl Frame {
+            /// Every frame, in model order.
+            pub const ALL: [Frame; #nf] = [#(Frame::#variants),*];
+            /// The frame's name in the model file.
+            pub fn name(self) -> &'static str {
+                match self { #(Frame::#variants => #fnames),* }
+            }
+            /// The frame with this name.
+            pub fn from_name(name: &str) -> Option<Frame> {
+                Frame::ALL.into_iter().find(|f| f.name() == name)
+            }
+        }
+
+        impl #tname {
+            #(#methods)*
+
+            /// Pose of `frame` in the base frame.
+            pub fn pose(&self, frame: Frame, q: &SVector<f64, NQ>) -> ::robodyn::model::Pose {
+                match frame { #(#pose_arms),* }
+            }
+            /// Geometric Jacobian of `frame` (LOCAL_WORLD_ALIGNED, 6 × NQ).
+            pub fn jacobian(&self, frame: Frame, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NQ> {
+                match frame { #(#jac_arms),* }
+            }
+            /// Drift `J̇(q, q̇) q̇` of `frame`.
+            pub fn jacobian_dot_qdot(&self, frame: Frame, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, 6> {
+                match frame { #(#jd_arms),* }
+            }
+        }
+
+        impl ::robodyn::model::Kinematics<NQ> for #tname {
+            type Frame = Frame;
+            fn pose(&self, frame: Frame, q: &SVector<f64, NQ>) -> ::robodyn::model::Pose { #tname::pose(self, frame, q) }
+            fn jacobian(&self, frame: Frame, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NQ> { #tname::jacobian(self, frame, q) }
+            fn jacobian_dot_qdot(&self, frame: Frame, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, 6> { #tname::jacobian_dot_qdot(self, frame, q, qd) }
+        }
+    }
 }

@@ -7,5 +7,6 @@ pub mod bodies;
 pub mod chain;
 pub mod crba;
 pub mod inertia;
+pub mod kinematics;
 pub mod rnea;
 pub mod spatial;

@@ -1,0 +1,101 @@
+//! Kinematics of the named frames: pose in the base frame, geometric Jacobian and the drift term
+//! `J̇(q, q̇) q̇`, symbolically.
+//!
+//! Conventions (Pinocchio's LOCAL_WORLD_ALIGNED): rows 0–2 are the linear velocity of the frame
+//! origin, rows 3–5 the angular velocity, both in base-frame coordinates. Column of a revolute joint
+//! `i` on the frame's path: `[z_i × (p − p_i); z_i]`; prismatic: `[z_i; 0]`; other columns (other
+//! branches, motor coordinates) are zero. `J̇q̇` is the derivative of `J(q) q̇` along `q̇` at `q̈ = 0`:
+//! the classical acceleration of the frame origin and the angular acceleration.
+
+use super::chain::{self, Chain};
+use super::spatial::{self, Transform};
+use crate::expr::transform::Differentiator;
+use crate::expr::{Arena, Id, Var};
+use crate::model::{JointKind, Robot};
+
+/// Kinematics of one named frame.
+#[derive(Debug, Clone)]
+pub struct FrameKinematics {
+    /// Frame name.
+    pub name: String,
+    /// Joint whose link carries it (`None`: the base).
+    pub parent: Option<usize>,
+    /// Origin in the base frame.
+    pub position: [Id; 3],
+    /// Orientation (columns: frame axes in base coordinates).
+    pub rotation: [[Id; 3]; 3],
+    /// Geometric Jacobian, 6 × nq.
+    pub jacobian: Vec<Vec<Id>>,
+    /// `J̇ q̇` (6).
+    pub jdot_qd: Vec<Id>,
+    /// True when every joint on the path moves in the base x–y plane (axes along base z, constant).
+    pub planar: bool,
+}
+
+/// Derives the kinematics of every frame of `robot`.
+pub fn frames(a: &mut Arena, robot: &Robot, ch: &Chain) -> Vec<FrameKinematics> {
+    let nq = robot.dof();
+    let bodies = ch.body_poses(a);
+    let z = a.zero();
+    let mut out = Vec::new();
+    for f in &robot.frames {
+        let local = chain::pose(a, &f.xyz, &f.rpy);
+        let t: Transform = match f.parent {
+            Some(j) => {
+                let link = bodies[j].then(a, &ch.post[j]);
+                link.then(a, &local)
+            }
+            None => local,
+        };
+        let mut jac = vec![vec![z; nq]; 6];
+        let mut planar = true;
+        if let Some(j) = f.parent {
+            for i in 0..=j {
+                let zi = chain::z_axis(&bodies[i]);
+                let is_z = a.is_zero(zi[0])
+                    && a.is_zero(zi[1])
+                    && a.as_num(zi[2])
+                        .is_some_and(|n| n.is_one() || n.is_minus_one());
+                planar &= is_z;
+                let col: [Id; 6] = match ch.kinds[i] {
+                    JointKind::Revolute => {
+                        let r = spatial::sub(a, &t.p, &bodies[i].p);
+                        let v = spatial::cross(a, &zi, &r);
+                        [v[0], v[1], v[2], zi[0], zi[1], zi[2]]
+                    }
+                    JointKind::Prismatic => [zi[0], zi[1], zi[2], z, z, z],
+                };
+                for r in 0..6 {
+                    jac[r][i] = col[r];
+                }
+            }
+        }
+        // J q̇ then its derivative along q̇
+        let qd: Vec<Id> = (0..nq).map(|k| a.var(Var::Qd(k as u32))).collect();
+        let twist: Vec<Id> = (0..6)
+            .map(|r| {
+                let terms: Vec<Id> = (0..nq).map(|k| a.mul2(jac[r][k], qd[k])).collect();
+                a.add(terms)
+            })
+            .collect();
+        let mut jdot = vec![z; 6];
+        for k in 0..robot.joints.len() {
+            let mut d = Differentiator::new(Var::Q(k as u32));
+            for r in 0..6 {
+                let dv = d.diff(a, twist[r]);
+                let term = a.mul2(dv, qd[k]);
+                jdot[r] = a.add2(jdot[r], term);
+            }
+        }
+        out.push(FrameKinematics {
+            name: f.name.clone(),
+            parent: f.parent,
+            position: t.p,
+            rotation: t.r,
+            jacobian: jac,
+            jdot_qd: jdot,
+            planar: planar && f.parent.is_some(),
+        });
+    }
+    out
+}
