@@ -8,6 +8,7 @@ mod generate_cmd;
 mod import_cmd;
 mod interaction_cmd;
 mod model_arg;
+mod reduce_cmd;
 mod show_cmd;
 
 use clap::{Parser, Subcommand};
@@ -37,6 +38,9 @@ enum Command {
     Import(import_cmd::ImportArgs),
     /// Interaction matrices (image Jacobians) of point features for visual servoing, as JSON.
     Interaction(interaction_cmd::InteractionArgs),
+    /// Reduced dynamics with some coordinates held fixed: accelerations, constraint forces, and
+    /// the torque for which the constraint force vanishes, as JSON.
+    Reduce(reduce_cmd::ReduceArgs),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +52,7 @@ fn main() -> ExitCode {
         Some(Command::Eval(args)) => eval_cmd::run(args),
         Some(Command::Import(args)) => import_cmd::run(args),
         Some(Command::Interaction(args)) => interaction_cmd::run(args),
+        Some(Command::Reduce(args)) => reduce_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

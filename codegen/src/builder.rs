@@ -43,6 +43,17 @@ pub enum Error {
     /// `compile` needs an output directory.
     #[error("OUT_DIR is not set: call `compile` from a build script or set `Builder::out_dir`")]
     NoOutDir,
+    /// A reduced model is invalid.
+    #[error("{0}")]
+    Reduction(#[from] crate::reduction::ReductionError),
+    /// `reduced` names no model of this build.
+    #[error("reduced model `{reduced}`: no model named `{model}` in this build")]
+    UnknownModel {
+        /// The reduced model.
+        reduced: String,
+        /// The model it refers to.
+        model: String,
+    },
     /// Two models share a name.
     #[error("two models are named `{0}`: model names must be unique within one build")]
     DuplicateModel(String),
@@ -57,6 +68,8 @@ pub struct Generated {
     pub path: String,
     /// The formatted Rust source (a single `pub mod <name> { ... }` item).
     pub source: String,
+    /// Things the user should know (printed as `cargo:warning` by `compile`).
+    pub warnings: Vec<String>,
 }
 
 /// Configures and runs code generation.
@@ -67,6 +80,17 @@ pub struct Builder {
     out_dir: Option<PathBuf>,
     index: Option<String>,
     emit: EmitOptions,
+    reductions: Vec<ReductionSpec>,
+}
+
+#[derive(Debug, Clone)]
+struct ReductionSpec {
+    /// The model by name, or `None` for the last one added with `model` before the call.
+    model: Option<String>,
+    /// How many models `model` had added when `reduced` was called.
+    after: usize,
+    name: String,
+    fixed: Vec<String>,
 }
 
 impl Builder {
@@ -82,6 +106,27 @@ impl Builder {
     /// Adds every `*.toml` file of a directory (sorted by name).
     pub fn model_dir(mut self, dir: impl AsRef<Path>) -> Self {
         self.dirs.push(dir.as_ref().to_path_buf());
+        self
+    }
+    /// Also generates the reduced model `name` of the model added last (with [`Builder::model`]),
+    /// holding the coordinates `fixed` at values that become parameters (`h(q) = q_b − q_b,d`).
+    pub fn reduced(mut self, name: &str, fixed: &[&str]) -> Self {
+        self.reductions.push(ReductionSpec {
+            model: None,
+            after: self.models.len(),
+            name: name.into(),
+            fixed: fixed.iter().map(|s| s.to_string()).collect(),
+        });
+        self
+    }
+    /// Like [`Builder::reduced`] for the model named `model` (e.g. one found by `model_dir`).
+    pub fn reduced_of(mut self, model: &str, name: &str, fixed: &[&str]) -> Self {
+        self.reductions.push(ReductionSpec {
+            model: Some(model.into()),
+            after: 0,
+            name: name.into(),
+            fixed: fixed.iter().map(|s| s.to_string()).collect(),
+        });
         self
     }
     /// Writes into `dir` instead of `$OUT_DIR/robodyn`.
@@ -116,15 +161,14 @@ impl Builder {
     /// Generates every model's source; reads model files, writes nothing.
     pub fn generate(&self) -> Result<Vec<Generated>, Error> {
         let mut out: Vec<Generated> = Vec::new();
-        for p in self.model_paths()? {
-            let robot = model::load(&p)?;
+        let mut derived: Vec<(Option<usize>, Derivation)> = Vec::new();
+        let explicit = self.models.len();
+        for (k, p) in self.model_paths()?.iter().enumerate() {
+            let robot = model::load(p)?;
             if out.iter().any(|g| g.name == robot.name) {
                 return Err(Error::DuplicateModel(robot.name));
             }
             let d = Derivation::new(&robot)?;
-            for w in warnings(&d) {
-                println!("cargo:warning={w}");
-            }
             let source = module::module(&d, &self.emit).map_err(|e| Error::Emit {
                 model: robot.name.clone(),
                 message: e.to_string(),
@@ -133,6 +177,42 @@ impl Builder {
                 name: robot.name.clone(),
                 path: robot.path.clone(),
                 source,
+                warnings: warnings(&d),
+            });
+            derived.push(((k < explicit).then_some(k), d));
+        }
+        for r in &self.reductions {
+            let pos = match (&r.model, r.after) {
+                (Some(name), _) => derived.iter().position(|(_, d)| &d.robot.name == name),
+                (None, after) => after
+                    .checked_sub(1)
+                    .and_then(|k| derived.iter().position(|(i, _)| *i == Some(k))),
+            };
+            let Some(pos) = pos else {
+                return Err(Error::UnknownModel {
+                    reduced: r.name.clone(),
+                    model: r
+                        .model
+                        .clone()
+                        .unwrap_or_else(|| "(none added before `reduced`)".into()),
+                });
+            };
+            if out.iter().any(|g| g.name == r.name) {
+                return Err(Error::DuplicateModel(r.name.clone()));
+            }
+            let d = &mut derived[pos].1;
+            let fixed: Vec<&str> = r.fixed.iter().map(|s| s.as_str()).collect();
+            let red = crate::reduction::reduce(d, &r.name, &fixed)?;
+            let source =
+                crate::emit::reduced::module(d, &red, &self.emit).map_err(|e| Error::Emit {
+                    model: r.name.clone(),
+                    message: e.to_string(),
+                })?;
+            out.push(Generated {
+                name: r.name.clone(),
+                path: d.robot.path.clone(),
+                source,
+                warnings: Vec::new(),
             });
         }
         Ok(out)
@@ -159,6 +239,9 @@ impl Builder {
         }
         let generated = self.generate()?;
         for g in &generated {
+            for w in &g.warnings {
+                println!("cargo:warning={w}");
+            }
             write_if_changed(&dir.join(format!("{}.rs", g.name)), &g.source)?;
         }
         if let Some(index) = &self.index {

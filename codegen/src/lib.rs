@@ -21,6 +21,7 @@ pub mod expr;
 pub mod mechanics;
 pub mod model;
 pub mod numeric;
+pub mod reduction;
 pub mod regressor;
 
 pub use builder::{Builder, Error, Generated, generate_str};

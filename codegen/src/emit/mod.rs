@@ -4,4 +4,5 @@
 pub mod code;
 pub mod module;
 pub mod names;
+pub mod reduced;
 pub mod stats;

@@ -16,13 +16,18 @@ pub struct EmitOptions {}
 
 /// Which coefficient array a function reads.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Coefs {
+pub(crate) enum Coefs {
     Inertial,
     Dynamic,
 }
 
-struct Ctx<'d> {
-    d: &'d Derivation,
+/// What lowering needs to spell variables: the arena, the parameter names and the two
+/// coefficient sets.
+pub(crate) struct Ctx<'d> {
+    pub(crate) arena: &'d crate::expr::Arena,
+    pub(crate) symbols: &'d [crate::model::Symbol],
+    pub(crate) inertial: &'d CoefficientSet,
+    pub(crate) dynamic: &'d CoefficientSet,
 }
 
 /// An unsuffixed integer literal (`3`, not `3usize`).
@@ -30,12 +35,12 @@ pub fn idx(i: usize) -> proc_macro2::Literal {
     proc_macro2::Literal::usize_unsuffixed(i)
 }
 
-fn ident(s: &str) -> Ident {
+pub(crate) fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
 }
 
 impl Ctx<'_> {
-    fn leaf(&self, coefs: Coefs) -> impl Fn(Var) -> TokenStream + '_ {
+    pub(crate) fn leaf(&self, coefs: Coefs) -> impl Fn(Var) -> TokenStream + '_ {
         move |v| match v {
             Var::Q(i) => {
                 let i = idx(i as usize);
@@ -50,13 +55,13 @@ impl Ctx<'_> {
                 quote! { qdd[#i] }
             }
             Var::Param(i) => {
-                let f = ident(&self.d.robot.symbols[i as usize].name);
+                let f = ident(&self.symbols[i as usize].name);
                 quote! { self.params.#f }
             }
             Var::Coef(k) => {
                 let (set, arr) = match coefs {
-                    Coefs::Inertial => (&self.d.inertial, quote! { self.inertial }),
-                    Coefs::Dynamic => (&self.d.dynamic, quote! { self.dynamic }),
+                    Coefs::Inertial => (self.inertial, quote! { self.inertial }),
+                    Coefs::Dynamic => (self.dynamic, quote! { self.dynamic }),
                 };
                 let p = idx(set.position(k as usize).unwrap_or(usize::MAX));
                 quote! { #arr[#p] }
@@ -68,13 +73,13 @@ impl Ctx<'_> {
         }
     }
 
-    fn body(&self, outputs: &[Id], coefs: Coefs) -> Lowered {
+    pub(crate) fn body(&self, outputs: &[Id], coefs: Coefs) -> Lowered {
         let leaf = self.leaf(coefs);
-        code::lower(&self.d.arena, outputs, &leaf)
+        code::lower(self.arena, outputs, &leaf)
     }
 
     /// A function body returning an `R × C` matrix built from `rows`.
-    fn matrix_fn(&self, rows: &[Vec<Id>], coefs: Coefs) -> TokenStream {
+    pub(crate) fn matrix_fn(&self, rows: &[Vec<Id>], coefs: Coefs) -> TokenStream {
         let r = idx(rows.len());
         let c = idx(rows.first().map_or(0, |x| x.len()));
         let flat: Vec<Id> = rows.concat();
@@ -85,7 +90,7 @@ impl Ctx<'_> {
         }
     }
 
-    fn vector_fn(&self, v: &[Id], coefs: Coefs) -> TokenStream {
+    pub(crate) fn vector_fn(&self, v: &[Id], coefs: Coefs) -> TokenStream {
         let n = idx(v.len());
         let Lowered { stmts, outputs } = self.body(v, coefs);
         quote! {
@@ -94,10 +99,10 @@ impl Ctx<'_> {
         }
     }
 
-    fn params_leaf(&self) -> impl Fn(Var) -> TokenStream + '_ {
+    pub(crate) fn params_leaf(&self) -> impl Fn(Var) -> TokenStream + '_ {
         move |v| match v {
             Var::Param(i) => {
-                let f = ident(&self.d.robot.symbols[i as usize].name);
+                let f = ident(&self.symbols[i as usize].name);
                 quote! { params.#f }
             }
             _ => quote! { f64::NAN },
@@ -105,7 +110,7 @@ impl Ctx<'_> {
     }
 
     fn coefficient_docs(&self, set: &CoefficientSet) -> String {
-        let syms = &self.d.robot.symbols;
+        let syms = &self.symbols;
         let namer = |v: Var| match v {
             Var::Param(i) => syms[i as usize].name.clone(),
             _ => "?".into(),
@@ -114,7 +119,7 @@ impl Ctx<'_> {
         for (k, (n, &v)) in set.names.iter().zip(&set.values).enumerate() {
             s.push_str(&format!(
                 "\n- `a[{k}]` = `{n}` = `{}`",
-                render(&self.d.arena, v, Style::Text, &namer)
+                render(self.arena, v, Style::Text, &namer)
             ));
         }
         s
@@ -123,7 +128,12 @@ impl Ctx<'_> {
 
 /// Renders the module for `d` as formatted Rust source.
 pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error> {
-    let ctx = Ctx { d };
+    let ctx = Ctx {
+        arena: &d.arena,
+        symbols: &d.robot.symbols,
+        inertial: &d.inertial,
+        dynamic: &d.dynamic,
+    };
     let robot = &d.robot;
     let nq = idx(robot.dof());
     let modname = ident(&robot.name);
@@ -199,7 +209,7 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
     let cm_body = ctx.matrix_fn(&d.coriolis_matrix, Coefs::Inertial);
     let jf_body = ctx.vector_fn(&d.joint_forces, Coefs::Dynamic);
 
-    let kin = frames_tokens(&ctx, &tname);
+    let kin = frames_tokens(&ctx, d, &tname);
 
     let mod_doc = format!(
         "Generated dynamics of `{}`{}.\n\nCoordinates `q` = ({}). {}",
@@ -369,8 +379,7 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
 }
 
 /// The `Frame` enum, per-frame kinematics methods and the `Kinematics` impl.
-fn frames_tokens(ctx: &Ctx<'_>, tname: &Ident) -> TokenStream {
-    let d = ctx.d;
+fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident) -> TokenStream {
     let variants: Vec<Ident> = d
         .frames
         .iter()

@@ -1,0 +1,180 @@
+//! The generated module of a reduced model (coordinates `q_b` held at `q_b,d`): the reduced
+//! inertia `M_aa`, the coupling `M_ab`, the non-inertial terms `n_a`, `n_b`, and the laws built on
+//! them (forward dynamics, constraint forces, zero-force torque, feedback linearization).
+
+use super::code::{self, Lowered};
+use super::module::{Coefs, Ctx, EmitOptions, ident, idx};
+use super::names;
+use crate::derivation::Derivation;
+use crate::reduction::Reduction;
+use quote::quote;
+
+/// Renders the reduced module as formatted Rust source.
+pub fn module(d: &Derivation, r: &Reduction, _opts: &EmitOptions) -> Result<String, syn::Error> {
+    let ctx = Ctx {
+        arena: &d.arena,
+        symbols: &r.symbols,
+        inertial: &d.inertial,
+        dynamic: &d.dynamic,
+    };
+    let names_all = d.robot.coordinate_names();
+    let free: Vec<&str> = r.free.iter().map(|&i| names_all[i].as_str()).collect();
+    let fixed: Vec<&str> = r.fixed.iter().map(|&i| names_all[i].as_str()).collect();
+    let (na, nb) = (idx(r.free.len()), idx(r.fixed.len()));
+    let (p, pm) = (idx(d.dynamic.len()), idx(d.inertial.len()));
+    let modname = ident(&r.name);
+    let tname = ident(&names::camel_case(&r.name));
+    let fields: Vec<_> = r
+        .symbols
+        .iter()
+        .map(|s| {
+            let f = ident(&s.name);
+            let doc = s
+                .doc
+                .clone()
+                .unwrap_or_else(|| format!("Parameter `{}`.", s.name));
+            quote! { #[doc = #doc] pub #f: f64 }
+        })
+        .collect();
+    let default_impl = match r
+        .symbols
+        .iter()
+        .map(|s| s.nominal)
+        .collect::<Option<Vec<f64>>>()
+    {
+        Some(vals) => {
+            let inits: Vec<_> = r
+                .symbols
+                .iter()
+                .zip(vals)
+                .map(|(s, v)| {
+                    let f = ident(&s.name);
+                    let lit = code::float_lit(v.abs());
+                    if v < 0.0 {
+                        quote! { #f: -#lit }
+                    } else {
+                        quote! { #f: #lit }
+                    }
+                })
+                .collect();
+            quote! {
+                impl Default for Params {
+                    /// Nominal values of the full model; fixed coordinates held at 0.
+                    fn default() -> Self { Params { #(#inits),* } }
+                }
+                impl Default for #tname {
+                    /// The reduced robot with default parameters.
+                    fn default() -> Self { Self::new(Params::default()) }
+                }
+            }
+        }
+        None => quote! {},
+    };
+    let pleaf = ctx.params_leaf();
+    let coef = |set: &crate::derivation::CoefficientSet| {
+        let Lowered { stmts, outputs } = code::lower(&d.arena, &set.values, &pleaf);
+        quote! { { #(#stmts)* [#(#outputs),*] } }
+    };
+    let (in_init, dyn_init) = (coef(&d.inertial), coef(&d.dynamic));
+    let maa = ctx.matrix_fn(&r.m_aa, Coefs::Inertial);
+    let mab = ctx.matrix_fn(&r.m_ab, Coefs::Inertial);
+    let n_a = ctx.vector_fn(&r.n_a, Coefs::Dynamic);
+    let n_b = ctx.vector_fn(&r.n_b, Coefs::Dynamic);
+    let doc = format!(
+        "Reduced dynamics of `{}` with `{}` held fixed (h(q) = q_b − q_b,d = 0).\n\nFree coordinates q_a = ({}); the fixed values q_b,d are fields of [`Params`].\n\n```text\nM_aa(q_a) q̈_a + n_a(q_a, q̇_a) = τ_a\nλ = M_abᵀ q̈_a + n_b − τ_b\n```",
+        d.robot.name,
+        fixed.join(", "),
+        free.join(", ")
+    );
+    let tokens = quote! {
+        #[doc = #doc]
+        pub mod #modname {
+            // Parameter and coordinate names follow the model file (I1, Im2, ...), as in textbooks.
+            #![allow(non_snake_case)]
+            // Geometry and inertia from data files carry all the digits they were given.
+            #![allow(clippy::excessive_precision)]
+            // Numeric model values such as 1.5707963 are data, not approximations of constants.
+            #![allow(clippy::approx_constant)]
+            // Terms come out of the symbolic engine in canonical order, `-x + y` included.
+            #![allow(clippy::neg_multiply)]
+            #![allow(unused_variables)]
+
+            use ::robodyn::nalgebra::{SMatrix, SVector};
+
+            /// Number of free coordinates.
+            pub const NA: usize = #na;
+            /// Number of fixed coordinates.
+            pub const NB: usize = #nb;
+            /// Names of the free coordinates `q_a`.
+            pub const FREE: [&str; NA] = [#(#free),*];
+            /// Names of the fixed coordinates `q_b` (their values are parameters).
+            pub const FIXED: [&str; NB] = [#(#fixed),*];
+
+            /// Parameters: those of the full model, then the fixed values `q_b,d`.
+            #[derive(Debug, Clone, Copy, PartialEq)]
+            pub struct Params { #(#fields),* }
+
+            /// The reduced robot.
+            #[derive(Debug, Clone, PartialEq)]
+            pub struct #tname {
+                params: Params,
+                inertial: [f64; #pm],
+                dynamic: [f64; #p],
+            }
+
+            #default_impl
+
+            impl #tname {
+                /// The reduced robot with the given parameters.
+                pub fn new(params: Params) -> Self {
+                    let inertial = #in_init;
+                    let dynamic = #dyn_init;
+                    #tname { params, inertial, dynamic }
+                }
+                /// The parameters.
+                pub fn params(&self) -> &Params { &self.params }
+                /// Reduced inertia `M_aa(q_a)` (at `q_b = q_b,d`).
+                pub fn mass_matrix(&self, q: &SVector<f64, NA>) -> SMatrix<f64, NA, NA> { #maa }
+                /// Coupling block `M_ab(q_a)`.
+                pub fn coupling_matrix(&self, q: &SVector<f64, NA>) -> SMatrix<f64, NA, NB> { #mab }
+                /// Non-inertial terms on the free coordinates, `n_a(q_a, q̇_a) = c_a + g_a + τ_j,a` at `q̇_b = 0`.
+                pub fn bias(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>) -> SVector<f64, NA> { #n_a }
+                /// Non-inertial terms on the fixed coordinates, `n_b(q_a, q̇_a)`.
+                pub fn constraint_bias(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>) -> SVector<f64, NB> { #n_b }
+                /// Reduced forward dynamics `q̈_a = M_aa⁻¹ (τ_a − n_a)`.
+                pub fn forward_dynamics(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>, tau_a: &SVector<f64, NA>) -> Result<SVector<f64, NA>, ::robodyn::model::DynamicsError> {
+                    ::robodyn::model::check_finite("q", q)?;
+                    ::robodyn::model::check_finite("qd", qd)?;
+                    ::robodyn::model::check_finite("tau", tau_a)?;
+                    ::robodyn::model::solve_forward(self.mass_matrix(q), tau_a - self.bias(q, qd))
+                }
+                /// Constraint forces `λ = M_abᵀ q̈_a + n_b − τ_b` (the generalized force the constraint
+                /// applies on `q_b`).
+                pub fn constraint_forces(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>, qdd: &SVector<f64, NA>, tau_b: &SVector<f64, NB>) -> SVector<f64, NB> {
+                    self.coupling_matrix(q).transpose() * qdd + self.constraint_bias(q, qd) - tau_b
+                }
+                /// The torque on the fixed coordinates for which the constraint force vanishes:
+                /// `τ_b = M_abᵀ M_aa⁻¹ (τ_a − n_a) + n_b`.
+                pub fn zero_force_torque(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>, tau_a: &SVector<f64, NA>) -> Result<SVector<f64, NB>, ::robodyn::model::DynamicsError> {
+                    let qdd = self.forward_dynamics(q, qd, tau_a)?;
+                    Ok(self.coupling_matrix(q).transpose() * qdd + self.constraint_bias(q, qd))
+                }
+                /// Feedback linearization: `τ_a = M_aa a + n_a`, `τ_b = M_abᵀ a + n_b − λ_d` give
+                /// `q̈_a = a` and `λ = λ_d`.
+                pub fn control_law(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>, a: &SVector<f64, NA>, lambda_d: &SVector<f64, NB>) -> (SVector<f64, NA>, SVector<f64, NB>) {
+                    let tau_a = self.mass_matrix(q) * a + self.bias(q, qd);
+                    let tau_b = self.coupling_matrix(q).transpose() * a + self.constraint_bias(q, qd) - lambda_d;
+                    (tau_a, tau_b)
+                }
+            }
+        }
+    };
+    let file: syn::File = syn::parse2(tokens)?;
+    Ok(format!(
+        "// @generated by robodyn-codegen {} from {} (reduced: {} fixed). Do not edit: change the model file and rebuild.\n\n{}",
+        env!("CARGO_PKG_VERSION"),
+        d.robot.path,
+        fixed.join(", "),
+        prettyplease::unparse(&file)
+    ))
+}
