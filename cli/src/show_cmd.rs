@@ -34,6 +34,9 @@ pub struct ShowArgs {
     /// Print operation counts (multiplications, additions, sin/cos) of every generated function.
     #[arg(long)]
     pub stats: bool,
+    /// Show the reduced model with these coordinates held fixed (comma-separated names).
+    #[arg(long, value_delimiter = ',')]
+    pub fix: Vec<String>,
 }
 
 impl ShowArgs {
@@ -43,6 +46,7 @@ impl ShowArgs {
             model: "default".into(),
             format: Format::Text,
             stats: false,
+            fix: Vec::new(),
         }
     }
 }
@@ -53,11 +57,15 @@ const TERM_BUDGET: usize = 48;
 struct Printer<'d> {
     d: &'d Derivation,
     style: Style,
+    /// Coordinate `i` of the printed expressions is coordinate `coords[i]` of the model.
+    coords: Vec<usize>,
+    /// Parameter names (a reduced model appends the fixed coordinates).
+    params: Vec<String>,
 }
 
 impl Printer<'_> {
     fn coord(&self, i: usize) -> String {
-        let n = &self.d.robot.coordinate_names()[i];
+        let n = &self.d.robot.coordinate_names()[self.coords[i]];
         match self.style {
             Style::Text => n.clone(),
             Style::Latex => latex_name(n),
@@ -66,7 +74,7 @@ impl Printer<'_> {
     fn name(&self, v: Var, set: Option<&CoefficientSet>) -> String {
         match v {
             Var::Param(i) => {
-                let n = &self.d.robot.symbols[i as usize].name;
+                let n = &self.params[i as usize];
                 if self.style == Style::Latex {
                     latex_name(n)
                 } else {
@@ -151,7 +159,15 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
         Format::Text => Style::Text,
         Format::Latex => Style::Latex,
     };
-    let p = Printer { d: &d, style };
+    if !args.fix.is_empty() {
+        return show_reduced(d, style, &args.fix);
+    }
+    let p = Printer {
+        d: &d,
+        style,
+        coords: (0..d.robot.dof()).collect(),
+        params: d.robot.symbols.iter().map(|s| s.name.clone()).collect(),
+    };
     let mut arena = d.arena.clone();
     let r = &d.robot;
     let coords: Vec<String> = (0..r.dof()).map(|i| p.coord(i)).collect();
@@ -357,6 +373,85 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
                 format!("{name:<22} {:>8} {:>8} {:>8}", c.mul, c.add, c.trig),
             );
         }
+    }
+    print!("{out}");
+    Ok(())
+}
+
+/// `show --fix`: the reduced model's blocks, written with the inertial (M) and dynamic (n)
+/// coefficients of the full model.
+fn show_reduced(mut d: Derivation, style: Style, fix: &[String]) -> Result<(), String> {
+    let fixed: Vec<&str> = fix.iter().map(|s| s.trim()).collect();
+    let red =
+        robodyn_codegen::reduction::reduce(&mut d, "reduced", &fixed).map_err(|e| e.to_string())?;
+    let p = Printer {
+        d: &d,
+        style,
+        coords: red.free.clone(),
+        params: red.symbols.iter().map(|s| s.name.clone()).collect(),
+    };
+    let mut arena = d.arena.clone();
+    let names = d.robot.coordinate_names();
+    let free: Vec<String> = red.free.iter().map(|&i| names[i].clone()).collect();
+    let fixed_names: Vec<String> = red.fixed.iter().map(|&i| names[i].clone()).collect();
+    let latex = style == Style::Latex;
+    let mut out = String::new();
+    if latex {
+        out.push_str(&format!(
+            "% robodyn show {} --fix {}\n",
+            d.robot.path,
+            fixed_names.join(",")
+        ));
+        out.push_str("\\begin{align*}\n");
+    } else {
+        out.push_str(&format!("reduced model of {}: q_a = ({}) free, q_b = ({}) held at q_b,d (parameters named after the coordinates)\n", d.robot.name, free.join(", "), fixed_names.join(", ")));
+        out.push_str(
+            "  M_aa(q_a) qdd_a + n_a(q_a, qd_a) = tau_a;  lambda = M_ab^T qdd_a + n_b - tau_b\n",
+        );
+        out.push_str("  (a_i in M: inertial coefficients; a_i in n: dynamic coefficients, see `robodyn show`)\n");
+    }
+    let mut lines: Vec<String> = Vec::new();
+    let (na, nb) = (red.free.len(), red.fixed.len());
+    for i in 0..na {
+        for j in i..na {
+            let e = p.expr(&mut arena, red.m_aa[i][j], Some(&d.inertial));
+            lines.push(if latex {
+                format!("M_{{aa,{}{}}} &= {e}", i + 1, j + 1)
+            } else {
+                format!("  M_aa[{}][{}] = {e}", i + 1, j + 1)
+            });
+        }
+    }
+    for i in 0..na {
+        for j in 0..nb {
+            let e = p.expr(&mut arena, red.m_ab[i][j], Some(&d.inertial));
+            lines.push(if latex {
+                format!("M_{{ab,{}{}}} &= {e}", i + 1, j + 1)
+            } else {
+                format!("  M_ab[{}][{}] = {e}", i + 1, j + 1)
+            });
+        }
+    }
+    for (label, v) in [("a", &red.n_a), ("b", &red.n_b)] {
+        for (i, &e) in v.iter().enumerate() {
+            let s = p.expr(&mut arena, e, Some(&d.dynamic));
+            lines.push(if latex {
+                format!("n_{{{label},{}}} &= {s}", i + 1)
+            } else {
+                format!("  n_{label}[{}] = {s}", i + 1)
+            });
+        }
+    }
+    let len = lines.len();
+    for (k, l) in lines.into_iter().enumerate() {
+        out.push_str(&l);
+        if latex && k + 1 < len {
+            out.push_str(" \\\\");
+        }
+        out.push('\n');
+    }
+    if latex {
+        out.push_str("\\end{align*}\n");
     }
     print!("{out}");
     Ok(())
