@@ -3,3 +3,7 @@
 #![allow(missing_docs)]
 
 include!(concat!(env!("OUT_DIR"), "/robodyn/models.rs"));
+
+/// The README's quickstart, compiled and run as a doctest against this crate's generated code.
+#[doc = include_str!("../../README.md")]
+pub mod readme {}
