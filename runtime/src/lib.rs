@@ -10,6 +10,7 @@
 
 pub mod model;
 pub mod prelude;
+pub mod sns;
 
 pub use nalgebra;
 
@@ -29,6 +30,11 @@ macro_rules! include_model {
         include!(concat!(env!("OUT_DIR"), "/robodyn/", $name, ".rs"));
     };
     ($name:ident) => {
-        include!(concat!(env!("OUT_DIR"), "/robodyn/", stringify!($name), ".rs"));
+        include!(concat!(
+            env!("OUT_DIR"),
+            "/robodyn/",
+            stringify!($name),
+            ".rs"
+        ));
     };
 }
