@@ -46,13 +46,29 @@ pub(crate) fn minimum_norm<T: TraceSink>(
         });
     }
     let cap = 2 * (n + 1) * (n + 2);
+    // A joint saturated by a zero-length step, in case the step was only round-off.
+    let mut zero_step_block: Option<usize> = None;
     for _ in 0..cap {
-        let (p, rank) = factor_free(d, w);
+        let (mut p, mut rank) = factor_free(d, w);
+        let mut stationary = false;
         if rank < m {
-            return Err(SnsError::NumericalBreakdown {
-                stage: "minimum-norm active set (free joints lost rank)",
-            });
+            // A genuine blocking joint keeps the free Jacobian at full rank; losing rank means the
+            // step that saturated it was round-off: undo it and treat the point as stationary.
+            let Some(k) = zero_step_block.take() else {
+                return Err(SnsError::NumericalBreakdown {
+                    stage: "minimum-norm active set (free joints lost rank)",
+                });
+            };
+            w.state[k] = JointStatus::Free;
+            (p, rank) = factor_free(d, w);
+            if rank < m {
+                return Err(SnsError::NumericalBreakdown {
+                    stage: "minimum-norm active set (free joints lost rank)",
+                });
+            }
+            stationary = true;
         }
+        zero_step_block = None;
         for k in 0..m {
             w.y2[k] = s * d.cx[k] - d.cd[k];
         }
@@ -72,6 +88,9 @@ pub(crate) fn minimum_norm<T: TraceSink>(
             let j = w.free[i];
             let step = w.tmp[i] - u[j];
             w.step[j] = step;
+            if stationary {
+                continue;
+            }
             let limit = if step > tiny {
                 ((d.hi[j] - u[j]) / step, JointStatus::AtUpper)
             } else if step < -tiny {
@@ -91,6 +110,10 @@ pub(crate) fn minimum_norm<T: TraceSink>(
             }
             u[k] = d.bound_value(k, side);
             w.state[k] = side;
+            let longest = (0..p).fold(0.0_f64, |acc, i| acc.max(w.step[w.free[i]].abs()));
+            if alpha * longest <= tiny {
+                zero_step_block = Some(k);
+            }
             let bound = side.bound().unwrap_or(super::solution::Bound::Lower);
             trace.record(|| TraceStep::Blocked {
                 joint: k,
