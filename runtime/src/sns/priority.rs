@@ -173,15 +173,32 @@ pub struct PrioritySolution {
     pub norm: f64,
 }
 
-/// Orthonormal basis (columns) of the row space of `m`, with relative tolerance `tol`.
-fn row_space(m: &DMatrix<f64>, tol: f64) -> DMatrix<f64> {
+/// Orthonormal basis (columns) of the row space of `m`: the right singular vectors whose singular
+/// value exceeds `tol × reference` (`reference` is the largest row norm of the level's own
+/// Jacobian, as in the single-task solver, so round-off left by the projection is not mistaken for
+/// new directions).
+fn row_space(m: &DMatrix<f64>, tol: f64, reference: f64) -> DMatrix<f64> {
     let n = m.ncols();
-    let gram = m.transpose() * m;
-    let eig = SymmetricEigen::new(gram);
-    let top = eig.eigenvalues.iter().fold(0.0_f64, |a, &v| a.max(v));
-    let keep: Vec<usize> = (0..n)
-        .filter(|&i| top > 0.0 && eig.eigenvalues[i] > (tol * tol) * top)
+    if m.nrows() == 0 {
+        return DMatrix::zeros(n, 0);
+    }
+    let svd = m.clone().svd(false, true);
+    let Some(v_t) = svd.v_t else {
+        return DMatrix::zeros(n, 0);
+    };
+    let keep: Vec<usize> = (0..svd.singular_values.len())
+        .filter(|&i| reference > 0.0 && svd.singular_values[i] > tol * reference)
         .collect();
+    DMatrix::from_fn(n, keep.len(), |r, c| v_t[(keep[c], r)])
+}
+
+/// Orthonormal basis (columns) of the orthogonal complement of the orthonormal columns `z`: the
+/// eigenvectors of the projector `I − Z Zᵀ` with eigenvalue 1 (its eigenvalues are 0 or 1).
+fn null_space(z: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = z.nrows();
+    let projector = DMatrix::<f64>::identity(n, n) - z * z.transpose();
+    let eig = SymmetricEigen::new(projector);
+    let keep: Vec<usize> = (0..n).filter(|&i| eig.eigenvalues[i] > 0.5).collect();
     DMatrix::from_fn(n, keep.len(), |r, c| eig.eigenvectors[(r, keep[c])])
 }
 
@@ -193,8 +210,8 @@ fn max_row_norm(m: &DMatrix<f64>) -> f64 {
 
 /// Extends the orthonormal basis `z` with the row space of `rows` (already orthogonal to `z` up to
 /// round-off), re-orthogonalizing against `z`.
-fn extend_basis(z: &DMatrix<f64>, rows: &DMatrix<f64>, tol: f64) -> DMatrix<f64> {
-    let mut extra = row_space(rows, tol);
+fn extend_basis(z: &DMatrix<f64>, rows: &DMatrix<f64>, tol: f64, reference: f64) -> DMatrix<f64> {
+    let mut extra = row_space(rows, tol, reference);
     for c in 0..extra.ncols() {
         for _ in 0..2 {
             let mut col = extra.column(c).clone_owned();
@@ -286,7 +303,7 @@ pub fn solve_priority(
             }
             Err(e) => return Err(e),
         }
-        z = extend_basis(&z, &projected, options.rank_tolerance);
+        z = extend_basis(&z, &projected, options.rank_tolerance, max_row_norm(jk));
     }
 
     let mut posture_scale = None;
@@ -295,8 +312,7 @@ pub fn solve_priority(
         if ra >= n {
             posture_scale = Some(1.0);
         } else {
-            let projector = DMatrix::<f64>::identity(n, n) - &z * z.transpose();
-            let null = row_space(&projector, options.rank_tolerance);
+            let null = null_space(&z);
             let k = null.ncols();
             let mut stacked = DMatrix::<f64>::zeros(ra + k, n);
             stacked.rows_mut(0, ra).copy_from(&z.transpose());
