@@ -212,8 +212,13 @@ pub fn format_number(x: f64) -> String {
     if s == "-0" { "0".to_string() } else { s }
 }
 
+/// A vector, entries below `1e-12 ×` its largest entry shown as 0 (round-off, not information).
 fn vector(v: &[f64]) -> String {
-    let parts: Vec<String> = v.iter().map(|&x| format_number(x)).collect();
+    let big = v.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+    let parts: Vec<String> = v
+        .iter()
+        .map(|&x| format_number(if x.abs() <= 1e-12 * big { 0.0 } else { x }))
+        .collect();
     format!("({})", parts.join(", "))
 }
 
