@@ -238,6 +238,7 @@ pub fn run(args: &SnsArgs) -> Result<String, CommandError> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -1,5 +1,6 @@
 //! The `robodyn sns` command as a user runs it: JSON for the seed exercise, --explain text,
 //! negative values, and clear errors (non-zero exit, message on stderr, no panic) for bad input.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)] // test code: unwraps of known-good values, index loops over parallel arrays
 
 use std::process::{Command, Output};
 

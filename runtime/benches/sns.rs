@@ -1,1 +1,155 @@
-fn main() {}
+//! SNS solve times: 7 joints, 6-D task (velocity level, and acceleration level with drift),
+//! feasible and saturating cases, basic and optimal, dynamic and fixed-size paths; plus a 3-D
+//! task on 7 joints where basic SNS saturates 3 joints and still executes the task fully (a 6-D
+//! task on 7 joints can saturate at most one joint with the task executed, two before it must
+//! scale).
+//!
+//! Run: `cargo bench -p robodyn --bench sns`.
+#![allow(missing_docs, clippy::unwrap_used)] // criterion_group! emits an undocumented fn; setup unwraps known-good data
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use robodyn::nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use robodyn::sns::{Bounds, FixedSolver, Method, Options, Problem, TraceStep, solve};
+
+struct Case {
+    name: &'static str,
+    problem: Problem,
+}
+
+fn saturations(p: &Problem) -> (usize, f64) {
+    let sol = solve(p, Method::Basic, &Options::traced()).expect("benchmark problem solvable");
+    let steps = sol.trace.expect("trace").steps;
+    let count = steps
+        .iter()
+        .filter(|s| matches!(s, TraceStep::Saturate { .. }))
+        .count();
+    (count, sol.scale)
+}
+
+/// The first seeded problem (m × 7) whose basic SNS run matches `want(saturations, scale)`.
+fn find(m: usize, drift: bool, want: impl Fn(usize, f64) -> bool) -> Problem {
+    let mut rng = ChaCha8Rng::seed_from_u64(42 + m as u64 + drift as u64);
+    loop {
+        let j = DMatrix::from_fn(m, 7, |_, _| rng.gen_range(-1.0..1.0));
+        let hi: Vec<f64> = (0..7).map(|_| rng.gen_range(0.5..1.5)).collect();
+        let dir = DVector::from_fn(7, |_, _| rng.gen_range(-1.0..1.0));
+        let x = &j * dir * rng.gen_range(0.2..2.0);
+        let mut p = Problem::new(j.clone(), x, Bounds::symmetric(&hi).unwrap()).unwrap();
+        if drift {
+            let ud = DVector::from_fn(7, |i, _| rng.gen_range(-0.3..0.3) * hi[i]);
+            p = p.with_drift(-(&j * ud)).unwrap();
+        }
+        let (count, scale) = saturations(&p);
+        if want(count, scale) {
+            return p;
+        }
+    }
+}
+
+fn cases() -> Vec<Case> {
+    vec![
+        Case {
+            name: "6x7/velocity/feasible",
+            problem: find(6, false, |c, s| c == 0 && s == 1.0),
+        },
+        Case {
+            name: "6x7/velocity/1-saturated",
+            problem: find(6, false, |c, s| c == 1 && s == 1.0),
+        },
+        Case {
+            name: "6x7/velocity/scaled",
+            problem: find(6, false, |c, s| c == 2 && s < 1.0),
+        },
+        Case {
+            name: "6x7/acceleration/feasible",
+            problem: find(6, true, |c, s| c == 0 && s == 1.0),
+        },
+        Case {
+            name: "6x7/acceleration/1-saturated",
+            problem: find(6, true, |c, s| c == 1 && s == 1.0),
+        },
+        Case {
+            name: "6x7/acceleration/scaled",
+            problem: find(6, true, |c, s| c == 2 && s < 1.0),
+        },
+        Case {
+            name: "3x7/velocity/3-saturated",
+            problem: find(3, false, |c, s| c == 3 && s == 1.0),
+        },
+    ]
+}
+
+struct FixedInputs<const M: usize> {
+    j: SMatrix<f64, M, 7>,
+    x: SVector<f64, M>,
+    drift: Option<SVector<f64, M>>,
+    lo: SVector<f64, 7>,
+    hi: SVector<f64, 7>,
+}
+
+fn fixed_inputs<const M: usize>(p: &Problem) -> FixedInputs<M> {
+    FixedInputs {
+        j: SMatrix::<f64, M, 7>::from_column_slice(p.jacobian().as_slice()),
+        x: SVector::<f64, M>::from_column_slice(p.task().as_slice()),
+        drift: p
+            .drift()
+            .map(|d| SVector::<f64, M>::from_column_slice(d.as_slice())),
+        lo: SVector::<f64, 7>::from_column_slice(p.bounds().lower().as_slice()),
+        hi: SVector::<f64, 7>::from_column_slice(p.bounds().upper().as_slice()),
+    }
+}
+
+fn bench_fixed<const M: usize>(c: &mut Criterion, case: &Case, method: Method) {
+    let FixedInputs {
+        j,
+        x,
+        drift: d,
+        lo,
+        hi,
+    } = fixed_inputs::<M>(&case.problem);
+    let mut solver = FixedSolver::<M, 7>::new(Options::default());
+    let name = format!("fixed/{}/{}", case.name, method.name());
+    c.bench_function(&name, |b| {
+        b.iter(|| {
+            black_box(
+                solver
+                    .solve(black_box(&j), black_box(&x), d.as_ref(), &lo, &hi, method)
+                    .expect("solvable"),
+            )
+        })
+    });
+}
+
+fn benches(c: &mut Criterion) {
+    let opts = Options::default();
+    for case in cases() {
+        for method in [Method::Basic, Method::Optimal] {
+            let name = format!("dynamic/{}/{}", case.name, method.name());
+            c.bench_function(&name, |b| {
+                b.iter(|| {
+                    black_box(solve(black_box(&case.problem), method, &opts).expect("solvable"))
+                })
+            });
+            match case.problem.rows() {
+                6 => bench_fixed::<6>(c, &case, method),
+                3 => bench_fixed::<3>(c, &case, method),
+                _ => unreachable!("benchmark sizes are 6x7 and 3x7"),
+            }
+        }
+    }
+}
+
+criterion_group! {
+    name = sns;
+    config = Criterion::default()
+        .warm_up_time(Duration::from_millis(700))
+        .measurement_time(Duration::from_secs(2))
+        .sample_size(40);
+    targets = benches
+}
+criterion_main!(sns);

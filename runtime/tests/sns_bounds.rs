@@ -1,6 +1,7 @@
 //! Bound shaping: the shaped bounds keep the joint within its position, velocity and acceleration
 //! limits over one period (checked by simulating the period), inconsistent cases are reported or
 //! relaxed as documented, and the shaped bounds plug into SNS.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)] // test code: unwraps of known-good values, index loops over parallel arrays
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -46,7 +47,7 @@ fn velocity_bounds_keep_position_and_stopping_distance() {
         }
         // Tightness: each bound equals one of its three terms.
         let hi_terms = [(qmax - q) / t, v, (2.0 * a * (qmax - q)).sqrt()];
-        assert!(hi_terms.iter().any(|&x| x == hi));
+        assert!(hi_terms.contains(&hi));
     }
 }
 

@@ -2,6 +2,7 @@
 //! square Jacobian, tiny and huge magnitudes, few joints, singular configurations, bounds that
 //! exclude zero, locked joints, iteration caps, invalid input. Expected values are closed forms
 //! worked out by hand in each test.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)] // test code: unwraps of known-good values, index loops over parallel arrays
 
 use robodyn::nalgebra::{DMatrix, DVector};
 use robodyn::sns::{Bound, Bounds, Method, Options, Problem, SnsError, Solution, TraceStep, solve};

@@ -1,5 +1,6 @@
 //! The fixed-size path runs the same kernel as the dynamic one: identical results, bit for bit,
 //! on random problems of several sizes, for every method, including errors.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)] // test code: unwraps of known-good values, index loops over parallel arrays
 
 mod common;
 

@@ -2,6 +2,7 @@
 //! reallocation or deallocation during thousands of solves (feasible, saturating, scaled,
 //! infeasible; with and without drift; every method). This file holds a single test so that no
 //! other test thread allocates meanwhile.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)] // test code: unwraps of known-good values, index loops over parallel arrays
 
 use std::alloc::System;
 

@@ -1,5 +1,6 @@
 //! Strict priorities: a lower-priority level never changes J_i u of a higher one; each level gets
 //! its own scale; the posture term lives in the remaining null space; bounds always hold.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)] // test code: unwraps of known-good values, index loops over parallel arrays
 
 mod common;
 
@@ -58,7 +59,11 @@ fn lower_levels_never_change_higher_tasks() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let mut executed = [0usize; 3];
     let mut scaled_lower = 0;
-    for _ in 0..400 {
+    let cases: usize = std::env::var("SNS_PRIORITY_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(400);
+    for _ in 0..cases {
         let n = rng.gen_range(3..=8);
         let sizes: Vec<usize> = (0..rng.gen_range(2..=3))
             .map(|_| rng.gen_range(1..=3))

@@ -3,6 +3,7 @@
 //! independent references of `common`: a standard-form simplex for the maximum scale, brute-force
 //! enumeration of the minimum-norm QP (n ≤ 6) and an LP certificate of the KKT conditions (all n).
 //! Basic SNS's shortfall against the maximum scale is measured and printed.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)] // test code: unwraps of known-good values, index loops over parallel arrays
 
 mod common;
 
@@ -227,13 +228,16 @@ fn run_problem(p: &RandomProblem, stats: &mut Stats) {
         (Ok(sol), Some((s, u))) => {
             check_solution(p, &sol, "scaled");
             stats.max_task_residual = stats.max_task_residual.max(task_residual(p, &sol));
+            // Two different pseudoinverse computations (pivoted QR here, SVD in the reference) on
+            // Jacobians with condition numbers up to 1e4 agree to about ε·κ², not to the 1e-10 of an
+            // exact LP optimum.
             assert!(
-                (sol.scale - s).abs() <= SCALE_TOL,
+                (sol.scale - s).abs() <= 1e-8,
                 "scaled {} vs reference {}",
                 sol.scale,
                 s
             );
-            assert!((&sol.u - u).amax() <= 1e-9);
+            assert!((&sol.u - u).amax() <= 1e-8);
             assert!(sol.scale <= s_ref + SCALE_TOL);
             if s_ref - sol.scale > SCALE_TOL {
                 stats.scaled_short += 1;
@@ -271,7 +275,7 @@ fn reference_simplex_agrees_with_vertex_enumeration() {
 
 #[test]
 fn random_problems_against_independent_references() {
-    let mut rng = ChaCha8Rng::seed_from_u64(2018_07_11);
+    let mut rng = ChaCha8Rng::seed_from_u64(20_180_711);
     let mut stats = Stats::default();
     let mut per_kind = [0usize; 3];
     let cases: usize = std::env::var("SNS_RANDOM_CASES")

@@ -1,6 +1,7 @@
 //! The worked exercise (Robotics II, 11 July 2018, Exercise 2): a planar 4R arm at
 //! q = (0, π/2, 0, π/2), ℓ = 0.2, at rest, asked for ẍ = (5, 0) under |q̈_i| ≤ (9, 6, 4, 2).
 //! Expected values are the ones printed in the exercise solution.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)] // test code: unwraps of known-good values, index loops over parallel arrays
 
 use robodyn::nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use robodyn::sns::{

@@ -25,6 +25,12 @@ use super::trace::{TraceSink, TraceStep};
 
 /// Steps below this fraction of `‖u‖∞` count as zero (round-off of the candidate).
 const STEP_TOLERANCE: f64 = 1e-12;
+/// Absolute floor of the zero-step test, relative to the size of the box (`β = max |bound|`):
+/// round-off left in a problem whose answer is (nearly) `u = 0` is not a step.
+const STEP_FLOOR: f64 = 1e-14;
+/// Floor of the multiplier scale, relative to `β` (multipliers are compared with
+/// `multiplier_tolerance × max(‖u‖∞, MULTIPLIER_FLOOR × β)`).
+const MULTIPLIER_FLOOR: f64 = 1e-4;
 
 /// Runs the minimum-norm stage. Requires a feasible `u`, saturated joints (`w.state`) at their
 /// bounds in `u`, and free joints whose Jacobian has full row rank. Leaves the optimum in `u`.
@@ -46,15 +52,16 @@ pub(crate) fn minimum_norm<T: TraceSink>(
         });
     }
     let cap = 2 * (n + 1) * (n + 2);
-    // A joint saturated by a zero-length step, in case the step was only round-off.
-    let mut zero_step_block: Option<usize> = None;
+    let beta = (0..n).fold(0.0_f64, |acc, j| acc.max(d.lo[j].abs()).max(d.hi[j].abs()));
+    // The joint saturated by the last blocking step, in case that step was only round-off.
+    let mut last_block: Option<usize> = None;
     for _ in 0..cap {
         let (mut p, mut rank) = factor_free(d, w);
         let mut stationary = false;
         if rank < m {
             // A genuine blocking joint keeps the free Jacobian at full rank; losing rank means the
             // step that saturated it was round-off: undo it and treat the point as stationary.
-            let Some(k) = zero_step_block.take() else {
+            let Some(k) = last_block.take() else {
                 return Err(SnsError::NumericalBreakdown {
                     stage: "minimum-norm active set (free joints lost rank)",
                 });
@@ -68,7 +75,14 @@ pub(crate) fn minimum_norm<T: TraceSink>(
             }
             stationary = true;
         }
-        zero_step_block = None;
+        last_block = None;
+        // Round-off level of this factorization: ε × (condition estimate from the diagonal of R).
+        let noise = if m > 0 {
+            let (first, last) = (w.qr[0].abs(), w.qr[(m - 1) * n + (m - 1)].abs());
+            64.0 * f64::EPSILON * (first / last)
+        } else {
+            0.0
+        };
         for k in 0..m {
             w.y2[k] = s * d.cx[k] - d.cd[k];
         }
@@ -81,7 +95,7 @@ pub(crate) fn minimum_norm<T: TraceSink>(
         }
         solve_min_norm(w.qr, n, p, m, w.tau, w.perm, w.y2, w.tmp);
         let scale = norm_inf(&u[..n]).max(norm_inf(&w.tmp[..p]));
-        let tiny = STEP_TOLERANCE * scale;
+        let tiny = STEP_TOLERANCE.max(noise) * scale + STEP_FLOOR * beta;
         let mut alpha = 1.0;
         let mut block = None;
         for i in 0..p {
@@ -110,10 +124,7 @@ pub(crate) fn minimum_norm<T: TraceSink>(
             }
             u[k] = d.bound_value(k, side);
             w.state[k] = side;
-            let longest = (0..p).fold(0.0_f64, |acc, i| acc.max(w.step[w.free[i]].abs()));
-            if alpha * longest <= tiny {
-                zero_step_block = Some(k);
-            }
+            last_block = Some(k);
             let bound = side.bound().unwrap_or(super::solution::Bound::Lower);
             trace.record(|| TraceStep::Blocked {
                 joint: k,
@@ -130,7 +141,8 @@ pub(crate) fn minimum_norm<T: TraceSink>(
         }
         // λ from J_Fᵀ λ = u_F (a consistent tall system).
         solve_least_squares(w.qr, n, p, m, w.tau, w.perm, w.step, w.y1);
-        let tol = d.multiplier_tolerance * norm_inf(&u[..n]);
+        let tol =
+            d.multiplier_tolerance.max(noise) * norm_inf(&u[..n]).max(MULTIPLIER_FLOOR * beta);
         let mut worst: Option<(usize, f64)> = None;
         for j in 0..n {
             let side = w.state[j];
@@ -173,6 +185,7 @@ pub(crate) fn minimum_norm<T: TraceSink>(
                 });
             }
             None => {
+                verify(d, s, u, beta)?;
                 let norm = super::linalg::norm2(&u[..n]);
                 trace.record(|| TraceStep::MinimumNorm { norm });
                 return Ok(());
@@ -183,4 +196,26 @@ pub(crate) fn minimum_norm<T: TraceSink>(
         stage: "minimum-norm active set",
         limit: cap,
     })
+}
+
+/// Final check of the minimum-norm stage: `J u = s·task − drift` to round-off (relative to the
+/// magnitudes involved), so a numerically failed run is reported, never returned as a solution.
+fn verify(d: &Data, s: f64, u: &[f64], beta: f64) -> Result<(), SnsError> {
+    let mut worst: f64 = 0.0;
+    let mut size: f64 = beta;
+    for k in 0..d.m {
+        let mut r = d.cd[k] - s * d.cx[k];
+        size = size.max(d.cd[k].abs()).max((s * d.cx[k]).abs());
+        for j in 0..d.n {
+            r += d.jac(k, j) * u[j];
+            size = size.max((d.jac(k, j) * u[j]).abs());
+        }
+        worst = worst.max(r.abs());
+    }
+    if worst > 1e-9 * size {
+        return Err(SnsError::NumericalBreakdown {
+            stage: "minimum-norm active set (task equation not met)",
+        });
+    }
+    Ok(())
 }

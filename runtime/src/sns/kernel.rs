@@ -85,6 +85,11 @@ pub(crate) fn factor_free(d: &Data, w: &mut WorkBufs) -> (usize, usize) {
             p += 1;
         }
     }
+    if let Some(rank) = w.all_free_factored.take() {
+        if p == d.n {
+            return (p, rank);
+        }
+    }
     let ld = d.n;
     for i in 0..p {
         let j = w.free[i];
@@ -184,6 +189,8 @@ fn compress(
     }
     let r = qr_pivoted(w.qr, n, n, m, w.tau, w.perm, threshold);
     if r == m {
+        // The same factorization the first SNS iteration needs (all joints free).
+        w.all_free_factored = Some(r);
         return Ok(m);
     }
     // G (m × r, leading dimension m).

@@ -10,8 +10,17 @@
 //! `M⁺ y = Q₁ R₁⁻ᵀ Πᵀ y` (a forward substitution and the reflectors), which is backward stable; the
 //! rank decision is the pivoting threshold, a relative tolerance chosen by the caller.
 
-/// Euclidean norm, scaled so that tiny (1e-200) or huge entries neither underflow nor overflow.
+/// Euclidean norm. The plain sum of squares is used when it is safely inside the normal range;
+/// otherwise the entries are scaled first, so tiny (1e-200) or huge entries neither underflow nor
+/// overflow.
 pub(crate) fn norm2(v: &[f64]) -> f64 {
+    let ss: f64 = v.iter().map(|x| x * x).sum();
+    if ss.is_finite() && ss > 1e-280 {
+        return ss.sqrt();
+    }
+    if ss == 0.0 && v.iter().all(|x| *x == 0.0) {
+        return 0.0;
+    }
     let scale = v.iter().fold(0.0_f64, |acc, x| acc.max(x.abs()));
     if scale == 0.0 || !scale.is_finite() {
         return scale;
@@ -169,6 +178,7 @@ pub(crate) fn solve_least_squares(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -184,10 +194,8 @@ mod tests {
         let mut z = [0.0; 3];
         solve_min_norm(&a, 3, 3, 2, &tau, &perm, &y, &mut z);
         // Closed form: z = Mᵀ (M Mᵀ)⁻¹ y with M Mᵀ = [[5, 2], [2, 2]], inverse [[2, −2], [−2, 5]]/6.
-        let w = [
-            (2.0 * 3.0 - 2.0 * -1.0) / 6.0,
-            (-2.0 * 3.0 + 5.0 * -1.0) / 6.0,
-        ];
+        let (y0, y1) = (y[0], y[1]);
+        let w = [(2.0 * y0 - 2.0 * y1) / 6.0, (-2.0 * y0 + 5.0 * y1) / 6.0];
         let expected = [w[0], 2.0 * w[0] + w[1], w[1]];
         for (zi, ei) in z.iter().zip(expected) {
             assert!((zi - ei).abs() < 1e-14, "{zi} vs {ei}");

@@ -10,7 +10,7 @@
 //! `J u + drift = s · x`.
 //!
 //! Methods ([`Method`]):
-//! - [`Method::Basic`], the original SNS loop (fast heuristic; see [`basic`](self::basic)).
+//! - [`Method::Basic`], the original SNS loop (fast heuristic; see [`basic`]).
 //! - [`Method::Optimal`], the largest possible `s` and the minimum-norm `u` at that `s`.
 //! - [`Method::ScaledPseudoinverse`], `u = J⁺(s x − drift)` with the largest admissible `s`.
 //!
@@ -33,6 +33,10 @@
 //! assert!(sol.u.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-12));
 //! assert_eq!(sol.saturated_joints(), vec![0, 3]);
 //! ```
+
+// The numerical kernels index several arrays (matrix columns, bounds, states) in lockstep;
+// index loops say that more plainly than zipped iterators.
+#![allow(clippy::needless_range_loop)]
 
 mod active_set;
 pub mod basic;

@@ -2,9 +2,9 @@
 //!
 //! 1. Run basic SNS. If it executes the task fully (`s = 1`) its saturation set is a valid start.
 //! 2. Otherwise (basic SNS scaled the task, or found nothing) compute the exact maximum scale with
-//!    the simplex of [`max_scale`](super::max_scale); this also proves infeasibility when no scale
+//!    the simplex of `max_scale.rs`; this also proves infeasibility when no scale
 //!    works.
-//! 3. At that fixed scale run the minimum-norm stage of [`active_set`](super::active_set): KKT
+//! 3. At that fixed scale run the minimum-norm stage of `active_set.rs`: KKT
 //!    multiplier signs of the saturated joints, releasing wrongly saturated ones and saturating
 //!    joints that block the way.
 //!

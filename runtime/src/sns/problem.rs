@@ -207,7 +207,9 @@ pub struct Options {
     /// then clipped, so returned solutions satisfy the bounds exactly. Default `1e-12`.
     pub bound_tolerance: f64,
     /// Relative tolerance of the sign test of KKT multipliers (optimal method): a multiplier counts
-    /// as negative when below `−multiplier_tolerance × ‖u‖∞`. Default `1e-10`.
+    /// as negative when below `−multiplier_tolerance × max(‖u‖∞, 1e-4 β)`, with `β` the largest
+    /// bound magnitude (the floor keeps round-off of a near-zero solution from looking like a
+    /// multiplier). Default `1e-10`.
     pub multiplier_tolerance: f64,
     /// Record a step-by-step [`Trace`](super::Trace) in the solution. Default `false`.
     pub trace: bool,

@@ -31,7 +31,7 @@ impl ScaleLimits {
     /// The largest admissible scale in `[0, 1]`, if any: `s = min(1, smax)` (clipped at 0), taken
     /// when it lies within the slack-widened interval.
     pub(crate) fn best_scale(&self) -> Option<f64> {
-        let s = self.smax.min(1.0).max(0.0);
+        let s = self.smax.clamp(0.0, 1.0);
         (s <= self.smax_slack && s >= self.smin_slack).then_some(s)
     }
 

@@ -76,6 +76,9 @@ pub(crate) struct ProblemBufs<'a> {
 
 /// Buffers of the SNS iterations (factorization of the free part, vectors, joint states).
 pub(crate) struct WorkBufs<'a> {
+    /// True while `qr` holds the factorization of the all-free Jacobian (left by the rank check of
+    /// the kernel), so the first SNS iteration can reuse it.
+    pub(crate) all_free_factored: Option<usize>,
     pub(crate) qr: &'a mut [f64],
     pub(crate) tau: &'a mut [f64],
     pub(crate) perm: &'a mut [usize],
@@ -131,6 +134,7 @@ impl<'a> Scratch<'a> {
             qcol: take(&mut v, n)?,
         };
         let work = WorkBufs {
+            all_free_factored: None,
             qr: take(&mut f, n * m)?,
             tau: take(&mut v, m)?,
             perm: take(&mut i, m)?,
@@ -161,6 +165,7 @@ impl<'a> Scratch<'a> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -1,7 +1,7 @@
 //! The step-by-step record of an SNS solve ([`Trace`]) and its readable rendering, so that a student
 //! can follow the algorithm the way a worked exercise does.
 //!
-//! The kernel reports steps through [`TraceSink`]; the allocation-free path passes [`NoTrace`],
+//! The kernel reports steps through a trace sink; the allocation-free path passes a null sink,
 //! whose `record` never runs the closure that would build a step, so tracing costs nothing there.
 
 use core::fmt;
@@ -467,6 +467,7 @@ impl Trace {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::format_number;
 

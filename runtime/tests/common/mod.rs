@@ -2,7 +2,7 @@
 //! tableau, Bland's rule), the maximum-scale LP written with it, a KKT certificate LP, brute-force
 //! vertex enumeration and active-set enumeration of the minimum-norm QP, and a seeded problem
 //! generator. None of this code is shared with the implementation under test.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used, clippy::needless_range_loop)]
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
