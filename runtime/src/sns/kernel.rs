@@ -85,10 +85,8 @@ pub(crate) fn factor_free(d: &Data, w: &mut WorkBufs) -> (usize, usize) {
             p += 1;
         }
     }
-    if let Some(rank) = w.all_free_factored.take() {
-        if p == d.n {
-            return (p, rank);
-        }
+    if let Some(rank) = w.cached_factorization.take() {
+        return (p, rank);
     }
     let ld = d.n;
     for i in 0..p {
@@ -190,7 +188,7 @@ fn compress(
     let r = qr_pivoted(w.qr, n, n, m, w.tau, w.perm, threshold);
     if r == m {
         // The same factorization the first SNS iteration needs (all joints free).
-        w.all_free_factored = Some(r);
+        w.cached_factorization = Some(r);
         return Ok(m);
     }
     // G (m × r, leading dimension m).

@@ -36,6 +36,8 @@ pub(crate) fn optimal<T: TraceSink>(
                     u[j] = w.un[j];
                 }
             }
+            // Basic SNS ended on a full-rank factorization of exactly this saturation set.
+            w.cached_factorization = Some(d.m);
             1.0
         }
         _ => max_scale(d, w, lp, u, trace)?,

@@ -76,9 +76,10 @@ pub(crate) struct ProblemBufs<'a> {
 
 /// Buffers of the SNS iterations (factorization of the free part, vectors, joint states).
 pub(crate) struct WorkBufs<'a> {
-    /// True while `qr` holds the factorization of the all-free Jacobian (left by the rank check of
-    /// the kernel), so the first SNS iteration can reuse it.
-    pub(crate) all_free_factored: Option<usize>,
+    /// `Some(rank)` while `qr`, `tau` and `perm` already hold the factorization that the next
+    /// `factor_free` call would compute (the all-free one left by the kernel's rank check, or basic
+    /// SNS's last one handed to the minimum-norm stage); consumed by that call.
+    pub(crate) cached_factorization: Option<usize>,
     pub(crate) qr: &'a mut [f64],
     pub(crate) tau: &'a mut [f64],
     pub(crate) perm: &'a mut [usize],
@@ -134,7 +135,7 @@ impl<'a> Scratch<'a> {
             qcol: take(&mut v, n)?,
         };
         let work = WorkBufs {
-            all_free_factored: None,
+            cached_factorization: None,
             qr: take(&mut f, n * m)?,
             tau: take(&mut v, m)?,
             perm: take(&mut i, m)?,
