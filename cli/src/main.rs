@@ -10,6 +10,7 @@ mod interaction_cmd;
 mod model_arg;
 mod reduce_cmd;
 mod show_cmd;
+mod sns_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -41,6 +42,9 @@ enum Command {
     /// Reduced dynamics with some coordinates held fixed: accelerations, constraint forces, and
     /// the torque for which the constraint force vanishes, as JSON.
     Reduce(reduce_cmd::ReduceArgs),
+    /// SNS redundancy resolution of one task under joint bounds (JSON, or --explain for the
+    /// steps); J from --jacobian or from a MODEL's frame.
+    Sns(sns_cmd::SnsArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +57,9 @@ fn main() -> ExitCode {
         Some(Command::Import(args)) => import_cmd::run(args),
         Some(Command::Interaction(args)) => interaction_cmd::run(args),
         Some(Command::Reduce(args)) => reduce_cmd::run(args),
+        Some(Command::Sns(args)) => sns_cmd::run(args)
+            .map(|text| println!("{text}"))
+            .map_err(|e| e.message),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -11,6 +11,7 @@
 pub mod constrained;
 pub mod model;
 pub mod prelude;
+pub mod sns;
 pub mod visual;
 
 pub use nalgebra;

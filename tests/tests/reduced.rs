@@ -9,10 +9,11 @@ use robodyn::constrained::{ConstrainedTerms, kkt_solve};
 use robodyn_tests::{planar_4r, planar_4r_fixed};
 
 fn reduced_with(q3: f64, q4: f64) -> planar_4r_fixed::Planar4rFixed {
-    let mut p = planar_4r_fixed::Params::default();
-    p.q3 = q3;
-    p.q4 = q4;
-    planar_4r_fixed::Planar4rFixed::new(p)
+    planar_4r_fixed::Planar4rFixed::new(planar_4r_fixed::Params {
+        q3,
+        q4,
+        ..Default::default()
+    })
 }
 
 /// Full-model KKT solution at `q = (qa, q3, q4)`, `q̇ = (q̇a, 0, 0)`.
