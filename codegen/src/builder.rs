@@ -76,11 +76,21 @@ pub struct Generated {
 #[derive(Debug, Clone, Default)]
 pub struct Builder {
     models: Vec<PathBuf>,
+    urdfs: Vec<UrdfSpec>,
     dirs: Vec<PathBuf>,
     out_dir: Option<PathBuf>,
     index: Option<String>,
     emit: EmitOptions,
     reductions: Vec<ReductionSpec>,
+}
+
+#[derive(Debug, Clone)]
+struct UrdfSpec {
+    path: PathBuf,
+    base: String,
+    tip: String,
+    locks: Vec<(String, f64)>,
+    options: crate::model::urdf::ImportOptions,
 }
 
 #[derive(Debug, Clone)]
@@ -101,6 +111,36 @@ impl Builder {
     /// Adds a model file (TOML).
     pub fn model(mut self, path: impl AsRef<Path>) -> Self {
         self.models.push(path.as_ref().to_path_buf());
+        self
+    }
+    /// Adds the chain from link `base` to link `tip` of a URDF (fixed joints merged, the tip as
+    /// frame `tool`, gravity −9.81 along base z), as `robodyn import` would convert it.
+    pub fn model_urdf(self, path: impl AsRef<Path>, base: &str, tip: &str) -> Self {
+        self.model_urdf_with(
+            path,
+            base,
+            tip,
+            &[],
+            crate::model::urdf::ImportOptions::default(),
+        )
+    }
+    /// [`Builder::model_urdf`] with locked joints (`("finger_joint1", 0.0)`) and import options
+    /// (model name, symbolic inertia, gravity).
+    pub fn model_urdf_with(
+        mut self,
+        path: impl AsRef<Path>,
+        base: &str,
+        tip: &str,
+        locks: &[(&str, f64)],
+        options: crate::model::urdf::ImportOptions,
+    ) -> Self {
+        self.urdfs.push(UrdfSpec {
+            path: path.as_ref().to_path_buf(),
+            base: base.into(),
+            tip: tip.into(),
+            locks: locks.iter().map(|(j, v)| (j.to_string(), *v)).collect(),
+            options,
+        });
         self
     }
     /// Adds every `*.toml` file of a directory (sorted by name).
@@ -181,6 +221,24 @@ impl Builder {
             });
             derived.push(((k < explicit).then_some(k), d));
         }
+        for u in &self.urdfs {
+            let robot = load_urdf(u)?;
+            if out.iter().any(|g| g.name == robot.name) {
+                return Err(Error::DuplicateModel(robot.name));
+            }
+            let d = Derivation::new(&robot)?;
+            let source = module::module(&d, &self.emit).map_err(|e| Error::Emit {
+                model: robot.name.clone(),
+                message: e.to_string(),
+            })?;
+            out.push(Generated {
+                name: robot.name.clone(),
+                path: robot.path.clone(),
+                source,
+                warnings: warnings(&d),
+            });
+            derived.push((None, d));
+        }
         for r in &self.reductions {
             let pos = match (&r.model, r.after) {
                 (Some(name), _) => derived.iter().position(|(_, d)| &d.robot.name == name),
@@ -237,6 +295,9 @@ impl Builder {
         for p in self.model_paths()? {
             println!("cargo:rerun-if-changed={}", p.display());
         }
+        for u in &self.urdfs {
+            println!("cargo:rerun-if-changed={}", u.path.display());
+        }
         let generated = self.generate()?;
         for g in &generated {
             for w in &g.warnings {
@@ -266,6 +327,35 @@ impl Builder {
             std::process::exit(1);
         }
     }
+}
+
+/// Imports a URDF chain into a resolved robot (through the same TOML the CLI writes).
+fn load_urdf(u: &UrdfSpec) -> Result<Robot, Error> {
+    use crate::model::urdf;
+    let label = u.path.display().to_string();
+    let file = urdf::import(
+        urdf::UrdfSource::Path(&u.path),
+        &u.base,
+        &u.tip,
+        &u.locks,
+        &u.options,
+    )
+    .map_err(|e| ModelError::Urdf {
+        path: label.clone(),
+        message: e.to_string(),
+    })?;
+    let text = toml::to_string(&file).map_err(|e| ModelError::Urdf {
+        path: label.clone(),
+        message: e.to_string(),
+    })?;
+    let stem = u
+        .path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("robot")
+        .to_lowercase()
+        .replace(['-', ' ', '.'], "_");
+    Ok(model::parse_str(&text, &label, &stem)?)
 }
 
 /// Generates the module source for a resolved robot (pure).
