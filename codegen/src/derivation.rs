@@ -216,23 +216,15 @@ impl Derivation {
         let regressor: Vec<Vec<Id>> = (0..nq)
             .map(|r| dynamic.grouped.iter().map(|&c| tau_cols[c][r]).collect())
             .collect();
+        // Y_M: derivatives of the Newton–Euler recursion at q̇ = 0 without gravity (= M q̈)
+        let tau_m_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &zeros, &qdd, Terms::INERTIAL);
+        let mut ym_cols: Vec<Vec<Id>> = Vec::with_capacity(inertial.len());
+        for &c in &inertial.grouped {
+            let mut d = Differentiator::new(Var::Coef(c as u32));
+            ym_cols.push(tau_m_sym.iter().map(|&t| d.diff(&mut a, t)).collect());
+        }
         let inertial_regressor: Vec<Vec<Id>> = (0..nq)
-            .map(|r| {
-                inertial
-                    .grouped
-                    .iter()
-                    .map(|&c| {
-                        let mut d = Differentiator::new(Var::Coef(c as u32));
-                        let terms: Vec<Id> = (0..nq)
-                            .map(|j| {
-                                let mij = d.diff(&mut a, m_sym[r][j]);
-                                a.mul2(mij, qdd[j])
-                            })
-                            .collect();
-                        a.add(terms)
-                    })
-                    .collect()
-            })
+            .map(|r| ym_cols.iter().map(|col| col[r]).collect())
             .collect();
 
         // C(q, q̇) from Christoffel symbols of M

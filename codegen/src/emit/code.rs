@@ -24,12 +24,73 @@ enum Prec {
     Atom,
 }
 
+/// The evaluation plan of some outputs: nodes in a valid order, each with its effective children.
+pub struct Schedule {
+    /// Every node needed, children before parents.
+    pub order: Vec<Id>,
+    /// Effective children of each node.
+    pub kids: HashMap<Id, Vec<Id>>,
+    /// Products with a constant coefficient evaluated as `c * rest`.
+    pub alias: HashMap<Id, Id>,
+}
+
+/// Plans the evaluation of `outputs`: a product with a constant coefficient depends on its
+/// coefficient-free part when that product exists in the arena.
+pub fn schedule(arena: &Arena, outputs: &[Id]) -> Schedule {
+    // effective children: a coefficient product depends on its coefficient-free part, if that exists
+    let mut alias: HashMap<Id, Id> = HashMap::new();
+    let children = |id: Id, alias: &mut HashMap<Id, Id>| -> Vec<Id> {
+        if let Node::Mul(f) = arena.node(id) {
+            if f.len() >= 3 && arena.as_num(f[0]).is_some() {
+                if let Some(rest) = arena.lookup(&Node::Mul(f[1..].into())) {
+                    alias.insert(id, rest);
+                    return vec![rest];
+                }
+            }
+        }
+        arena.node(id).children().to_vec()
+    };
+    // post-order DFS: a valid evaluation order for the effective dependencies
+    let mut order: Vec<Id> = Vec::new();
+    let mut state: HashMap<Id, u8> = HashMap::new();
+    let mut kids: HashMap<Id, Vec<Id>> = HashMap::new();
+    for &o in outputs {
+        let mut stack: Vec<(Id, bool)> = vec![(o, false)];
+        while let Some((id, done)) = stack.pop() {
+            if done {
+                state.insert(id, 2);
+                order.push(id);
+                continue;
+            }
+            if state.contains_key(&id) {
+                continue;
+            }
+            state.insert(id, 1);
+            let c = children(id, &mut alias);
+            stack.push((id, true));
+            for &k in c.iter().rev() {
+                if !state.contains_key(&k) {
+                    stack.push((k, false));
+                }
+            }
+            kids.insert(id, c);
+        }
+    }
+    Schedule { order, kids, alias }
+}
+
+/// Above this many shared intermediates a body uses a scratch array (see [`lower`]).
+pub const FLAT_THRESHOLD: usize = 300;
+
 /// Lowers `outputs`; `leaf` spells each variable.
+///
+/// A product with a constant coefficient, `c·x·y`, is emitted as `c * t` when the product `x·y`
+/// itself is needed elsewhere (negations of shared products cost nothing).
 pub fn lower(arena: &Arena, outputs: &[Id], leaf: &dyn Fn(Var) -> TokenStream) -> Lowered {
-    let order = arena.reachable(outputs);
+    let Schedule { order, kids, alias } = schedule(arena, outputs);
     let mut uses: HashMap<Id, usize> = HashMap::new();
-    for &id in &order {
-        for &c in arena.node(id).children() {
+    for id in &order {
+        for &c in &kids[id] {
             *uses.entry(c).or_insert(0) += 1;
         }
     }
@@ -42,7 +103,19 @@ pub fn lower(arena: &Arena, outputs: &[Id], leaf: &dyn Fn(Var) -> TokenStream) -
         names: HashMap::new(),
         stmts: Vec::new(),
         counter: 0,
+        alias,
     };
+    // Very long bodies keep their intermediates in one scratch array instead of thousands of
+    // nested `let` scopes (which debug-info generation recurses through); release builds turn
+    // the constant-indexed array back into registers.
+    let binds = order
+        .iter()
+        .filter(|&&id| {
+            !matches!(arena.node(id), Node::Num(_) | Node::Var(_))
+                && uses.get(&id).copied().unwrap_or(0) >= 2
+        })
+        .count();
+    let flat = binds > FLAT_THRESHOLD;
     // sin/cos pairs of the same argument
     let mut pairs: HashMap<Id, (Option<Id>, Option<Id>)> = HashMap::new();
     for &id in &order {
@@ -63,27 +136,50 @@ pub fn lower(arena: &Arena, outputs: &[Id], leaf: &dyn Fn(Var) -> TokenStream) -
             continue;
         }
         if let Node::Sin(x) | Node::Cos(x) = node {
-            if let Some(&(Some(s), Some(c))) = pairs.get(x) {
-                let (sn, cn) = l.trig_names(*x);
-                let arg = l.expr(*x, Prec::Atom);
-                l.stmts.push(quote! { let (#sn, #cn) = #arg.sin_cos(); });
-                l.names.insert(s, sn);
-                l.names.insert(c, cn);
-                continue;
+            let (s, c) = pairs.get(x).copied().unwrap_or((None, None));
+            let (sn, cn) = l.trig_names(*x);
+            let arg = l.expr(*x, Prec::Sum);
+            match (s, c) {
+                (Some(s), Some(c)) => {
+                    l.stmts
+                        .push(quote! { let (#sn, #cn) = ::robodyn::math::sin_cos(#arg); });
+                    l.names.insert(s, quote! { #sn });
+                    l.names.insert(c, quote! { #cn });
+                }
+                (Some(s), None) => {
+                    l.stmts
+                        .push(quote! { let #sn = ::robodyn::math::sin_cos(#arg).0; });
+                    l.names.insert(s, quote! { #sn });
+                }
+                (_, _) => {
+                    l.stmts
+                        .push(quote! { let #cn = ::robodyn::math::sin_cos(#arg).1; });
+                    l.names.insert(id, quote! { #cn });
+                }
             }
+            continue;
         }
-        let name = match node {
-            Node::Sin(x) => l.trig_names(*x).0,
-            Node::Cos(x) => l.trig_names(*x).1,
-            _ => l.fresh(),
-        };
         let e = l.expr_node(id, Prec::Sum);
-        l.stmts.push(quote! { let #name = #e; });
-        l.names.insert(id, name);
+        let k = l.counter;
+        l.counter += 1;
+        if flat {
+            let i = Literal::usize_unsuffixed(k);
+            l.stmts.push(quote! { x[#i] = #e; });
+            l.names.insert(id, quote! { x[#i] });
+        } else {
+            let name = Ident::new(&format!("x{k}"), Span::call_site());
+            l.stmts.push(quote! { let #name = #e; });
+            l.names.insert(id, quote! { #name });
+        }
     }
     let outs = outputs.iter().map(|&o| l.expr(o, Prec::Sum)).collect();
+    let mut stmts = l.stmts;
+    if flat {
+        let n = Literal::usize_unsuffixed(l.counter.max(1));
+        stmts.insert(0, quote! { let mut x = [0.0f64; #n]; });
+    }
     Lowered {
-        stmts: l.stmts,
+        stmts,
         outputs: outs,
     }
 }
@@ -91,17 +187,14 @@ pub fn lower(arena: &Arena, outputs: &[Id], leaf: &dyn Fn(Var) -> TokenStream) -
 struct Lowerer<'a> {
     arena: &'a Arena,
     leaf: &'a dyn Fn(Var) -> TokenStream,
-    names: HashMap<Id, Ident>,
+    names: HashMap<Id, TokenStream>,
     stmts: Vec<TokenStream>,
     counter: usize,
+    /// Coefficient products emitted as `c * rest`.
+    alias: HashMap<Id, Id>,
 }
 
 impl Lowerer<'_> {
-    fn fresh(&mut self) -> Ident {
-        let n = Ident::new(&format!("x{}", self.counter), Span::call_site());
-        self.counter += 1;
-        n
-    }
     fn trig_names(&mut self, x: Id) -> (Ident, Ident) {
         if let Node::Var(Var::Q(i)) = self.arena.node(x) {
             let k = i + 1;
@@ -121,7 +214,7 @@ impl Lowerer<'_> {
     /// The expression for `id` in a context of precedence `ctx` (parenthesized if weaker).
     fn expr(&mut self, id: Id, ctx: Prec) -> TokenStream {
         if let Some(n) = self.names.get(&id) {
-            return quote! { #n };
+            return n.clone();
         }
         self.expr_node(id, ctx)
     }
@@ -209,6 +302,27 @@ impl Lowerer<'_> {
         }
         match self.arena.node(id).clone() {
             Node::Num(n) if n.is_negative() => (true, float_lit(-n.to_f64())),
+            Node::Mul(f)
+                if self
+                    .alias
+                    .get(&id)
+                    .is_some_and(|r| self.names.contains_key(r)) =>
+            {
+                let rest = self.alias[&id];
+                let c = self.arena.as_num(f[0]).unwrap_or(Number::one());
+                let r = self.expr(rest, Prec::Product);
+                let (neg, c) = if c.is_negative() {
+                    (true, c.neg())
+                } else {
+                    (false, c)
+                };
+                if c.is_one() {
+                    (neg, r)
+                } else {
+                    let lit = float_lit(c.to_f64());
+                    (neg, quote! { #lit * #r })
+                }
+            }
             Node::Mul(f) => {
                 let mut neg = false;
                 let mut num: Vec<TokenStream> = Vec::new();

@@ -1,6 +1,6 @@
 //! Operation counts of generated functions, as emitted (after common-subexpression sharing):
 //! multiplications (a division counts as one), additions/subtractions, and sines/cosines
-//! (a `sin_cos` pair counts once for each).
+//! (one `sin_cos` call per distinct angle).
 
 use crate::expr::{Arena, Id, Node};
 use std::collections::HashSet;
@@ -18,26 +18,32 @@ pub struct OpCount {
     pub sqrt: usize,
 }
 
-/// Counts the operations needed to evaluate `outputs`.
+/// Counts the operations needed to evaluate `outputs` as [`super::code::lower`] emits them.
 pub fn count(arena: &Arena, outputs: &[Id]) -> OpCount {
+    let plan = super::code::schedule(arena, outputs);
     let mut c = OpCount::default();
-    let reachable = arena.reachable(outputs);
-    let set: HashSet<Id> = reachable.iter().copied().collect();
-    for &id in &reachable {
+    let mut trig_args: HashSet<Id> = HashSet::new();
+    for &id in &plan.order {
         match arena.node(id) {
             Node::Add(t) => c.add += t.len() - 1,
             Node::Mul(f) => {
                 let coef = arena.as_num(f[0]);
-                let factors =
-                    f.len() - usize::from(coef.is_some_and(|n| n.is_one() || n.is_minus_one()));
-                c.mul += factors.saturating_sub(1);
+                let unit = coef.is_some_and(|n| n.is_one() || n.is_minus_one());
+                if plan.alias.contains_key(&id) {
+                    c.mul += usize::from(!unit);
+                } else {
+                    c.mul += (f.len() - usize::from(unit)).saturating_sub(1);
+                }
             }
-            Node::Sin(_) | Node::Cos(_) => c.trig += 1,
+            Node::Sin(x) | Node::Cos(x) => {
+                if trig_args.insert(*x) {
+                    c.trig += 1;
+                }
+            }
             Node::Sqrt(_) => c.sqrt += 1,
             Node::Recip(_) => c.mul += 1,
             Node::Num(_) | Node::Var(_) | Node::Sign(_) => {}
         }
     }
-    let _ = set;
     c
 }
