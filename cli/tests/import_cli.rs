@@ -54,7 +54,11 @@ fn stderr(out: &Output) -> String {
 fn assert_fails_with(out: &Output, needle: &str) {
     let err = stderr(out);
     // 1: the input is wrong; 2: the command line itself is (clap's usage errors).
-    let expected = if err.contains("For more information, try '--help'") { 2 } else { 1 };
+    let expected = if err.contains("For more information, try '--help'") {
+        2
+    } else {
+        1
+    };
     assert_eq!(out.status.code(), Some(expected), "stderr: {err}");
     assert!(err.contains(needle), "stderr lacks {needle:?}: {err}");
     assert!(!err.contains("panicked"), "{err}");

@@ -1,7 +1,10 @@
 //! Errors about model files: every problem found in a file is a [`Diagnostic`] with a byte span;
 //! [`ModelError`] renders them all at once as `file:line:column: error: …` with the source line
-//! and a caret, in the style of rustc.
+//! and a caret, in the style of rustc. [`from_toml`] turns the TOML reader's errors (syntax,
+//! unknown keys, value types) into diagnostics that speak the model format's language.
 
+use super::file::SymbolSpec;
+use serde::Deserialize;
 use std::fmt;
 use std::ops::Range;
 
@@ -118,6 +121,136 @@ pub fn locate(source: &str, d: &Diagnostic) -> Located {
             .to_string(),
         width,
     }
+}
+
+/// A diagnostic for an error of the TOML reader over `text`: syntax errors and unknown keys as
+/// the reader words them (with a help line), value-type errors of scalar fields and parameters
+/// reworded to name what the format expects, and missing required keys with the key to add.
+pub fn from_toml(text: &str, e: &toml::de::Error) -> Diagnostic {
+    let span = e.span().unwrap_or(0..0);
+    let msg = e.message().trim().to_string();
+    let found = text.get(span.clone()).unwrap_or("");
+    if msg.contains("untagged enum ParamSpec") {
+        return parameter_diagnostic(text, span);
+    }
+    if msg.contains("untagged enum Scalar") {
+        return Diagnostic::new(
+            span,
+            format!(
+                "expected a number or an expression string such as \"l1/2\", found {}",
+                describe(found)
+            ),
+        );
+    }
+    if msg == "duplicate key" {
+        return Diagnostic::new(span, format!("duplicate key `{found}`"))
+            .with_help("each key may appear once in a table");
+    }
+    if let Some(rest) = msg.strip_prefix("invalid type: ") {
+        let d = Diagnostic::new(span, format!("invalid type: {}", plain_types(rest)));
+        return if rest.starts_with("map, expected a sequence") && !found.starts_with("[[") {
+            d.with_help("`joints` and `frames` are arrays of tables: write `[[joints]]` (double brackets) before each joint")
+        } else {
+            d
+        };
+    }
+    let d = Diagnostic::new(span, msg.clone());
+    if msg.starts_with("unknown field") {
+        return d.with_help("check the spelling against docs/model-format.md");
+    }
+    if let Some(rest) = msg.strip_prefix("missing field `") {
+        let field = rest.split('`').next().unwrap_or("");
+        let help = match field {
+            "name" => "add `name = \"...\"` (a Rust identifier: letters, digits and `_`)",
+            "type" => "add `type = \"revolute\"` (or \"continuous\", \"prismatic\")",
+            "link" => "add `link = { mass = ... }` or a `[joints.link]` table with the link's mass",
+            "parent" => {
+                "add `parent = \"<joint name>\"` (the joint whose link carries the frame) or `parent = \"base\"`"
+            }
+            _ => "see docs/model-format.md for the required keys",
+        };
+        return d.with_help(help);
+    }
+    d
+}
+
+/// serde's type names in TOML's words.
+fn plain_types(msg: &str) -> String {
+    msg.replace("expected f64", "expected a number")
+        .replace("expected i64", "expected an integer")
+        .replace("a map", "a table")
+        .replace("a sequence", "an array")
+        .replace("map", "table")
+        .replace("sequence", "array")
+}
+
+/// What a TOML value's source text is, for "found …" in messages.
+fn describe(found: &str) -> String {
+    let value = toml::from_str::<toml::Table>(&format!("v = {found}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"));
+    match value {
+        Some(toml::Value::Boolean(b)) => format!("the boolean `{b}`"),
+        Some(toml::Value::Array(_)) => "an array".to_string(),
+        Some(toml::Value::Table(_)) => "a table".to_string(),
+        Some(toml::Value::Datetime(_)) => format!("the date `{found}`"),
+        Some(_) => format!("`{found}`"),
+        None if found.starts_with('[') => "a table".to_string(),
+        None => format!("`{found}`"),
+    }
+}
+
+/// One symbolic parameter written as `p = { ... }`, re-read on its own to find what is wrong in it.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LoneSymbol {
+    #[serde(rename = "p")]
+    _p: SymbolSpec,
+}
+
+/// A parameter value that is none of number, string or `{ nominal, doc }` table: when it is a
+/// table, the problem inside it (unknown key, wrong type of `nominal` or `doc`); otherwise what
+/// a parameter may be.
+fn parameter_diagnostic(text: &str, span: Range<usize>) -> Diagnostic {
+    let found = text.get(span.clone()).unwrap_or("");
+    let inner = if found.starts_with('{') {
+        let prefix = "p = ";
+        toml::from_str::<LoneSymbol>(&format!("{prefix}{found}"))
+            .err()
+            .map(|e| (e, span.start as isize - prefix.len() as isize))
+    } else if found.starts_with('[') {
+        // a `[parameters.name]` table: its keys run from the line after the header to the next
+        // table header
+        let start = text[span.start..]
+            .find('\n')
+            .map_or(text.len(), |i| span.start + i + 1);
+        let end = text[start..]
+            .find("\n[")
+            .map_or(text.len(), |i| start + i + 1);
+        toml::from_str::<SymbolSpec>(&text[start..end])
+            .err()
+            .map(|e| (e, start as isize))
+    } else {
+        None
+    };
+    if let Some((e, shift)) = inner {
+        if let Some(r) = e.span() {
+            let start = (r.start as isize + shift).max(0) as usize;
+            let end = (r.end as isize + shift).max(0) as usize;
+            let msg = plain_types(e.message().trim());
+            let d = Diagnostic::new(start..end, format!("in a symbolic parameter: {msg}"));
+            return if msg.starts_with("unknown field") {
+                d.with_help("a symbolic parameter has `nominal` (a number) and `doc` (a string)")
+            } else {
+                d
+            };
+        }
+    }
+    Diagnostic::new(
+        span,
+        format!("a parameter must be a number, an expression string or a table, found {}", describe(found)),
+    )
+    .with_help("`l = 0.5` is a constant, `h = \"l/2\"` is derived, `m = { nominal = 1.5, doc = \"mass [kg]\" }` is symbolic")
 }
 
 fn render(path: &str, problems: &[Located]) -> String {

@@ -3,12 +3,12 @@
 //! checks the physics (masses, inertia tensors, stiffness, ratios) with nominal values where it can.
 //! Every problem found is collected; the error lists them all with file, line and column.
 
-use super::diagnostics::{Diagnostic, ModelError};
+use super::diagnostics::{self, Diagnostic, ModelError};
 use super::file::{self, ModelFile, ParamSpec, SScalar};
 use super::robot::{
     Frame, Friction, Geometry, Joint, JointKind, Limits, Link, Motor, Robot, Symbol,
 };
-use super::scalar::{self, Scalar};
+use super::scalar::{self, ParseError, Scalar, Unresolved};
 use crate::expr::Number;
 use std::collections::{HashMap, HashSet};
 use std::ops::Range;
@@ -31,16 +31,11 @@ pub fn parse_str(text: &str, path: &str, default_name: &str) -> Result<Robot, Mo
     let raw: ModelFile = match toml::from_str(text) {
         Ok(r) => r,
         Err(e) => {
-            let span = e.span().unwrap_or(0..0);
-            let msg = e.message().trim().to_string();
-            let help = if msg.contains("unknown field") {
-                Some("check the spelling against docs/model-format.md".to_string())
-            } else {
-                None
-            };
-            let mut d = Diagnostic::new(span, msg);
-            d.help = help;
-            return Err(ModelError::invalid(path, text, vec![d]));
+            return Err(ModelError::invalid(
+                path,
+                text,
+                vec![diagnostics::from_toml(text, &e)],
+            ));
         }
     };
     let mut r = Resolver {
@@ -50,6 +45,7 @@ pub fn parse_str(text: &str, path: &str, default_name: &str) -> Result<Robot, Mo
         symbols: Vec::new(),
         derived_stack: Vec::new(),
         raw_params: HashMap::new(),
+        failed: HashSet::new(),
     };
     let robot = r.robot(&raw, path, default_name);
     if r.diags.is_empty() {
@@ -72,6 +68,8 @@ struct Resolver<'t> {
     symbols: Vec<Symbol>,
     derived_stack: Vec<String>,
     raw_params: HashMap<String, (String, Range<usize>)>,
+    /// Parameters whose definition is wrong (already reported): uses of them fail silently.
+    failed: HashSet<String>,
 }
 
 const KEYWORDS: &[&str] = &[
@@ -82,6 +80,18 @@ const KEYWORDS: &[&str] = &[
     "override", "priv", "try", "typeof", "unsized", "virtual", "yield",
 ];
 const RESERVED: &[&str] = &["pi", "sin", "cos", "sqrt"];
+
+/// What is wrong with `s` as a name in generated code, if anything: "is a Rust keyword" or
+/// "is not a valid identifier".
+fn name_problem(s: &str) -> Option<&'static str> {
+    if KEYWORDS.contains(&s) || s == "_" {
+        Some("is a Rust keyword")
+    } else if !is_identifier(s) {
+        Some("is not a valid identifier")
+    } else {
+        None
+    }
+}
 
 /// True if `s` can be used as a Rust identifier (and is not a keyword).
 pub fn is_identifier(s: &str) -> bool {
@@ -99,79 +109,33 @@ impl Resolver<'_> {
     fn err_help(&mut self, span: Range<usize>, msg: impl Into<String>, help: impl Into<String>) {
         self.diags.push(Diagnostic::new(span, msg).with_help(help));
     }
+    /// 1-based line of a byte offset.
+    fn line_of(&self, offset: usize) -> usize {
+        self.text[..offset.min(self.text.len())]
+            .matches('\n')
+            .count()
+            + 1
+    }
 
     fn robot(&mut self, raw: &ModelFile, path: &str, default_name: &str) -> Robot {
-        // parameters
-        for (name, spec) in &raw.parameters {
-            let span = spec.span();
-            if !is_identifier(name) || RESERVED.contains(&name.as_str()) {
-                self.err_help(span.clone(), format!("parameter name `{name}` is not a valid identifier"), "use letters, digits and `_`, starting with a letter; `pi`, `sin`, `cos`, `sqrt` are reserved");
-                continue;
-            }
-            match spec.get_ref() {
-                ParamSpec::Symbol(s) => {
-                    if let Some(v) = s.nominal {
-                        if !v.is_finite() {
-                            self.err(
-                                span.clone(),
-                                format!(
-                                    "nominal value of `{name}` is {v}, which is not a finite number"
-                                ),
-                            );
-                        }
-                    }
-                    self.params
-                        .insert(name.clone(), Param::Symbol(self.symbols.len()));
-                    self.symbols.push(Symbol {
-                        name: name.clone(),
-                        nominal: s.nominal,
-                        doc: s.doc.clone(),
-                    });
-                }
-                ParamSpec::Int(i) => {
-                    self.params
-                        .insert(name.clone(), Param::Value(Scalar::int(*i)));
-                }
-                ParamSpec::Float(x) => {
-                    let s = self.float(*x, span.clone());
-                    self.params.insert(name.clone(), Param::Value(s));
-                }
-                ParamSpec::Expr(e) => {
-                    self.raw_params
-                        .insert(name.clone(), (e.clone(), span.clone()));
-                }
-            }
-        }
-        let derived: Vec<String> = raw
-            .parameters
-            .keys()
-            .filter(|k| self.raw_params.contains_key(*k))
-            .cloned()
-            .collect();
-        for name in derived {
-            self.derived(&name);
-        }
+        self.parameters(raw);
 
         let name = match &raw.model.name {
             Some(n) => {
-                if !is_identifier(n.get_ref())
-                    || n.get_ref().chars().any(|c| c.is_ascii_uppercase())
-                {
+                if !is_snake_case(n.get_ref()) {
                     self.err_help(
                         n.span(),
                         format!(
                             "model name `{}` is not a snake_case identifier",
                             n.get_ref()
                         ),
-                        "use lowercase letters, digits and `_`",
+                        "use lowercase letters, digits and `_`, starting with a letter (it names the generated module and types)",
                     );
                 }
                 n.get_ref().clone()
             }
             None => {
-                if !is_identifier(default_name)
-                    || default_name.chars().any(|c| c.is_ascii_uppercase())
-                {
+                if !is_snake_case(default_name) {
                     self.err_help(0..0, format!("the file name `{default_name}` is not a snake_case identifier and the file has no `[model] name`"), "add `[model]` with `name = \"my_robot\"`");
                 }
                 default_name.to_string()
@@ -179,16 +143,14 @@ impl Resolver<'_> {
         };
 
         let gravity = match &raw.model.gravity {
-            Some(g) => self.vec3(g, "gravity"),
-            None => [Scalar::zero(), Scalar::zero(), Scalar::zero()],
+            Some(g) => self.vec3(g, "gravity").unwrap_or_else(zero3),
+            None => zero3(),
         };
 
         let mut joints = Vec::new();
-        let mut seen: HashSet<String> = HashSet::new();
+        let mut seen: HashMap<String, Range<usize>> = HashMap::new();
         for j in &raw.joints {
-            if let Some(joint) = self.joint(j, &mut seen) {
-                joints.push(joint);
-            }
+            joints.push(self.joint(j, &mut seen));
         }
         if raw.joints.is_empty() {
             self.err_help(
@@ -198,34 +160,40 @@ impl Resolver<'_> {
             );
         }
         // motor coordinate names must not collide with joint names
-        for j in &joints {
+        for (j, spec) in joints.iter().zip(&raw.joints) {
             if j.stiffness.is_some() {
                 let m = super::robot::motor_name(&j.name);
-                if seen.contains(&m) {
-                    let span = raw
-                        .joints
-                        .iter()
-                        .find(|r| *r.get_ref().name.get_ref() == j.name)
-                        .map(|r| r.get_ref().name.span())
-                        .unwrap_or(0..0);
-                    self.err(span, format!("the motor coordinate of elastic joint `{}` would be named `{m}`, which is already a joint name", j.name));
+                if let Some(other) = seen.get(&m) {
+                    let line = self.line_of(other.start);
+                    self.err_help(
+                        spec.get_ref().name.span(),
+                        format!("the motor coordinate of elastic joint `{}` would be named `{m}`, which is the name of the joint on line {line}", j.name),
+                        "rename one of the joints",
+                    );
                 }
             }
         }
 
         let mut frames = Vec::new();
-        let mut frame_names: HashSet<String> = HashSet::new();
+        let mut frame_names: HashMap<String, Range<usize>> = HashMap::new();
         for f in &raw.frames {
             let fr = f.get_ref();
             let fname = fr.name.get_ref();
-            if !is_identifier(fname) {
-                self.err(
+            if let Some(problem) = name_problem(fname) {
+                self.err_help(
                     fr.name.span(),
-                    format!("frame name `{fname}` is not a valid identifier"),
+                    format!("frame name `{fname}` {problem}"),
+                    "use letters, digits and `_`, starting with a letter",
                 );
             }
-            if !frame_names.insert(fname.clone()) {
-                self.err(fr.name.span(), format!("duplicate frame name `{fname}`"));
+            if let Some(first) = frame_names.get(fname) {
+                let line = self.line_of(first.start);
+                self.err(
+                    fr.name.span(),
+                    format!("duplicate frame name `{fname}` (already used on line {line})"),
+                );
+            } else {
+                frame_names.insert(fname.clone(), fr.name.span());
             }
             let parent = if fr.parent.get_ref() == "base" {
                 None
@@ -240,7 +208,7 @@ impl Resolver<'_> {
                                 "frame parent `{}` is neither `base` nor a joint of this model",
                                 fr.parent.get_ref()
                             ),
-                            format!("joints are: {}", names.join(", ")),
+                            format!("use `base` or one of the joints: {}", names.join(", ")),
                         );
                         None
                     }
@@ -249,12 +217,12 @@ impl Resolver<'_> {
             let xyz = fr
                 .xyz
                 .as_ref()
-                .map(|v| self.vec3(v, "xyz"))
+                .and_then(|v| self.vec3(v, "xyz"))
                 .unwrap_or_else(zero3);
             let rpy = fr
                 .rpy
                 .as_ref()
-                .map(|v| self.vec3(v, "rpy"))
+                .and_then(|v| self.vec3(v, "rpy"))
                 .unwrap_or_else(zero3);
             frames.push(Frame {
                 name: fname.clone(),
@@ -277,86 +245,242 @@ impl Resolver<'_> {
         }
     }
 
+    /// The `[parameters]` table: symbols and numbers first, then derived expressions (which may
+    /// refer to parameters defined anywhere in the table).
+    fn parameters(&mut self, raw: &ModelFile) {
+        for (name, spec) in &raw.parameters {
+            let span = spec.span();
+            let problem = if RESERVED.contains(&name.as_str()) {
+                Some("is reserved for the expression language")
+            } else {
+                name_problem(name)
+            };
+            if let Some(problem) = problem {
+                let key = self.key_span(span.start, name);
+                self.err_help(key, format!("parameter name `{name}` {problem}"), "use letters, digits and `_`, starting with a letter; Rust keywords and `pi`, `sin`, `cos`, `sqrt` are reserved");
+                self.failed.insert(name.clone());
+                continue;
+            }
+            match spec.get_ref() {
+                ParamSpec::Symbol(s) => {
+                    if let Some(v) = s.nominal {
+                        if !v.is_finite() {
+                            let at = self.value_span(span.clone(), "nominal");
+                            self.err(
+                                at,
+                                format!(
+                                    "nominal value of `{name}` is {v}, which is not a finite number"
+                                ),
+                            );
+                        }
+                    }
+                    self.params
+                        .insert(name.clone(), Param::Symbol(self.symbols.len()));
+                    self.symbols.push(Symbol {
+                        name: name.clone(),
+                        nominal: s.nominal,
+                        doc: s.doc.clone(),
+                    });
+                }
+                ParamSpec::Int(i) => {
+                    self.params
+                        .insert(name.clone(), Param::Value(Scalar::int(*i)));
+                }
+                ParamSpec::Float(x) => match self.float(*x, span.clone()) {
+                    Some(s) => {
+                        self.params.insert(name.clone(), Param::Value(s));
+                    }
+                    None => {
+                        self.failed.insert(name.clone());
+                    }
+                },
+                ParamSpec::Expr(e) => {
+                    self.raw_params
+                        .insert(name.clone(), (e.clone(), span.clone()));
+                }
+            }
+        }
+        let derived: Vec<String> = raw
+            .parameters
+            .keys()
+            .filter(|k| self.raw_params.contains_key(*k))
+            .cloned()
+            .collect();
+        for name in derived {
+            self.derived(&name);
+        }
+    }
+
+    /// The span of `key` where a `key = value` entry starts before `value_start` (the value's
+    /// span when the key cannot be found on the same line).
+    fn key_span(&self, value_start: usize, key: &str) -> Range<usize> {
+        let line_start = self.text[..value_start].rfind('\n').map_or(0, |i| i + 1);
+        match self.text[line_start..value_start].find(key) {
+            Some(i) => line_start + i..line_start + i + key.len(),
+            None => value_start..value_start + 1,
+        }
+    }
+
+    /// The span of the value of `key = value` inside the table at `within` (all of `within` when
+    /// the key is not found).
+    fn value_span(&self, within: Range<usize>, key: &str) -> Range<usize> {
+        let Some(body) = self.text.get(within.clone()) else {
+            return within;
+        };
+        let mut from = 0;
+        while let Some(i) = body[from..].find(key) {
+            let after = from + i + key.len();
+            let rest = &body[after..];
+            let trimmed = rest.trim_start_matches([' ', '\t']);
+            if let Some(v) = trimmed.strip_prefix('=') {
+                let v_trim = v.trim_start_matches([' ', '\t']);
+                let start = after + (rest.len() - v_trim.len());
+                let len = v_trim.find([',', '}', '\n', '#']).unwrap_or(v_trim.len());
+                let end = start + v_trim[..len].trim_end().len();
+                return within.start + start..within.start + end.max(start + 1);
+            }
+            from = after;
+        }
+        within
+    }
+
     fn derived(&mut self, name: &str) -> Option<Scalar> {
         if let Some(Param::Value(v)) = self.params.get(name) {
             return Some(v.clone());
         }
-        let (text, span) = self.raw_params.get(name)?.clone();
-        if self.derived_stack.iter().any(|n| n == name) {
-            let cycle = format!("{} -> {name}", self.derived_stack.join(" -> "));
-            self.err(
-                span,
-                format!("parameter `{name}` is defined in terms of itself ({cycle})"),
-            );
+        if self.failed.contains(name) {
             return None;
         }
+        let (text, span) = self.raw_params.get(name)?.clone();
         self.derived_stack.push(name.to_string());
         let s = self.expr(&text, span);
         self.derived_stack.pop();
-        let s = s?;
-        self.params
-            .insert(name.to_string(), Param::Value(s.clone()));
-        Some(s)
-    }
-
-    fn lookup(&mut self, name: &str) -> Result<Scalar, String> {
-        match self.params.get(name).cloned() {
-            Some(Param::Symbol(i)) => Ok(Scalar::Param(i)),
-            Some(Param::Value(v)) => Ok(v),
-            None if self.raw_params.contains_key(name) => {
-                if self.derived_stack.iter().any(|n| n == name) {
-                    Err(format!("parameter `{name}` is defined in terms of itself"))
-                } else {
-                    self.derived(name)
-                        .ok_or_else(|| format!("parameter `{name}` has an invalid definition"))
-                }
+        match &s {
+            Some(v) => {
+                self.params
+                    .insert(name.to_string(), Param::Value(v.clone()));
             }
-            None => Err(format!("unknown parameter `{name}`")),
+            None => {
+                self.failed.insert(name.to_string());
+            }
         }
+        s
     }
 
+    fn lookup(&mut self, name: &str) -> Result<Scalar, Unresolved> {
+        match self.params.get(name).cloned() {
+            Some(Param::Symbol(i)) => return Ok(Scalar::Param(i)),
+            Some(Param::Value(v)) => return Ok(v),
+            None => {}
+        }
+        if self.failed.contains(name) {
+            return Err(Unresolved::Reported);
+        }
+        if self.raw_params.contains_key(name) {
+            if let Some(k) = self.derived_stack.iter().position(|n| n == name) {
+                let members = &self.derived_stack[k..];
+                let (message, help) = if members.len() == 1 {
+                    (
+                        format!("parameter `{name}` is defined in terms of itself"),
+                        "give it a value (a number or a symbolic parameter) or a formula over other parameters",
+                    )
+                } else {
+                    let list: Vec<String> = members.iter().map(|m| format!("`{m}`")).collect();
+                    (
+                        format!(
+                            "parameters {} are defined in terms of each other ({} -> {name})",
+                            list.join(", "),
+                            members.join(" -> ")
+                        ),
+                        "give one of them a value (a number or a symbolic parameter)",
+                    )
+                };
+                return Err(Unresolved::Unknown {
+                    message,
+                    help: Some(help.into()),
+                });
+            }
+            return self.derived(name).ok_or(Unresolved::Reported);
+        }
+        let mut known: Vec<&str> = self
+            .params
+            .keys()
+            .chain(self.raw_params.keys())
+            .map(|s| s.as_str())
+            .collect();
+        known.sort();
+        known.dedup();
+        let close: Vec<&str> = known
+            .iter()
+            .copied()
+            .filter(|k| edit_distance(k, name) <= 1 + name.len() / 4)
+            .collect();
+        let help = if let Some(c) = close.first() {
+            format!("did you mean `{c}`? Otherwise define `{name}` under [parameters]")
+        } else if known.is_empty() {
+            format!("define `{name}` under [parameters] (the model has none)")
+        } else {
+            format!(
+                "define `{name}` under [parameters]; the parameters are: {}",
+                known.join(", ")
+            )
+        };
+        Err(Unresolved::Unknown {
+            message: format!("unknown parameter `{name}`"),
+            help: Some(help),
+        })
+    }
+
+    /// Where the text of the expression string at `span` starts in the source, if the string is
+    /// written verbatim (no escapes), so that offsets inside the expression map to the source.
+    fn string_content_start(&self, span: &Range<usize>, expr: &str) -> Option<usize> {
+        let raw = self.text.get(span.clone())?;
+        let delim = if raw.starts_with("\"\"\"") || raw.starts_with("'''") {
+            3
+        } else if raw.starts_with('"') || raw.starts_with('\'') {
+            1
+        } else {
+            return None;
+        };
+        let mut start = span.start + delim;
+        if delim == 3 {
+            if self.text[start..].starts_with("\r\n") {
+                start += 2;
+            } else if self.text[start..].starts_with('\n') {
+                start += 1;
+            }
+        }
+        let end = span.end.checked_sub(delim)?;
+        (self.text.get(start..end)? == expr).then_some(start)
+    }
+
+    /// Resolves an expression string written at `span`; `None` (with the problem reported,
+    /// unless it was reported before) if it is not a valid, finite value.
     fn expr(&mut self, text: &str, span: Range<usize>) -> Option<Scalar> {
-        // First pass: collect the identifiers; then resolve each (derived parameters recursively);
-        // second pass: parse with the answers.
-        let mut names: Vec<String> = Vec::new();
-        let _ = scalar::parse(text, &mut |n| {
-            names.push(n.to_string());
-            Ok(Scalar::zero())
-        });
-        let mut answers: HashMap<String, Result<Scalar, String>> = HashMap::new();
-        for n in names {
+        // Resolve every identifier first (derived parameters recursively), then parse with the
+        // answers.
+        let mut answers: HashMap<String, Result<Scalar, Unresolved>> = HashMap::new();
+        for n in scalar::identifiers(text) {
             if let std::collections::hash_map::Entry::Vacant(e) = answers.entry(n.clone()) {
                 e.insert(self.lookup(&n));
             }
         }
         let parsed = scalar::parse(text, &mut |n| {
-            answers
-                .get(n)
-                .cloned()
-                .unwrap_or_else(|| Err(format!("unknown parameter `{n}`")))
+            answers.get(n).cloned().unwrap_or(Err(Unresolved::Reported))
         });
         match parsed {
-            Ok(s) => Some(s),
-            Err((off, msg)) => {
-                // offset inside the string: the value span starts at the opening quote.
-                let start = (span.start + 1 + off).min(span.end);
-                let help = if msg.starts_with("unknown parameter") {
-                    let mut names: Vec<&String> =
-                        self.params.keys().chain(self.raw_params.keys()).collect();
-                    names.sort();
-                    names.dedup();
-                    Some(format!(
-                        "define it under [parameters]; known: {}",
-                        names
-                            .iter()
-                            .map(|s| s.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ))
-                } else {
-                    None
+            Ok(s) => self.finite(s, span),
+            Err(ParseError::Reported) => None,
+            Err(ParseError::At {
+                range,
+                message,
+                help,
+            }) => {
+                let at = match self.string_content_start(&span, text) {
+                    Some(start) => start + range.start..start + range.end,
+                    None => span,
                 };
-                let mut d = Diagnostic::new(start..start + 1, msg);
+                let mut d = Diagnostic::new(at, message);
                 d.help = help;
                 self.diags.push(d);
                 None
@@ -364,179 +488,233 @@ impl Resolver<'_> {
         }
     }
 
-    fn float(&mut self, x: f64, span: Range<usize>) -> Scalar {
-        if !x.is_finite() {
-            self.err(span, format!("{x} is not a finite number"));
-            return Scalar::zero();
+    /// `s` if it is finite: constants must be, and so must symbolic expressions at the nominal
+    /// values when every parameter in them has one.
+    fn finite(&mut self, s: Scalar, span: Range<usize>) -> Option<Scalar> {
+        if !s.is_symbolic() {
+            let v = s.eval(&|_| f64::NAN);
+            if !v.is_finite() {
+                self.err_help(
+                    span,
+                    format!("this expression evaluates to {v}, which is not a finite number"),
+                    "check square roots of negative numbers and divisions by zero",
+                );
+                return None;
+            }
+        } else if let Some(v) = self.nominal_eval(&s) {
+            if !v.is_finite() {
+                self.err_help(
+                    span,
+                    format!("this expression is {v} at the nominal parameter values"),
+                    "check the nominal values of the parameters it uses",
+                );
+                return None;
+            }
         }
-        let src = self.text.get(span.clone()).unwrap_or("");
-        Scalar::Num(
-            Number::parse_decimal(src)
+        Some(s)
+    }
+
+    fn float(&mut self, x: f64, span: Range<usize>) -> Option<Scalar> {
+        let src = self.text.get(span.clone()).unwrap_or("").trim().to_string();
+        if !x.is_finite() {
+            self.err_help(
+                span,
+                format!("`{src}` is not a finite number"),
+                "model values must be finite numbers",
+            );
+            return None;
+        }
+        Some(Scalar::Num(
+            Number::parse_decimal(&src)
                 .filter(|n| (n.to_f64() - x).abs() <= 1e-15 * x.abs())
                 .unwrap_or(Number::Float(x)),
-        )
+        ))
     }
 
-    fn scalar(&mut self, s: &SScalar) -> Scalar {
+    /// A scalar field's value; `None` when it is invalid (the problem is reported).
+    fn value(&mut self, s: &SScalar) -> Option<Scalar> {
         let span = s.span();
         match s.get_ref() {
-            file::Scalar::Int(i) => Scalar::int(*i),
+            file::Scalar::Int(i) => Some(Scalar::int(*i)),
             file::Scalar::Float(x) => self.float(*x, span),
-            file::Scalar::Expr(e) => self.expr(e, span).unwrap_or_else(Scalar::zero),
+            file::Scalar::Expr(e) => self.expr(e, span),
         }
     }
 
-    fn vec3(&mut self, v: &Spanned<Vec<SScalar>>, what: &str) -> [Scalar; 3] {
-        if v.get_ref().len() != 3 {
-            self.err(
+    /// A scalar field's value, zero when invalid (for fields that need no further check).
+    fn scalar(&mut self, s: &SScalar) -> Scalar {
+        self.value(s).unwrap_or_else(Scalar::zero)
+    }
+
+    /// A 3-vector; `None` when it is invalid (every problem is reported).
+    fn vec3(&mut self, v: &Spanned<Vec<SScalar>>, what: &str) -> Option<[Scalar; 3]> {
+        let items = v.get_ref();
+        if items.len() != 3 {
+            self.err_help(
                 v.span(),
                 format!(
                     "`{what}` must have exactly 3 components, found {}",
-                    v.get_ref().len()
+                    items.len()
                 ),
+                "write `[x, y, z]`",
             );
-            return zero3();
+            return None;
         }
-        let items = v.get_ref();
-        [
-            self.scalar(&items[0]),
-            self.scalar(&items[1]),
-            self.scalar(&items[2]),
-        ]
+        let (x, y, z) = (
+            self.value(&items[0]),
+            self.value(&items[1]),
+            self.value(&items[2]),
+        );
+        Some([x?, y?, z?])
     }
 
-    /// The nominal value of a scalar, if every symbol in it has one.
+    /// The value of `s` at the nominal parameter values; `None` if some parameter in it has no
+    /// (finite) nominal value.
+    fn nominal_eval(&self, s: &Scalar) -> Option<f64> {
+        let missing = std::cell::Cell::new(false);
+        let v = s.eval(&|i| match self.symbols[i].nominal {
+            Some(x) if x.is_finite() => x,
+            _ => {
+                missing.set(true);
+                f64::NAN
+            }
+        });
+        (!missing.get()).then_some(v)
+    }
+
+    /// The finite nominal value of `s`, if it has one.
     fn nominal(&self, s: &Scalar) -> Option<f64> {
-        let v = s.eval(&|i| self.symbols[i].nominal.unwrap_or(f64::NAN));
-        v.is_finite().then_some(v)
+        self.nominal_eval(s).filter(|v| v.is_finite())
     }
 
-    fn opt(&mut self, s: &Option<SScalar>) -> Option<(Scalar, Range<usize>)> {
-        s.as_ref().map(|x| (self.scalar(x), x.span()))
+    /// A value for a message: `-2`, or `-2 at the nominal parameter values` for expressions of
+    /// symbolic parameters.
+    fn shown(s: &Scalar, v: f64) -> String {
+        if s.is_symbolic() {
+            format!("{v} at the nominal parameter values")
+        } else {
+            format!("{v}")
+        }
     }
 
-    fn joint(&mut self, j: &Spanned<file::JointSpec>, seen: &mut HashSet<String>) -> Option<Joint> {
+    /// Adds "check the nominal values" to a diagnostic about the value of a symbolic expression.
+    fn nominal_help(d: Diagnostic, s: &Scalar) -> Diagnostic {
+        if s.is_symbolic() {
+            d.with_help("the check uses the `nominal` values of the parameters in the expression")
+        } else {
+            d
+        }
+    }
+
+    /// An optional field that must be non-negative (or positive) where its value is known.
+    fn checked(
+        &mut self,
+        x: &Option<SScalar>,
+        what: impl Fn() -> String,
+        positive: bool,
+    ) -> Option<Scalar> {
+        let s = x.as_ref()?;
+        let v = self.value(s)?;
+        if let Some(val) = self.nominal(&v) {
+            if val < 0.0 || (positive && val == 0.0) {
+                let need = if positive { "positive" } else { "non-negative" };
+                let msg = format!("{} must be {need} (found {})", what(), Self::shown(&v, val));
+                self.diags
+                    .push(Self::nominal_help(Diagnostic::new(s.span(), msg), &v));
+            }
+        }
+        Some(v)
+    }
+
+    fn joint(
+        &mut self,
+        j: &Spanned<file::JointSpec>,
+        seen: &mut HashMap<String, Range<usize>>,
+    ) -> Joint {
         let js = j.get_ref();
         let name = js.name.get_ref().clone();
-        if !is_identifier(&name) {
-            self.err_help(js.name.span(), format!("joint name `{name}` is not a valid identifier"), "joint names become coordinate names in generated code: use letters, digits and `_`");
+        if let Some(problem) = name_problem(&name) {
+            self.err_help(js.name.span(), format!("joint name `{name}` {problem}"), "joint names become coordinate names in generated code: use letters, digits and `_`, starting with a letter");
         }
-        if !seen.insert(name.clone()) {
-            self.err(js.name.span(), format!("duplicate joint name `{name}`"));
+        if let Some(first) = seen.get(&name) {
+            let line = self.line_of(first.start);
+            self.err(
+                js.name.span(),
+                format!("duplicate joint name `{name}` (already used on line {line})"),
+            );
+        } else {
+            seen.insert(name.clone(), js.name.span());
         }
         let kind = match js.kind.get_ref().as_str() {
             "revolute" | "continuous" => JointKind::Revolute,
             "prismatic" => JointKind::Prismatic,
             other => {
-                self.err_help(js.kind.span(), format!("unknown joint type `{other}`"), "supported types: \"revolute\", \"continuous\" (same as revolute), \"prismatic\"");
+                let help = if other == "fixed" {
+                    "a fixed joint is not a chain joint: add its link's mass properties to the parent link (`robodyn import` does this for URDFs)"
+                } else {
+                    "supported types: \"revolute\", \"continuous\" (same as revolute), \"prismatic\""
+                };
+                self.err_help(
+                    js.kind.span(),
+                    format!("unknown joint type `{other}`"),
+                    help,
+                );
                 JointKind::Revolute
             }
         };
-        let given = [js.dh.is_some(), js.mdh.is_some(), js.origin.is_some()]
-            .iter()
-            .filter(|&&b| b)
-            .count();
-        if given != 1 {
-            self.err_help(j.span().start..j.span().start + 1, format!("joint `{name}` must give exactly one of `dh`, `mdh` or `origin` (found {given})"), "dh = { a, alpha, d, theta } for standard DH, mdh = {...} for modified DH, or origin = { xyz, rpy } with axis");
+        let given: Vec<(&str, Range<usize>)> = [
+            ("dh", js.dh.as_ref().map(|d| d.span())),
+            ("mdh", js.mdh.as_ref().map(|d| d.span())),
+            ("origin", js.origin.as_ref().map(|d| d.span())),
+        ]
+        .into_iter()
+        .filter_map(|(k, s)| s.map(|s| (k, s)))
+        .collect();
+        const GEOMETRY_HELP: &str = "`dh = { a, alpha, d, theta }` (standard DH), `mdh = { a, alpha, d, theta }` (modified DH), or `origin = { xyz, rpy }` with `axis` (URDF style)";
+        match given.as_slice() {
+            [] => self.err_help(
+                js.name.span(),
+                format!("joint `{name}` has no geometry: give one of `dh`, `mdh` or `origin`"),
+                GEOMETRY_HELP,
+            ),
+            [_] => {}
+            [first, rest @ ..] => {
+                let names: Vec<String> = rest.iter().map(|(k, _)| format!("`{k}`")).collect();
+                self.err_help(
+                    rest[0].1.clone(),
+                    format!(
+                        "joint `{name}` gives `{}` and {}: give exactly one geometry",
+                        first.0,
+                        names.join(" and ")
+                    ),
+                    GEOMETRY_HELP,
+                );
+            }
         }
-        if js.axis.is_some() && js.origin.is_none() {
-            let span = js.axis.as_ref().map(|a| a.span()).unwrap_or(0..0);
+        if let (Some(ax), None) = (&js.axis, &js.origin) {
             self.err_help(
-                span,
-                "`axis` is only meaningful with `origin`",
-                "DH joints always move about (or along) their z axis",
+                ax.span(),
+                format!("joint `{name}`: `axis` is only meaningful with `origin`"),
+                "DH joints always move about (or along) their z axis: remove `axis`, or place the joint with `origin = { xyz, rpy }`",
             );
         }
-        let geometry = if let Some(dh) = js.dh.as_ref().or(js.mdh.as_ref()) {
-            let d = dh.get_ref();
-            let (a, alpha, dd, theta) = (
-                self.scalar(&d.a),
-                self.scalar(&d.alpha),
-                self.scalar(&d.d),
-                self.scalar(&d.theta),
-            );
-            if js.dh.is_some() {
-                Geometry::Dh {
-                    a,
-                    alpha,
-                    d: dd,
-                    theta,
-                }
-            } else {
-                Geometry::Mdh {
-                    a,
-                    alpha,
-                    d: dd,
-                    theta,
-                }
-            }
-        } else if let Some(o) = &js.origin {
-            let xyz = o
-                .get_ref()
-                .xyz
-                .as_ref()
-                .map(|v| self.vec3(v, "xyz"))
-                .unwrap_or_else(zero3);
-            let rpy = o
-                .get_ref()
-                .rpy
-                .as_ref()
-                .map(|v| self.vec3(v, "rpy"))
-                .unwrap_or_else(zero3);
-            let axis = match &js.axis {
-                None => [0.0, 0.0, 1.0],
-                Some(ax) => {
-                    let v = self.vec3(ax, "axis");
-                    let vals: Vec<Option<f64>> = v
-                        .iter()
-                        .map(|s| {
-                            if s.is_symbolic() {
-                                None
-                            } else {
-                                Some(s.eval(&|_| f64::NAN))
-                            }
-                        })
-                        .collect();
-                    match (vals[0], vals[1], vals[2]) {
-                        (Some(x), Some(y), Some(z)) => {
-                            let n = (x * x + y * y + z * z).sqrt();
-                            if n < 1e-12 || !n.is_finite() {
-                                self.err(ax.span(), "joint axis must be a non-zero vector");
-                                [0.0, 0.0, 1.0]
-                            } else {
-                                [x / n, y / n, z / n]
-                            }
-                        }
-                        _ => {
-                            self.err(
-                                ax.span(),
-                                "joint axis must be numeric (symbolic axes are not supported)",
-                            );
-                            [0.0, 0.0, 1.0]
-                        }
-                    }
-                }
-            };
-            Geometry::Origin { xyz, rpy, axis }
-        } else {
-            Geometry::Dh {
-                a: Scalar::zero(),
-                alpha: Scalar::zero(),
-                d: Scalar::zero(),
-                theta: Scalar::zero(),
-            }
-        };
+        let geometry = self.geometry(js, &name);
 
         let ls = js.link.get_ref();
         let mass = match &ls.mass {
             Some(m) => {
-                let v = self.scalar(m);
-                if let Some(x) = self.nominal(&v) {
-                    if x < 0.0 {
-                        self.err(m.span(), format!("mass of link `{name}` is negative ({x})"));
+                let v = self.value(m);
+                if let Some(x) = v.as_ref().and_then(|v| self.nominal(v).map(|x| (v, x))) {
+                    if x.1 < 0.0 {
+                        let msg = format!(
+                            "mass of link `{name}` is negative ({})",
+                            Self::shown(x.0, x.1)
+                        );
+                        self.diags
+                            .push(Self::nominal_help(Diagnostic::new(m.span(), msg), x.0));
                     }
                 }
-                v
+                v.unwrap_or_else(Scalar::zero)
             }
             None => {
                 self.err_help(
@@ -550,125 +728,67 @@ impl Resolver<'_> {
         let com = ls
             .com
             .as_ref()
-            .map(|v| self.vec3(v, "com"))
+            .and_then(|v| self.vec3(v, "com"))
             .unwrap_or_else(zero3);
         let inertia = match &ls.inertia {
-            Some(i) => {
-                let t = i.get_ref();
-                let f = |s: &mut Self, x: &Option<SScalar>| {
-                    s.opt(x).map(|p| p.0).unwrap_or_else(Scalar::zero)
-                };
-                let ine = [
-                    f(self, &t.ixx),
-                    f(self, &t.iyy),
-                    f(self, &t.izz),
-                    f(self, &t.ixy),
-                    f(self, &t.ixz),
-                    f(self, &t.iyz),
-                ];
-                let vals: Vec<Option<f64>> = ine.iter().map(|s| self.nominal(s)).collect();
-                if vals.iter().all(|v| v.is_some()) {
-                    let v: Vec<f64> = vals.into_iter().flatten().collect();
-                    if let Some(why) = inertia_problem(&v) {
-                        self.err_help(i.span(), format!("inertia of link `{name}` is not physically valid: {why}"), "give the tensor about the centre of mass; it must be positive semi-definite");
-                    }
-                }
-                ine
-            }
-            None => [
-                Scalar::zero(),
-                Scalar::zero(),
-                Scalar::zero(),
-                Scalar::zero(),
-                Scalar::zero(),
-                Scalar::zero(),
-            ],
+            Some(i) => self.inertia(i, &name),
+            None => std::array::from_fn(|_| Scalar::zero()),
         };
 
         let motor = js.motor.as_ref().map(|m| {
             let ms = m.get_ref();
-            let get = |s: &mut Self,
-                       x: &Option<SScalar>,
-                       what: &str,
-                       default: Scalar,
-                       positive: bool|
-             -> Scalar {
-                match s.opt(x) {
-                    Some((v, span)) => {
-                        if let Some(val) = s.nominal(&v) {
-                            if val < 0.0 || (positive && val == 0.0) {
-                                s.err(
-                                    span,
-                                    format!(
-                                        "motor {what} of joint `{name}` must be {} (found {val})",
-                                        if positive { "positive" } else { "non-negative" }
-                                    ),
-                                );
-                            }
-                        }
-                        v
-                    }
-                    None => default,
-                }
+            let of = |what: &'static str| {
+                let name = name.clone();
+                move || format!("motor {what} of joint `{name}`")
             };
+            let mass = self.checked(&ms.mass, of("mass"), false);
+            let inertia = self.checked(&ms.inertia, of("inertia"), false);
+            let transverse = self.checked(&ms.transverse_inertia, of("transverse inertia"), false);
+            let ratio = self.checked(&ms.ratio, of("ratio"), true);
             Motor {
-                mass: get(self, &ms.mass, "mass", Scalar::zero(), false),
-                inertia: get(self, &ms.inertia, "inertia", Scalar::zero(), false),
-                transverse: get(
-                    self,
-                    &ms.transverse_inertia,
-                    "transverse inertia",
-                    Scalar::zero(),
-                    false,
-                ),
-                ratio: get(self, &ms.ratio, "ratio", Scalar::int(1), true),
+                mass: mass.unwrap_or_else(Scalar::zero),
+                inertia: inertia.unwrap_or_else(Scalar::zero),
+                transverse: transverse.unwrap_or_else(Scalar::zero),
+                ratio: ratio.unwrap_or_else(|| Scalar::int(1)),
             }
         });
-        let stiffness = self.opt(&js.stiffness).map(|(v, span)| {
-            if let Some(k) = self.nominal(&v) {
+        let stiffness = js.stiffness.as_ref().map(|s| {
+            let v = self.value(s);
+            if let Some(k) = v.as_ref().and_then(|v| self.nominal(v)) {
                 if k <= 0.0 {
-                    self.err(
-                        span,
-                        format!("stiffness of joint `{name}` must be positive (found {k})"),
+                    let shown = Self::shown(v.as_ref().unwrap_or(&Scalar::zero()), k);
+                    self.err_help(
+                        s.span(),
+                        format!("stiffness of joint `{name}` must be positive (found {shown})"),
+                        "remove `stiffness` to make the joint rigid",
                     );
                 }
             }
-            v
+            v.unwrap_or_else(Scalar::zero)
         });
-        if stiffness.is_some() && js.motor.is_none() {
-            let span = js.stiffness.as_ref().map(|s| s.span()).unwrap_or(0..0);
+        if let (Some(s), None) = (&js.stiffness, &js.motor) {
             self.err_help(
-                span,
+                s.span(),
                 format!("elastic joint `{name}` has no motor"),
-                "add [joints.motor] with the rotor's mass and inertia",
+                "the motor angle of an elastic joint is a coordinate of its own: add `motor = { inertia = ... }` (or a [joints.motor] table), or remove `stiffness` to make the joint rigid",
             );
         }
         let friction = match &js.friction {
-            Some(f) => Friction {
-                viscous: self.opt(&f.get_ref().viscous).map(|p| p.0),
-                coulomb: self.opt(&f.get_ref().coulomb).map(|p| p.0),
-            },
+            Some(f) => {
+                let f = f.get_ref();
+                let of = |what: &'static str| {
+                    let name = name.clone();
+                    move || format!("{what} friction of joint `{name}`")
+                };
+                Friction {
+                    viscous: self.checked(&f.viscous, of("viscous"), false),
+                    coulomb: self.checked(&f.coulomb, of("Coulomb"), false),
+                }
+            }
             None => Friction::default(),
         };
         let limits = match &js.limits {
-            Some(l) => {
-                let l = l.get_ref();
-                let num = |s: &mut Self, x: &Option<SScalar>| -> Option<f64> {
-                    let (v, span) = s.opt(x)?;
-                    let r = s.nominal(&v);
-                    if r.is_none() {
-                        s.err(span, "limits must evaluate to numbers (numeric, or parameters with nominal values)");
-                    }
-                    r
-                };
-                Limits {
-                    lower: num(self, &l.lower),
-                    upper: num(self, &l.upper),
-                    velocity: num(self, &l.velocity),
-                    acceleration: num(self, &l.acceleration),
-                    effort: num(self, &l.effort),
-                }
-            }
+            Some(l) => self.limits(l.get_ref(), &name),
             None => Limits::default(),
         };
         if let (Some(lo), Some(hi)) = (limits.lower, limits.upper) {
@@ -680,7 +800,7 @@ impl Resolver<'_> {
                 );
             }
         }
-        Some(Joint {
+        Joint {
             name,
             kind,
             geometry,
@@ -689,28 +809,199 @@ impl Resolver<'_> {
             stiffness,
             friction,
             limits,
-        })
+        }
     }
+
+    fn geometry(&mut self, js: &file::JointSpec, name: &str) -> Geometry {
+        if let Some(dh) = js.dh.as_ref().or(js.mdh.as_ref()) {
+            let d = dh.get_ref();
+            let (a, alpha, dd, theta) = (
+                self.scalar(&d.a),
+                self.scalar(&d.alpha),
+                self.scalar(&d.d),
+                self.scalar(&d.theta),
+            );
+            return if js.dh.is_some() {
+                Geometry::Dh {
+                    a,
+                    alpha,
+                    d: dd,
+                    theta,
+                }
+            } else {
+                Geometry::Mdh {
+                    a,
+                    alpha,
+                    d: dd,
+                    theta,
+                }
+            };
+        }
+        let Some(o) = &js.origin else {
+            return Geometry::Dh {
+                a: Scalar::zero(),
+                alpha: Scalar::zero(),
+                d: Scalar::zero(),
+                theta: Scalar::zero(),
+            };
+        };
+        let xyz = o
+            .get_ref()
+            .xyz
+            .as_ref()
+            .and_then(|v| self.vec3(v, "xyz"))
+            .unwrap_or_else(zero3);
+        let rpy = o
+            .get_ref()
+            .rpy
+            .as_ref()
+            .and_then(|v| self.vec3(v, "rpy"))
+            .unwrap_or_else(zero3);
+        let axis = match &js.axis {
+            None => [0.0, 0.0, 1.0],
+            Some(ax) => match self.vec3(ax, "axis") {
+                None => [0.0, 0.0, 1.0],
+                Some(v) if v.iter().any(Scalar::is_symbolic) => {
+                    self.err(
+                        ax.span(),
+                        format!("the axis of joint `{name}` must be numeric (symbolic axes are not supported)"),
+                    );
+                    [0.0, 0.0, 1.0]
+                }
+                Some(v) => {
+                    let [x, y, z] = v.map(|s| s.eval(&|_| f64::NAN));
+                    let n = (x * x + y * y + z * z).sqrt();
+                    if n < 1e-12 {
+                        self.err_help(
+                            ax.span(),
+                            format!("the axis of joint `{name}` is the zero vector"),
+                            "give the direction of the joint axis in the joint frame, such as `[0, 0, 1]`",
+                        );
+                        [0.0, 0.0, 1.0]
+                    } else {
+                        [x / n, y / n, z / n]
+                    }
+                }
+            },
+        };
+        Geometry::Origin { xyz, rpy, axis }
+    }
+
+    fn inertia(&mut self, i: &Spanned<file::InertiaSpec>, name: &str) -> [Scalar; 6] {
+        let t = i.get_ref();
+        let parts = [&t.ixx, &t.iyy, &t.izz, &t.ixy, &t.ixz, &t.iyz];
+        let vals: Vec<Option<Scalar>> = parts
+            .iter()
+            .map(|x| match x {
+                Some(s) => self.value(s),
+                None => Some(Scalar::zero()),
+            })
+            .collect();
+        let nominal: Option<Vec<f64>> = vals
+            .iter()
+            .map(|v| v.as_ref().and_then(|v| self.nominal(v)))
+            .collect();
+        if let Some(v) = nominal {
+            if let Some(why) = inertia_problem(&v) {
+                let at = if vals.iter().flatten().any(Scalar::is_symbolic) {
+                    " at the nominal parameter values"
+                } else {
+                    ""
+                };
+                self.err_help(
+                    i.span(),
+                    format!("inertia of link `{name}` is not physically valid{at}: {why}"),
+                    "give the tensor about the centre of mass, in the link frame, with ixy = -∫xy dm; it must be positive semi-definite",
+                );
+            }
+        }
+        let mut it = vals.into_iter().map(|v| v.unwrap_or_else(Scalar::zero));
+        std::array::from_fn(|_| it.next().unwrap_or_else(Scalar::zero))
+    }
+
+    fn limits(&mut self, l: &file::LimitsSpec, name: &str) -> Limits {
+        let num = |s: &mut Self, x: &Option<SScalar>, what: &str, positive: bool| {
+            let spec = x.as_ref()?;
+            let v = s.value(spec)?;
+            let Some(r) = s.nominal(&v) else {
+                s.err_help(
+                    spec.span(),
+                    format!("the {what} limit of joint `{name}` must evaluate to a number"),
+                    "limits are numbers: write the number, or use parameters with a `nominal` value",
+                );
+                return None;
+            };
+            if positive && r <= 0.0 {
+                s.err(
+                    spec.span(),
+                    format!("the {what} limit of joint `{name}` must be positive (found {r})"),
+                );
+            }
+            Some(r)
+        };
+        Limits {
+            lower: num(self, &l.lower, "lower", false),
+            upper: num(self, &l.upper, "upper", false),
+            velocity: num(self, &l.velocity, "velocity", true),
+            acceleration: num(self, &l.acceleration, "acceleration", true),
+            effort: num(self, &l.effort, "effort", true),
+        }
+    }
+}
+
+/// True for a snake_case identifier (no uppercase letters).
+fn is_snake_case(s: &str) -> bool {
+    is_identifier(s) && !s.chars().any(|c| c.is_ascii_uppercase())
+}
+
+/// Levenshtein distance, for "did you mean" suggestions.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, &cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
 }
 
 fn zero3() -> [Scalar; 3] {
     [Scalar::zero(), Scalar::zero(), Scalar::zero()]
 }
 
-/// Why a tensor `[xx, yy, zz, xy, xz, yz]` is not a physical inertia, if it is not.
+/// Why a tensor `[xx, yy, zz, xy, xz, yz]` is not a physical inertia, if it is not: it must be
+/// positive semi-definite, i.e. every principal minor is non-negative (with a relative tolerance
+/// of 1e-9 of the largest diagonal entry).
 pub fn inertia_problem(v: &[f64]) -> Option<String> {
     let (xx, yy, zz, xy, xz, yz) = (v[0], v[1], v[2], v[3], v[4], v[5]);
     let scale = xx.abs().max(yy.abs()).max(zz.abs()).max(1e-300);
     let tol = 1e-9 * scale;
-    if xx < -tol || yy < -tol || zz < -tol {
-        return Some(format!(
-            "a diagonal entry is negative (ixx = {xx}, iyy = {yy}, izz = {zz})"
-        ));
+    for (name, d) in [("ixx", xx), ("iyy", yy), ("izz", zz)] {
+        if d < -tol {
+            return Some(format!("{name} = {d} is negative"));
+        }
     }
-    let m2 = [xx * yy - xy * xy, xx * zz - xz * xz, yy * zz - yz * yz];
+    let minors = [
+        ("ixx·iyy − ixy²", xx * yy - xy * xy),
+        ("ixx·izz − ixz²", xx * zz - xz * xz),
+        ("iyy·izz − iyz²", yy * zz - yz * yz),
+    ];
+    for (what, m) in minors {
+        if m < -tol * scale {
+            return Some(format!(
+                "{what} = {m:.3e} is negative, so the tensor is not positive semi-definite"
+            ));
+        }
+    }
     let det = xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz) + xz * (xy * yz - yy * xz);
-    if m2.iter().any(|&m| m < -tol * scale) || det < -tol * scale * scale {
-        return Some("it is not positive semi-definite".to_string());
+    if det < -tol * scale * scale {
+        return Some(format!(
+            "its determinant {det:.3e} is negative, so the tensor is not positive semi-definite"
+        ));
     }
     None
 }

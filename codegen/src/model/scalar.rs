@@ -3,6 +3,7 @@
 //! expression strings of model files (`"l1/2"`, `"-pi/2"`, `"0.5*m2 + mm2"`).
 
 use crate::expr::{Arena, Id, Number, Var};
+use std::ops::Range;
 
 /// A resolved scalar expression.
 #[derive(Debug, Clone, PartialEq)]
@@ -191,39 +192,153 @@ enum Tok {
     Op(char),
 }
 
+/// A token with its byte range in the expression text.
+type Token = (Range<usize>, Tok);
+
+/// The three functions of the expression language.
+pub const FUNCTIONS: [&str; 3] = ["sin", "cos", "sqrt"];
+
+/// Deepest nesting of parentheses, signs and function calls accepted (deeper input is rejected
+/// with an error instead of exhausting the stack).
+pub const MAX_DEPTH: usize = 64;
+
+/// Most tokens accepted in one expression (the resolved tree is walked recursively later).
+pub const MAX_TOKENS: usize = 1000;
+
+/// Why an identifier of an expression has no value (the answer of the `resolve` callback).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Unresolved {
+    /// It is not a parameter: what to say, and optionally how to fix it.
+    Unknown {
+        /// The message.
+        message: String,
+        /// A help line.
+        help: Option<String>,
+    },
+    /// It is a parameter whose own definition is wrong; that was reported where it is defined,
+    /// so the expression fails without a second message.
+    Reported,
+}
+
+/// Why an expression string could not be parsed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParseError {
+    /// A problem at a byte range of the expression text.
+    At {
+        /// Byte range inside the text (at least one byte when the text is not empty).
+        range: Range<usize>,
+        /// What is wrong.
+        message: String,
+        /// How to fix it.
+        help: Option<String>,
+    },
+    /// The expression uses a parameter whose definition was already reported as wrong.
+    Reported,
+}
+
+impl ParseError {
+    fn at(range: Range<usize>, message: impl Into<String>) -> Self {
+        ParseError::At {
+            range,
+            message: message.into(),
+            help: None,
+        }
+    }
+    fn with_help(self, h: impl Into<String>) -> Self {
+        match self {
+            ParseError::At { range, message, .. } => ParseError::At {
+                range,
+                message,
+                help: Some(h.into()),
+            },
+            ParseError::Reported => ParseError::Reported,
+        }
+    }
+}
+
+/// The parameter names an expression refers to, in order of appearance (with repetitions):
+/// every identifier except `pi` and the function names in call position. Unreadable text gives
+/// the names before the first bad character.
+pub fn identifiers(text: &str) -> Vec<String> {
+    let toks = match tokenize(text) {
+        Ok(t) => t,
+        Err((_, partial)) => partial,
+    };
+    let mut out = Vec::new();
+    for (k, (_, tok)) in toks.iter().enumerate() {
+        if let Tok::Ident(name) = tok {
+            let call = matches!(toks.get(k + 1), Some((_, Tok::Op('('))));
+            if name != "pi" && !call {
+                out.push(name.clone());
+            }
+        }
+    }
+    out
+}
+
+/// True if `s` is zero once lowered: an exact zero constant, a trigonometric value that
+/// [`lower`] makes exact (`sin(pi)`), or a symbolic combination that cancels (`l1 - l1`).
+fn lowers_to_zero(s: &Scalar) -> bool {
+    let mut a = Arena::new();
+    let id = lower(s, &mut a);
+    a.is_zero(id)
+}
+
 /// Parses an expression string. `resolve` maps an identifier to its scalar (a symbolic parameter,
-/// a numeric or derived one) or explains why it cannot. Errors carry the byte offset inside `text`.
+/// a numeric or derived one) or says why it cannot. Errors carry a byte range inside `text`.
+///
+/// Grammar: `sum := product (('+' | '-') product)*`, `product := unary (('*' | '/') unary)*`,
+/// `unary := ('-' | '+') unary | power`, `power := atom ('^' '-'? integer)?`,
+/// `atom := number | 'pi' | name | ('sin' | 'cos' | 'sqrt') '(' sum ')' | '(' sum ')'`.
+/// So `-x^2 = -(x^2)`, `a/b*c = (a/b)*c`, and exponents are integer literals in −16..=16.
 pub fn parse(
     text: &str,
-    resolve: &mut dyn FnMut(&str) -> Result<Scalar, String>,
-) -> Result<Scalar, (usize, String)> {
-    let toks = tokenize(text)?;
+    resolve: &mut dyn FnMut(&str) -> Result<Scalar, Unresolved>,
+) -> Result<Scalar, ParseError> {
+    let toks = tokenize(text).map_err(|(e, _)| e)?;
     if toks.is_empty() {
-        return Err((0, "empty expression".into()));
+        return Err(ParseError::at(
+            0..text.len(),
+            "empty expression: expected a number or a formula such as \"l1/2\"",
+        ));
+    }
+    if toks.len() > MAX_TOKENS {
+        return Err(ParseError::at(
+            0..text.len(),
+            format!("expression longer than {MAX_TOKENS} tokens"),
+        )
+        .with_help("split it into derived parameters"));
     }
     let mut p = Parser {
         toks,
         pos: 0,
+        depth: 0,
         resolve,
         len: text.len(),
     };
     let e = p.sum()?;
-    if p.pos < p.toks.len() {
-        return Err((
-            p.toks[p.pos].0,
-            "unexpected token after the end of the expression".into(),
-        ));
+    if let Some((r, tok)) = p.toks.get(p.pos).cloned() {
+        return Err(match tok {
+            Tok::Op(')') => ParseError::at(r, "unmatched `)`"),
+            Tok::Op(c) => ParseError::at(r, format!("unexpected `{c}`")),
+            Tok::Num(_) | Tok::Ident(_) => {
+                let word = &text[r.clone()];
+                ParseError::at(r, format!("expected an operator before `{word}`"))
+                    .with_help("products are written with `*`, as in `2*l1`")
+            }
+        });
     }
     Ok(e)
 }
 
-fn tokenize(text: &str) -> Result<Vec<(usize, Tok)>, (usize, String)> {
+/// The tokens, or the error together with the tokens read before it.
+fn tokenize(text: &str) -> Result<Vec<Token>, (ParseError, Vec<Token>)> {
     let b = text.as_bytes();
     let mut out = Vec::new();
     let mut i = 0;
     while i < b.len() {
         let c = b[i] as char;
-        if c.is_whitespace() {
+        if c.is_ascii_whitespace() {
             i += 1;
         } else if c.is_ascii_digit() || (c == '.' && i + 1 < b.len() && b[i + 1].is_ascii_digit()) {
             let start = i;
@@ -244,34 +359,49 @@ fn tokenize(text: &str) -> Result<Vec<(usize, Tok)>, (usize, String)> {
                     i = save;
                 }
             }
-            let n = Number::parse_decimal(&text[start..i])
-                .ok_or((start, format!("`{}` is not a number", &text[start..i])))?;
-            out.push((start, Tok::Num(n)));
+            let word = &text[start..i];
+            match Number::parse_decimal(word) {
+                Some(n) if n.to_f64().is_finite() => out.push((start..i, Tok::Num(n))),
+                Some(_) => {
+                    let e = ParseError::at(start..i, format!("`{word}` is too large a number"));
+                    return Err((e, out));
+                }
+                None => {
+                    let e = ParseError::at(start..i, format!("`{word}` is not a number"));
+                    return Err((e, out));
+                }
+            }
         } else if c.is_ascii_alphabetic() || c == '_' {
             let start = i;
             while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
                 i += 1;
             }
-            out.push((start, Tok::Ident(text[start..i].to_string())));
+            out.push((start..i, Tok::Ident(text[start..i].to_string())));
         } else if "+-*/^()".contains(c) {
-            out.push((i, Tok::Op(c)));
+            out.push((i..i + 1, Tok::Op(c)));
             i += 1;
         } else {
             let ch = text[i..].chars().next().unwrap_or(' ');
-            return Err((i, format!("unexpected character `{ch}` in expression")));
+            let e = ParseError::at(
+                i..i + ch.len_utf8(),
+                format!("unexpected character `{ch}` in expression"),
+            )
+            .with_help("expressions use numbers, parameter names, `pi`, `+ - * / ^`, parentheses, `sin`, `cos` and `sqrt`");
+            return Err((e, out));
         }
     }
     Ok(out)
 }
 
 struct Parser<'r> {
-    toks: Vec<(usize, Tok)>,
+    toks: Vec<Token>,
     pos: usize,
-    resolve: &'r mut dyn FnMut(&str) -> Result<Scalar, String>,
+    depth: usize,
+    resolve: &'r mut dyn FnMut(&str) -> Result<Scalar, Unresolved>,
     len: usize,
 }
 
-type PResult = Result<Scalar, (usize, String)>;
+type PResult = Result<Scalar, ParseError>;
 
 impl Parser<'_> {
     fn peek_op(&self) -> Option<char> {
@@ -280,8 +410,21 @@ impl Parser<'_> {
             _ => None,
         }
     }
-    fn at(&self) -> usize {
-        self.toks.get(self.pos).map_or(self.len, |t| t.0)
+    /// The range of the current token (an empty range at the end of the text when there is none).
+    fn here(&self) -> Range<usize> {
+        self.toks
+            .get(self.pos)
+            .map_or(self.len..self.len, |t| t.0.clone())
+    }
+    fn descend(&mut self) -> Result<(), ParseError> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(ParseError::at(
+                self.here(),
+                format!("expression nested more than {MAX_DEPTH} levels deep"),
+            ));
+        }
+        Ok(())
     }
     fn sum(&mut self) -> PResult {
         let mut lhs = self.product()?;
@@ -300,10 +443,12 @@ impl Parser<'_> {
         let mut lhs = self.unary()?;
         while let Some(op @ ('*' | '/')) = self.peek_op() {
             self.pos += 1;
-            let at = self.at();
+            let from = self.here().start;
             let rhs = self.unary()?;
-            if op == '/' && rhs.as_num().is_some_and(|n| n.is_zero()) {
-                return Err((at, "division by zero".into()));
+            let to = self.toks.get(self.pos - 1).map_or(self.len, |t| t.0.end);
+            if op == '/' && lowers_to_zero(&rhs) {
+                return Err(ParseError::at(from..to, "division by zero")
+                    .with_help("the divisor is exactly zero"));
             }
             lhs = if op == '*' {
                 Scalar::Mul(lhs.into(), rhs.into())
@@ -315,62 +460,86 @@ impl Parser<'_> {
     }
     fn unary(&mut self) -> PResult {
         match self.peek_op() {
-            Some('-') => {
+            Some(op @ ('-' | '+')) => {
                 self.pos += 1;
-                Ok(Scalar::Neg(self.unary()?.into()))
-            }
-            Some('+') => {
-                self.pos += 1;
-                self.unary()
+                self.descend()?;
+                let x = self.unary()?;
+                self.depth -= 1;
+                Ok(if op == '-' { Scalar::Neg(x.into()) } else { x })
             }
             _ => self.power(),
         }
     }
     fn power(&mut self) -> PResult {
+        let start = self.here().start;
         let base = self.atom()?;
         if self.peek_op() == Some('^') {
             self.pos += 1;
-            let at = self.at();
+            let at = self.here();
             let neg = self.peek_op() == Some('-');
             if neg {
                 self.pos += 1;
             }
-            return match self.toks.get(self.pos) {
-                Some((_, Tok::Num(n)))
+            return match self.toks.get(self.pos).cloned() {
+                Some((r, Tok::Num(n)))
                     if n.as_rational()
                         .is_some_and(|r| r.is_integer() && r.numer().abs() <= 16) =>
                 {
                     let k = n.as_rational().map_or(0, |r| *r.numer() as i32);
                     self.pos += 1;
+                    if neg && lowers_to_zero(&base) {
+                        return Err(ParseError::at(start..r.end, "division by zero")
+                            .with_help("a negative power of zero"));
+                    }
                     Ok(Scalar::Pow(base.into(), if neg { -k } else { k }))
                 }
-                _ => Err((
+                Some((r, _)) => Err(ParseError::at(
+                    at.start..r.end,
+                    "exponents must be integer literals between -16 and 16",
+                )
+                .with_help("write `sqrt(x)` for a square root, `x*x` or `x^2` for a square")),
+                None => Err(ParseError::at(
                     at,
-                    "exponents must be integer literals between -16 and 16".into(),
+                    "expression ends where an exponent was expected",
                 )),
             };
         }
         Ok(base)
     }
     fn atom(&mut self) -> PResult {
-        let at = self.at();
+        let at = self.here();
         let Some((_, tok)) = self.toks.get(self.pos).cloned() else {
-            return Err((at, "expression ends where a value was expected".into()));
+            return Err(ParseError::at(
+                at,
+                "expression ends where a value was expected",
+            ));
         };
         self.pos += 1;
         match tok {
             Tok::Num(n) => Ok(Scalar::Num(n)),
             Tok::Op('(') => {
+                self.descend()?;
                 let e = self.sum()?;
-                self.close()?;
+                self.close(at)?;
+                self.depth -= 1;
                 Ok(e)
             }
-            Tok::Op(c) => Err((at, format!("unexpected `{c}` where a value was expected"))),
+            Tok::Op(c) => Err(ParseError::at(
+                at,
+                format!("unexpected `{c}` where a value was expected"),
+            )),
             Tok::Ident(name) => {
-                if self.peek_op() == Some('(') && matches!(name.as_str(), "sin" | "cos" | "sqrt") {
+                if self.peek_op() == Some('(') {
+                    let open = self.here();
+                    if !FUNCTIONS.contains(&name.as_str()) {
+                        return Err(ParseError::at(at, format!("unknown function `{name}`"))
+                            .with_help("the functions are `sin`, `cos` and `sqrt`; products are written with `*`"));
+                    }
                     self.pos += 1;
+                    self.descend()?;
                     let arg = self.sum()?;
-                    self.close()?;
+                    self.close(open)?;
+                    self.depth -= 1;
                     return Ok(match name.as_str() {
                         "sin" => Scalar::Sin(arg.into()),
                         "cos" => Scalar::Cos(arg.into()),
@@ -380,16 +549,30 @@ impl Parser<'_> {
                 if name == "pi" {
                     return Ok(Scalar::Pi);
                 }
-                (self.resolve)(&name).map_err(|m| (at, m))
+                (self.resolve)(&name).map_err(|u| match u {
+                    Unresolved::Unknown { message, help } => ParseError::At {
+                        range: at,
+                        message,
+                        help,
+                    },
+                    Unresolved::Reported => ParseError::Reported,
+                })
             }
         }
     }
-    fn close(&mut self) -> Result<(), (usize, String)> {
-        if self.peek_op() != Some(')') {
-            return Err((self.at(), "expected `)`".into()));
+    /// Expects `)` closing the `(` at `open`.
+    fn close(&mut self, open: Range<usize>) -> Result<(), ParseError> {
+        match self.toks.get(self.pos) {
+            Some((_, Tok::Op(')'))) => {
+                self.pos += 1;
+                Ok(())
+            }
+            None => {
+                Err(ParseError::at(open, "this `(` is never closed")
+                    .with_help("add the missing `)`"))
+            }
+            Some((r, _)) => Err(ParseError::at(r.clone(), "expected `)`")),
         }
-        self.pos += 1;
-        Ok(())
     }
 }
 
@@ -398,13 +581,21 @@ mod tests {
     use super::*;
 
     fn p(s: &str) -> PResult {
-        parse(s, &mut |n| {
-            if n == "l1" {
-                Ok(Scalar::Param(0))
-            } else {
-                Err(format!("unknown parameter `{n}`"))
-            }
+        parse(s, &mut |n| match n {
+            "l1" => Ok(Scalar::Param(0)),
+            "bad" => Err(Unresolved::Reported),
+            _ => Err(Unresolved::Unknown {
+                message: format!("unknown parameter `{n}`"),
+                help: None,
+            }),
         })
+    }
+
+    fn range(s: &str) -> Range<usize> {
+        match p(s) {
+            Err(ParseError::At { range, .. }) => range,
+            other => panic!("expected an error at a range for {s:?}, got {other:?}"),
+        }
     }
 
     #[test]
@@ -412,18 +603,50 @@ mod tests {
         let e = p("-l1/2 + 3*(l1 - 1)^2").expect("parses");
         let v = e.eval(&|_| 2.0);
         assert!((v - (-1.0 + 3.0)).abs() < 1e-15);
+        // precedence: -x^2 = -(x^2), a/b*c = (a/b)*c
+        let e = p("-l1^2").expect("parses");
+        assert_eq!(e.eval(&|_| 3.0), -9.0);
+        let e = p("l1/2*4").expect("parses");
+        assert_eq!(e.eval(&|_| 3.0), 6.0);
     }
 
     #[test]
     fn errors_point_at_the_problem() {
+        assert_eq!(range("l1 + l9"), 5..7);
+        assert_eq!(range("l1 / 0"), 5..6);
+        assert_eq!(range("l1 / (2 - 2)"), 5..12);
+        assert_eq!(range("l1 / (l1 - l1)"), 5..14);
+        assert_eq!(range("1 / sin(pi)"), 4..11);
+        assert_eq!(range("(l1 - l1)^-2"), 0..12);
+        assert_eq!(range("l1 +"), 4..4);
+        assert_eq!(range("2 $ 3"), 2..3);
+        assert_eq!(range("2 l1"), 2..4);
+        assert_eq!(range("tan(l1)"), 0..3);
+        assert_eq!(range("(l1 + 1"), 0..1);
+        assert_eq!(range("l1^0.5"), 3..6);
+        assert_eq!(range(""), 0..0);
+        assert_eq!(range("1e999"), 0..5);
+        assert_eq!(p("2*bad + l9"), Err(ParseError::Reported));
+    }
+
+    #[test]
+    fn deep_nesting_is_an_error_not_a_stack_overflow() {
+        let deep = format!("{}1{}", "(".repeat(10_000), ")".repeat(10_000));
+        assert!(matches!(p(&deep), Err(ParseError::At { .. })));
+        let signs = format!("{}1", "-".repeat(10_000));
+        assert!(matches!(p(&signs), Err(ParseError::At { .. })));
+        let long = vec!["l1"; 1001].join("+");
+        assert!(matches!(p(&long), Err(ParseError::At { .. })));
+        let ok = format!("{}l1{}", "(".repeat(MAX_DEPTH), ")".repeat(MAX_DEPTH));
+        assert!(p(&ok).is_ok());
+    }
+
+    #[test]
+    fn identifiers_skip_pi_and_function_names() {
         assert_eq!(
-            p("l1 + l9").unwrap_err(),
-            (5, "unknown parameter `l9`".to_string())
+            identifiers("sin(q) + pi*l1 - sqrt(m) / tan(x) + l1 $ z"),
+            ["q", "l1", "m", "x", "l1"]
         );
-        assert_eq!(p("l1 / 0").unwrap_err().0, 5);
-        assert!(p("l1 +").is_err());
-        assert!(p("2 $ 3").unwrap_err().1.contains('$'));
-        assert!(p("").is_err());
     }
 
     #[test]
@@ -435,5 +658,7 @@ mod tests {
         assert_eq!(a.as_num(s), Some(Number::ratio(-1, 2)));
         let s = lower(&p("sin(3*pi/2)").expect("parses"), &mut a);
         assert_eq!(a.as_num(s), Some(Number::int(-1)));
+        let c = lower(&p("cos(2*pi/3)").expect("parses"), &mut a);
+        assert_eq!(a.as_num(c), Some(Number::ratio(-1, 2)));
     }
 }
