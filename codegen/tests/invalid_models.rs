@@ -109,3 +109,53 @@ fn reports_never_panic_and_never_mention_internal_types() {
         }
     }
 }
+
+/// Deterministic small mutations of valid models (a character deleted, replaced or inserted)
+/// must give a model or a report, never a panic.
+#[test]
+fn mutated_models_never_panic() {
+    let sources = [
+        "../docs/example-arm.toml",
+        "../models/planar_2r_elastic.toml",
+        "../models/planar_4r.toml",
+    ];
+    let alphabet: Vec<char> = "\"'=[]{},.-+*/^()#\n 0123456789eEpiaxlmqnf_\\×"
+        .chars()
+        .collect();
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = |n: usize| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((state >> 33) as usize) % n
+    };
+    let mut reports = 0;
+    for src in sources {
+        let text = std::fs::read_to_string(src).expect("model file");
+        let chars: Vec<char> = text.chars().collect();
+        for _ in 0..700 {
+            let mut c = chars.clone();
+            let at = next(c.len());
+            match next(3) {
+                0 => {
+                    c.remove(at);
+                }
+                1 => c[at] = alphabet[next(alphabet.len())],
+                _ => c.insert(at, alphabet[next(alphabet.len())]),
+            }
+            let mutated: String = c.into_iter().collect();
+            let result = std::panic::catch_unwind(|| {
+                model::parse_str(&mutated, "mutated.toml", "mutated").map_err(|e| e.to_string())
+            });
+            match result {
+                Err(_) => panic!("panic on this input:\n{mutated}"),
+                Ok(Err(report)) => {
+                    assert!(report.starts_with("mutated.toml:"), "{report}");
+                    reports += 1;
+                }
+                Ok(Ok(_)) => {}
+            }
+        }
+    }
+    assert!(reports > 100, "only {reports} mutations were rejected");
+}

@@ -490,3 +490,29 @@ fn every_committed_model_loads() {
     }
     assert!(n >= 3, "found only {n} models");
 }
+
+#[test]
+fn the_document_shows_the_example_verbatim() {
+    let doc = std::fs::read_to_string("../docs/model-format.md").expect("docs/model-format.md");
+    let file = std::fs::read_to_string(EXAMPLE).expect("docs/example-arm.toml");
+    let begin = "<!-- example-arm.toml begin -->\n```toml\n";
+    let end = "```\n<!-- example-arm.toml end -->";
+    let start = doc.find(begin).expect("begin marker") + begin.len();
+    let stop = doc[start..].find(end).expect("end marker") + start;
+    assert_eq!(
+        &doc[start..stop],
+        file,
+        "docs/model-format.md must show docs/example-arm.toml verbatim"
+    );
+}
+
+#[test]
+fn the_document_quotes_a_real_report() {
+    let doc = std::fs::read_to_string("../docs/model-format.md").expect("docs/model-format.md");
+    let report = std::fs::read_to_string("tests/invalid/undefined_parameter.stderr")
+        .expect("expected report");
+    assert!(
+        doc.contains(&format!("```text\n{report}```")),
+        "the sample report in docs/model-format.md must be tests/invalid/undefined_parameter.stderr"
+    );
+}
