@@ -154,11 +154,12 @@ pub fn from_toml(text: &str, e: &toml::de::Error) -> Diagnostic {
             d
         };
     }
+    let msg = plain_keys(&msg);
     let d = Diagnostic::new(span, msg.clone());
-    if msg.starts_with("unknown field") {
+    if msg.starts_with("unknown key") {
         return d.with_help("check the spelling against docs/model-format.md");
     }
-    if let Some(rest) = msg.strip_prefix("missing field `") {
+    if let Some(rest) = msg.strip_prefix("missing key `") {
         let field = rest.split('`').next().unwrap_or("");
         let help = match field {
             "name" => "add `name = \"...\"` (a Rust identifier: letters, digits and `_`)",
@@ -172,6 +173,12 @@ pub fn from_toml(text: &str, e: &toml::de::Error) -> Diagnostic {
         return d.with_help(help);
     }
     d
+}
+
+/// serde's "field" in TOML's words.
+fn plain_keys(msg: &str) -> String {
+    msg.replacen("unknown field", "unknown key", 1)
+        .replacen("missing field", "missing key", 1)
 }
 
 /// serde's type names in TOML's words.
@@ -237,9 +244,9 @@ fn parameter_diagnostic(text: &str, span: Range<usize>) -> Diagnostic {
         if let Some(r) = e.span() {
             let start = (r.start as isize + shift).max(0) as usize;
             let end = (r.end as isize + shift).max(0) as usize;
-            let msg = plain_types(e.message().trim());
+            let msg = plain_keys(&plain_types(e.message().trim()));
             let d = Diagnostic::new(start..end, format!("in a symbolic parameter: {msg}"));
-            return if msg.starts_with("unknown field") {
+            return if msg.starts_with("unknown key") {
                 d.with_help("a symbolic parameter has `nominal` (a number) and `doc` (a string)")
             } else {
                 d
