@@ -71,9 +71,9 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
         },
         "frames": frames,
     });
-    println!(
-        "{}",
+    crate::model_arg::emit(&format!(
+        "{}\n",
         serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
-    );
+    ))?;
     Ok(())
 }

@@ -23,9 +23,6 @@ pub fn run(args: &GenerateArgs) -> Result<(), String> {
         .map_err(|e| format!("internal error: {e}"))?;
     match &args.output {
         Some(p) => std::fs::write(p, src).map_err(|e| format!("{}: {e}", p.display())),
-        None => {
-            print!("{src}");
-            Ok(())
-        }
+        None => crate::model_arg::emit(&src),
     }
 }

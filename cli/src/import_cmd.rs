@@ -100,7 +100,7 @@ pub fn run(args: &ImportArgs) -> Result<(), String> {
             std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
         }
         None => {
-            print!("{text}");
+            crate::model_arg::emit(&text)?;
             Ok(())
         }
     }

@@ -62,7 +62,7 @@ fn parse_point(text: &str) -> Result<ImagePoint, String> {
 pub fn run(args: &InteractionArgs) -> Result<(), String> {
     let document = interaction_json(args)?;
     let text = serde_json::to_string_pretty(&document).map_err(|e| e.to_string())?;
-    println!("{text}");
+    crate::model_arg::emit(&format!("{text}\n"))?;
     Ok(())
 }
 

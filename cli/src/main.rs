@@ -58,13 +58,17 @@ fn main() -> ExitCode {
         Some(Command::Interaction(args)) => interaction_cmd::run(args),
         Some(Command::Reduce(args)) => reduce_cmd::run(args),
         Some(Command::Sns(args)) => sns_cmd::run(args)
-            .map(|text| println!("{text}"))
-            .map_err(|e| e.message),
+            .map_err(|e| e.message)
+            .and_then(|text| model_arg::emit(&format!("{text}\n"))),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
-            eprintln!("error: {message}");
+            if message.contains(": error: ") {
+                eprintln!("{message}");
+            } else {
+                eprintln!("error: {message}");
+            }
             ExitCode::FAILURE
         }
     }

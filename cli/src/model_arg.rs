@@ -112,3 +112,15 @@ pub fn parameter_values(robot: &Robot, sets: &[String]) -> Result<Vec<f64>, Stri
     }
     Ok(vals.into_iter().flatten().collect())
 }
+
+/// Writes `text` to standard output; a closed pipe (`robodyn generate m.toml | head`) ends the
+/// output quietly instead of panicking.
+pub fn emit(text: &str) -> Result<(), String> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(format!("cannot write to standard output: {e}")),
+    }
+}

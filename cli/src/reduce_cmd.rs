@@ -99,9 +99,9 @@ pub fn run(args: &ReduceArgs) -> Result<(), String> {
         "lambda": motion.lambda.iter().copied().collect::<Vec<_>>(),
         "tau_zero_force": tau_zero.iter().copied().collect::<Vec<_>>(),
     });
-    println!(
-        "{}",
+    crate::model_arg::emit(&format!(
+        "{}\n",
         serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
-    );
+    ))?;
     Ok(())
 }

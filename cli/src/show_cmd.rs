@@ -374,7 +374,7 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
             );
         }
     }
-    print!("{out}");
+    crate::model_arg::emit(&out)?;
     Ok(())
 }
 
@@ -453,7 +453,7 @@ fn show_reduced(mut d: Derivation, style: Style, fix: &[String]) -> Result<(), S
     if latex {
         out.push_str("\\end{align*}\n");
     }
-    print!("{out}");
+    crate::model_arg::emit(&out)?;
     Ok(())
 }
 

@@ -1,6 +1,6 @@
 //! `robodyn show` on invalid model files through the built binary: exit status 1, no panic, and
 //! on stderr exactly the report that the library renders (the `.stderr` files that
-//! codegen/tests/invalid_models.rs checks), after the CLI's `error: ` prefix.
+//! codegen/tests/invalid_models.rs checks) (a located report carries its own `error:`; other errors get the `error: ` prefix).
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -24,7 +24,7 @@ fn check(case: &str) {
     assert_eq!(out.status.code(), Some(1), "{case}: stderr was\n{stderr}");
     assert!(!stderr.contains("panicked"), "{case}: panicked\n{stderr}");
     assert!(out.stdout.is_empty(), "{case}: wrote to stdout");
-    assert_eq!(stderr, format!("error: {expected}"), "{case}");
+    assert_eq!(stderr, expected.to_string(), "{case}");
 }
 
 #[test]

@@ -80,7 +80,10 @@ fn show_formulas_evaluate_to_eval_numbers() {
         let expr = parse(formula, &mut |n| {
             env.get(n)
                 .map(|&v| Scalar::Num(robodyn_codegen::expr::Number::Float(v)))
-                .ok_or(format!("unknown {n}"))
+                .ok_or(robodyn_codegen::model::scalar::Unresolved::Unknown {
+                    message: format!("unknown {n}"),
+                    help: None,
+                })
         })
         .expect("formula parses");
         let value = expr.eval(&|_| f64::NAN);

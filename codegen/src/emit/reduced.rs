@@ -3,7 +3,7 @@
 //! them (forward dynamics, constraint forces, zero-force torque, feedback linearization).
 
 use super::code::{self, Lowered};
-use super::module::{Coefs, Ctx, EmitOptions, ident, idx};
+use super::module::{Coefs, Ctx, EmitOptions, doc_attrs, ident, idx};
 use super::names;
 use crate::derivation::Derivation;
 use crate::reduction::Reduction;
@@ -86,8 +86,9 @@ pub fn module(d: &Derivation, r: &Reduction, _opts: &EmitOptions) -> Result<Stri
         fixed.join(", "),
         free.join(", ")
     );
+    let doc = doc_attrs(&doc);
     let tokens = quote! {
-        #[doc = #doc]
+        #doc
         pub mod #modname {
             // Parameter and coordinate names follow the model file (I1, Im2, ...), as in textbooks.
             #![allow(non_snake_case)]
