@@ -113,6 +113,18 @@ impl Builder {
         self.models.push(path.as_ref().to_path_buf());
         self
     }
+    /// Generates `f32` code instead of `f64`.
+    pub fn scalar_f32(mut self) -> Self {
+        self.emit.float32 = true;
+        self
+    }
+    /// Generates `no_std` code (for microcontrollers): it uses only `nalgebra` (without default
+    /// features, with `libm`) and `libm`; the runtime traits, `forward_dynamics` and `Pose` are
+    /// left out (poses are `(Vector3, Matrix3)` tuples).
+    pub fn no_std(mut self) -> Self {
+        self.emit.no_std = true;
+        self
+    }
     /// Adds the chain from link `base` to link `tip` of a URDF (fixed joints merged, the tip as
     /// frame `tool`, gravity −9.81 along base z), as `robodyn import` would convert it.
     pub fn model_urdf(self, path: impl AsRef<Path>, base: &str, tip: &str) -> Self {

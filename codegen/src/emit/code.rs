@@ -8,6 +8,61 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::quote;
 use std::collections::HashMap;
 
+/// How generated code spells its scalar type and elementary functions (std/no_std, f64/f32).
+#[derive(Debug, Clone)]
+pub struct Flavor {
+    /// The scalar type (`f64` or `f32`).
+    pub t: TokenStream,
+    /// Path of nalgebra (`::robodyn::nalgebra` with the runtime, `::nalgebra` for no_std).
+    pub na: TokenStream,
+    /// A function `T -> (sin, cos)`.
+    pub sin_cos: TokenStream,
+    /// A function `T -> T` with `sign(0) = 0`.
+    pub sign: TokenStream,
+    /// A function `T -> T` for the square root.
+    pub sqrt: TokenStream,
+}
+
+impl Flavor {
+    /// The flavour for a scalar type and std/no_std.
+    pub fn new(float32: bool, no_std: bool) -> Self {
+        let t = if float32 {
+            quote! { f32 }
+        } else {
+            quote! { f64 }
+        };
+        let na = if no_std {
+            quote! { ::nalgebra }
+        } else {
+            quote! { ::robodyn::nalgebra }
+        };
+        let (sin_cos, sqrt) = match (float32, no_std) {
+            (false, false) => (quote! { ::robodyn::math::sin_cos }, quote! { f64::sqrt }),
+            (true, false) => (quote! { f32::sin_cos }, quote! { f32::sqrt }),
+            (false, true) => (quote! { ::libm::sincos }, quote! { ::libm::sqrt }),
+            (true, true) => (quote! { ::libm::sincosf }, quote! { ::libm::sqrtf }),
+        };
+        let sign = if !float32 && !no_std {
+            quote! { ::robodyn::model::sign }
+        } else {
+            quote! { sign }
+        };
+        Flavor {
+            t,
+            na,
+            sin_cos,
+            sign,
+            sqrt,
+        }
+    }
+}
+
+impl Default for Flavor {
+    fn default() -> Self {
+        Flavor::new(false, false)
+    }
+}
+
 /// The body of a generated function: `let` statements, then one expression per output.
 pub struct Lowered {
     /// `let` statements in dependency order.
@@ -86,7 +141,12 @@ pub const FLAT_THRESHOLD: usize = 300;
 ///
 /// A product with a constant coefficient, `c·x·y`, is emitted as `c * t` when the product `x·y`
 /// itself is needed elsewhere (negations of shared products cost nothing).
-pub fn lower(arena: &Arena, outputs: &[Id], leaf: &dyn Fn(Var) -> TokenStream) -> Lowered {
+pub fn lower(
+    arena: &Arena,
+    outputs: &[Id],
+    leaf: &dyn Fn(Var) -> TokenStream,
+    flavor: &Flavor,
+) -> Lowered {
     let Schedule { order, kids, alias } = schedule(arena, outputs);
     let mut uses: HashMap<Id, usize> = HashMap::new();
     for id in &order {
@@ -104,6 +164,7 @@ pub fn lower(arena: &Arena, outputs: &[Id], leaf: &dyn Fn(Var) -> TokenStream) -
         stmts: Vec::new(),
         counter: 0,
         alias,
+        flavor,
     };
     // Very long bodies keep their intermediates in one scratch array instead of thousands of
     // nested `let` scopes (which debug-info generation recurses through); release builds turn
@@ -139,21 +200,19 @@ pub fn lower(arena: &Arena, outputs: &[Id], leaf: &dyn Fn(Var) -> TokenStream) -
             let (s, c) = pairs.get(x).copied().unwrap_or((None, None));
             let (sn, cn) = l.trig_names(*x);
             let arg = l.expr(*x, Prec::Sum);
+            let sc = l.flavor.sin_cos.clone();
             match (s, c) {
                 (Some(s), Some(c)) => {
-                    l.stmts
-                        .push(quote! { let (#sn, #cn) = ::robodyn::math::sin_cos(#arg); });
+                    l.stmts.push(quote! { let (#sn, #cn) = #sc(#arg); });
                     l.names.insert(s, quote! { #sn });
                     l.names.insert(c, quote! { #cn });
                 }
                 (Some(s), None) => {
-                    l.stmts
-                        .push(quote! { let #sn = ::robodyn::math::sin_cos(#arg).0; });
+                    l.stmts.push(quote! { let #sn = #sc(#arg).0; });
                     l.names.insert(s, quote! { #sn });
                 }
                 (_, _) => {
-                    l.stmts
-                        .push(quote! { let #cn = ::robodyn::math::sin_cos(#arg).1; });
+                    l.stmts.push(quote! { let #cn = #sc(#arg).1; });
                     l.names.insert(id, quote! { #cn });
                 }
             }
@@ -176,7 +235,8 @@ pub fn lower(arena: &Arena, outputs: &[Id], leaf: &dyn Fn(Var) -> TokenStream) -
     let mut stmts = l.stmts;
     if flat {
         let n = Literal::usize_unsuffixed(l.counter.max(1));
-        stmts.insert(0, quote! { let mut x = [0.0f64; #n]; });
+        let t = &flavor.t;
+        stmts.insert(0, quote! { let mut x: [#t; #n] = [0.0; #n]; });
     }
     Lowered {
         stmts,
@@ -192,6 +252,7 @@ struct Lowerer<'a> {
     counter: usize,
     /// Coefficient products emitted as `c * rest`.
     alias: HashMap<Id, Id>,
+    flavor: &'a Flavor,
 }
 
 impl Lowerer<'_> {
@@ -273,16 +334,19 @@ impl Lowerer<'_> {
                 }
             }
             Node::Sin(x) => {
-                let a = self.expr(x, Prec::Atom);
-                (quote! { #a.sin() }, Prec::Atom)
+                let a = self.expr(x, Prec::Sum);
+                let f = &self.flavor.sin_cos;
+                (quote! { #f(#a).0 }, Prec::Atom)
             }
             Node::Cos(x) => {
-                let a = self.expr(x, Prec::Atom);
-                (quote! { #a.cos() }, Prec::Atom)
+                let a = self.expr(x, Prec::Sum);
+                let f = &self.flavor.sin_cos;
+                (quote! { #f(#a).1 }, Prec::Atom)
             }
             Node::Sqrt(x) => {
-                let a = self.expr(x, Prec::Atom);
-                (quote! { #a.sqrt() }, Prec::Atom)
+                let a = self.expr(x, Prec::Sum);
+                let f = &self.flavor.sqrt;
+                (quote! { #f(#a) }, Prec::Atom)
             }
             Node::Recip(x) => {
                 let a = self.expr(x, Prec::Unary);
@@ -290,7 +354,8 @@ impl Lowerer<'_> {
             }
             Node::Sign(x) => {
                 let a = self.expr(x, Prec::Sum);
-                (quote! { ::robodyn::model::sign(#a) }, Prec::Atom)
+                let f = &self.flavor.sign;
+                (quote! { #f(#a) }, Prec::Atom)
             }
         }
     }

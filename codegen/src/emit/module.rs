@@ -12,7 +12,24 @@ use quote::quote;
 
 /// Options of the emitted code.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub struct EmitOptions {}
+pub struct EmitOptions {
+    /// Use `f32` instead of `f64`.
+    pub float32: bool,
+    /// Generate `no_std` code: only `nalgebra` (no default features) and `libm` are used; the
+    /// runtime traits, `forward_dynamics` and `Pose` (which need the runtime crate) are left out.
+    pub no_std: bool,
+}
+
+impl EmitOptions {
+    /// True when the code may use the runtime crate (std and f64).
+    pub fn runtime(&self) -> bool {
+        !self.float32 && !self.no_std
+    }
+    /// The lowering flavour.
+    pub fn flavor(&self) -> code::Flavor {
+        code::Flavor::new(self.float32, self.no_std)
+    }
+}
 
 /// Which coefficient array a function reads.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -28,6 +45,7 @@ pub(crate) struct Ctx<'d> {
     pub(crate) symbols: &'d [crate::model::Symbol],
     pub(crate) inertial: &'d CoefficientSet,
     pub(crate) dynamic: &'d CoefficientSet,
+    pub(crate) flavor: code::Flavor,
 }
 
 /// Doc attributes for `text`: one `#[doc]` per line, wrapped at 96 columns (prettyplease prints
@@ -113,37 +131,40 @@ impl Ctx<'_> {
 
     pub(crate) fn body(&self, outputs: &[Id], coefs: Coefs) -> Lowered {
         let leaf = self.leaf(coefs);
-        code::lower(self.arena, outputs, &leaf)
+        code::lower(self.arena, outputs, &leaf, &self.flavor)
     }
 
     /// A function body returning an `R × C` matrix built from `rows`.
     pub(crate) fn matrix_fn(&self, rows: &[Vec<Id>], coefs: Coefs) -> TokenStream {
+        let (t, na) = (&self.flavor.t, &self.flavor.na);
         let r = idx(rows.len());
         let c = idx(rows.first().map_or(0, |x| x.len()));
         let flat: Vec<Id> = rows.concat();
         let Lowered { stmts, outputs } = self.body(&flat, coefs);
         quote! {
             #(#stmts)*
-            ::robodyn::nalgebra::SMatrix::<f64, #r, #c>::from_row_slice(&[#(#outputs),*])
+            #na::SMatrix::<#t, #r, #c>::from_row_slice(&[#(#outputs),*])
         }
     }
 
     pub(crate) fn vector_fn(&self, v: &[Id], coefs: Coefs) -> TokenStream {
+        let (t, na) = (&self.flavor.t, &self.flavor.na);
         let n = idx(v.len());
         let Lowered { stmts, outputs } = self.body(v, coefs);
         quote! {
             #(#stmts)*
-            ::robodyn::nalgebra::SVector::<f64, #n>::from_column_slice(&[#(#outputs),*])
+            #na::SVector::<#t, #n>::from_column_slice(&[#(#outputs),*])
         }
     }
 
     pub(crate) fn params_leaf(&self) -> impl Fn(Var) -> TokenStream + '_ {
+        let t = self.flavor.t.clone();
         move |v| match v {
             Var::Param(i) => {
                 let f = ident(&self.symbols[i as usize].name);
                 quote! { params.#f }
             }
-            _ => quote! { f64::NAN },
+            _ => quote! { #t::NAN },
         }
     }
 
@@ -165,13 +186,15 @@ impl Ctx<'_> {
 }
 
 /// Renders the module for `d` as formatted Rust source.
-pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error> {
+pub fn module(d: &Derivation, opts: &EmitOptions) -> Result<String, syn::Error> {
     let ctx = Ctx {
         arena: &d.arena,
         symbols: &d.robot.symbols,
         inertial: &d.inertial,
         dynamic: &d.dynamic,
+        flavor: opts.flavor(),
     };
+    let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
     let robot = &d.robot;
     let nq = idx(robot.dof());
     let modname = ident(&robot.name);
@@ -196,7 +219,7 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
                 (None, Some(v)) => format!("Parameter `{}` (nominal {v}).", s.name),
                 (None, None) => format!("Parameter `{}`.", s.name),
             };
-            quote! { #[doc = #doc] pub #f: f64 }
+            quote! { #[doc = #doc] pub #f: #t }
         })
         .collect();
     let default_impl = match robot.nominal_values() {
@@ -232,7 +255,7 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
     // coefficient closed forms
     let pleaf = ctx.params_leaf();
     let coef_body = |set: &CoefficientSet| {
-        let Lowered { stmts, outputs } = code::lower(&d.arena, &set.values, &pleaf);
+        let Lowered { stmts, outputs } = code::lower(&d.arena, &set.values, &pleaf, &ctx.flavor);
         quote! { { #(#stmts)* [#(#outputs),*] } }
     };
     let dyn_init = coef_body(&d.dynamic);
@@ -247,7 +270,7 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
     let cm_body = ctx.matrix_fn(&d.coriolis_matrix, Coefs::Inertial);
     let jf_body = ctx.vector_fn(&d.joint_forces, Coefs::Dynamic);
 
-    let kin = frames_tokens(&ctx, d, &tname);
+    let kin = frames_tokens(&ctx, d, &tname, opts.runtime());
 
     let mod_doc = format!(
         "Generated dynamics of `{}`{}.\n\nCoordinates `q` = ({}). {}",
@@ -282,6 +305,56 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
     );
     let in_doc = doc_attrs(&in_doc);
 
+    let (forward, trait_impls, sign_fn) = if opts.runtime() {
+        (
+            quote! {
+                    /// Forward dynamics `q̈ = M(q)⁻¹ (τ − c − g − τ_j)` (Cholesky); rejects non-finite
+                    /// inputs and a non-positive-definite `M`.
+                    pub fn forward_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<SVector<#t, NQ>, ::robodyn::model::DynamicsError> {
+                        ::robodyn::model::Dynamics::forward_dynamics(self, q, qd, tau)
+                    }
+            },
+            quote! {
+                impl ::robodyn::model::MassMatrix<NQ> for #tname {
+                    const COORDINATES: [&'static str; NQ] = COORDINATES;
+                    fn mass_matrix(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix(self, q) }
+                }
+
+                impl ::robodyn::model::Dynamics<NQ> for #tname {
+                    fn inverse_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::inverse_dynamics(self, q, qd, qdd) }
+                    fn gravity(&self, q: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::gravity(self, q) }
+                    fn coriolis(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::coriolis(self, q, qd) }
+                    fn coriolis_matrix(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::coriolis_matrix(self, q, qd) }
+                    fn joint_forces(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::joint_forces(self, q, qd) }
+                }
+
+                impl ::robodyn::model::Regressor<NQ, P> for #tname {
+                    const COEFFICIENTS: [&'static str; P] = COEFFICIENTS;
+                    fn coefficients(&self) -> SVector<#t, P> { #tname::coefficients(self) }
+                    fn regressor(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P> { #tname::regressor(self, q, qd, qdd) }
+                }
+
+                impl ::robodyn::model::InertialRegressor<NQ, P_INERTIAL> for #tname {
+                    const INERTIAL_COEFFICIENTS: [&'static str; P_INERTIAL] = INERTIAL_COEFFICIENTS;
+                    fn inertial_coefficients(&self) -> SVector<#t, P_INERTIAL> { #tname::inertial_coefficients(self) }
+                    fn inertial_regressor(&self, q: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P_INERTIAL> { #tname::inertial_regressor(self, q, qdd) }
+                }
+            },
+            quote! {},
+        )
+    } else {
+        (
+            quote! {},
+            quote! {},
+            quote! {
+                /// `sign(x)` with `sign(0) = 0` (Coulomb friction).
+                // Only models with Coulomb friction call it.
+                #[allow(dead_code)]
+                #[inline]
+                fn sign(x: #t) -> #t { if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 } }
+            },
+        )
+    };
     let tokens = quote! {
         #mod_doc
         pub mod #modname {
@@ -299,7 +372,7 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
             #![allow(clippy::let_and_return)]
             #![allow(unused_variables)]
 
-            use ::robodyn::nalgebra::{SMatrix, SVector};
+            use #na::{SMatrix, SVector};
 
             /// Number of generalized coordinates.
             pub const NQ: usize = #nq;
@@ -324,8 +397,8 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
             #[derive(Debug, Clone, PartialEq)]
             pub struct #tname {
                 params: Params,
-                inertial: [f64; P_INERTIAL],
-                dynamic: [f64; P],
+                inertial: [#t; P_INERTIAL],
+                dynamic: [#t; P],
             }
 
             #default_impl
@@ -342,72 +415,46 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
                 pub fn params(&self) -> &Params { &self.params }
 
                 /// The coefficients `a` of the full model (see [`COEFFICIENTS`]).
-                pub fn coefficients(&self) -> SVector<f64, P> { SVector::<f64, P>::from_column_slice(&self.dynamic) }
+                pub fn coefficients(&self) -> SVector<#t, P> { SVector::<#t, P>::from_column_slice(&self.dynamic) }
 
                 /// The coefficients `a_M` of the inertial term (see [`INERTIAL_COEFFICIENTS`]).
-                pub fn inertial_coefficients(&self) -> SVector<f64, P_INERTIAL> { SVector::<f64, P_INERTIAL>::from_column_slice(&self.inertial) }
+                pub fn inertial_coefficients(&self) -> SVector<#t, P_INERTIAL> { SVector::<#t, P_INERTIAL>::from_column_slice(&self.inertial) }
 
                 /// Joint-space inertia matrix `M(q)`, symmetric positive definite, such that the
                 /// kinetic energy of links and rotors is `T = ½ q̇ᵀ M(q) q̇`.
-                pub fn mass_matrix(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ> { #m_body }
+                pub fn mass_matrix(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #m_body }
 
                 /// Inertial regressor `Y_M(q, q̈)`: `M(q) q̈ = Y_M(q, q̈) a_M`.
-                pub fn inertial_regressor(&self, q: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, P_INERTIAL> { #ym_body }
+                pub fn inertial_regressor(&self, q: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P_INERTIAL> { #ym_body }
 
                 /// Full regressor `Y(q, q̇, q̈)`: `τ = Y(q, q̇, q̈) a` (inertia, Coriolis, gravity,
                 /// elasticity, friction).
-                pub fn regressor(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, P> { #y_body }
+                pub fn regressor(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P> { #y_body }
 
                 /// Inverse dynamics: generalized forces `τ = M(q) q̈ + c(q, q̇) + g(q) + τ_j(q, q̇)`.
-                pub fn inverse_dynamics(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #tau_body }
+                pub fn inverse_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tau_body }
 
                 /// Gravity term `g(q) = ∂U/∂q` (links and rotors).
-                pub fn gravity(&self, q: &SVector<f64, NQ>) -> SVector<f64, NQ> { #g_body }
+                pub fn gravity(&self, q: &SVector<#t, NQ>) -> SVector<#t, NQ> { #g_body }
 
                 /// Coriolis and centrifugal term `c(q, q̇) = C(q, q̇) q̇`.
-                pub fn coriolis(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #c_body }
+                pub fn coriolis(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #c_body }
 
                 /// `C(q, q̇)` from the Christoffel symbols of `M`:
                 /// `C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k`, so `Ṁ − 2C` is skew-symmetric.
-                pub fn coriolis_matrix(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ> { #cm_body }
+                pub fn coriolis_matrix(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #cm_body }
 
                 /// Elastic and friction forces `τ_j(q, q̇)`: `k (θ − θm)` on link rows and its
                 /// opposite on motor rows; `fv q̇ + fc sign(q̇)` on actuated coordinates.
-                pub fn joint_forces(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #jf_body }
+                pub fn joint_forces(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #jf_body }
 
-                /// Forward dynamics `q̈ = M(q)⁻¹ (τ − c − g − τ_j)` (Cholesky); rejects non-finite
-                /// inputs and a non-positive-definite `M`.
-                pub fn forward_dynamics(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>, tau: &SVector<f64, NQ>) -> Result<SVector<f64, NQ>, ::robodyn::model::DynamicsError> {
-                    ::robodyn::model::Dynamics::forward_dynamics(self, q, qd, tau)
-                }
+                #forward
             }
 
             #kin
 
-            impl ::robodyn::model::MassMatrix<NQ> for #tname {
-                const COORDINATES: [&'static str; NQ] = COORDINATES;
-                fn mass_matrix(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ> { #tname::mass_matrix(self, q) }
-            }
-
-            impl ::robodyn::model::Dynamics<NQ> for #tname {
-                fn inverse_dynamics(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #tname::inverse_dynamics(self, q, qd, qdd) }
-                fn gravity(&self, q: &SVector<f64, NQ>) -> SVector<f64, NQ> { #tname::gravity(self, q) }
-                fn coriolis(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #tname::coriolis(self, q, qd) }
-                fn coriolis_matrix(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ> { #tname::coriolis_matrix(self, q, qd) }
-                fn joint_forces(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, NQ> { #tname::joint_forces(self, q, qd) }
-            }
-
-            impl ::robodyn::model::Regressor<NQ, P> for #tname {
-                const COEFFICIENTS: [&'static str; P] = COEFFICIENTS;
-                fn coefficients(&self) -> SVector<f64, P> { #tname::coefficients(self) }
-                fn regressor(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, P> { #tname::regressor(self, q, qd, qdd) }
-            }
-
-            impl ::robodyn::model::InertialRegressor<NQ, P_INERTIAL> for #tname {
-                const INERTIAL_COEFFICIENTS: [&'static str; P_INERTIAL] = INERTIAL_COEFFICIENTS;
-                fn inertial_coefficients(&self) -> SVector<f64, P_INERTIAL> { #tname::inertial_coefficients(self) }
-                fn inertial_regressor(&self, q: &SVector<f64, NQ>, qdd: &SVector<f64, NQ>) -> SMatrix<f64, NQ, P_INERTIAL> { #tname::inertial_regressor(self, q, qdd) }
-            }
+            #trait_impls
+            #sign_fn
         }
     };
     let file: syn::File = syn::parse2(tokens)?;
@@ -422,7 +469,25 @@ pub fn module(d: &Derivation, _opts: &EmitOptions) -> Result<String, syn::Error>
 }
 
 /// The `Frame` enum, per-frame kinematics methods and the `Kinematics` impl.
-fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident) -> TokenStream {
+fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident, runtime: bool) -> TokenStream {
+    let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
+    let pose_ty = if runtime {
+        quote! { ::robodyn::model::Pose }
+    } else {
+        quote! { (#na::Vector3<#t>, #na::Matrix3<#t>) }
+    };
+    let kin_impl = if runtime {
+        quote! {
+        impl ::robodyn::model::Kinematics<NQ> for #tname {
+            type Frame = Frame;
+            fn pose(&self, frame: Frame, q: &SVector<#t, NQ>) -> ::robodyn::model::Pose { #tname::pose(self, frame, q) }
+            fn jacobian(&self, frame: Frame, q: &SVector<#t, NQ>) -> SMatrix<#t, 6, NQ> { #tname::jacobian(self, frame, q) }
+            fn jacobian_dot_qdot(&self, frame: Frame, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, 6> { #tname::jacobian_dot_qdot(self, frame, q, qd) }
+        }
+        }
+    } else {
+        quote! {}
+    };
     let variants: Vec<Ident> = d
         .frames
         .iter()
@@ -456,7 +521,7 @@ fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident) -> TokenStream {
             }
         }
         let leaf = ctx.leaf(Coefs::Dynamic);
-        let Lowered { stmts, outputs } = code::lower(&d.arena, &outs, &leaf);
+        let Lowered { stmts, outputs } = code::lower(&d.arena, &outs, &leaf, &ctx.flavor);
         let (p, r) = outputs.split_at(3);
         let pdoc = format!("Pose of frame `{}` in the base frame.", f.name);
         let pdoc = doc_attrs(&pdoc);
@@ -472,19 +537,21 @@ fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident) -> TokenStream {
         let jddoc = doc_attrs(&jddoc);
         let jac_body = ctx.matrix_fn(&f.jacobian, Coefs::Dynamic);
         let jd_body = ctx.vector_fn(&f.jdot_qd, Coefs::Dynamic);
+        let pose_ctor = if runtime {
+            quote! { ::robodyn::model::Pose { position: #na::Vector3::new(#(#p),*), rotation: #na::Matrix3::new(#(#r),*) } }
+        } else {
+            quote! { (#na::Vector3::new(#(#p),*), #na::Matrix3::new(#(#r),*)) }
+        };
         methods.push(quote! {
             #pdoc
-            pub fn #pose_fn(&self, q: &SVector<f64, NQ>) -> ::robodyn::model::Pose {
+            pub fn #pose_fn(&self, q: &SVector<#t, NQ>) -> #pose_ty {
                 #(#stmts)*
-                ::robodyn::model::Pose {
-                    position: ::robodyn::nalgebra::Vector3::new(#(#p),*),
-                    rotation: ::robodyn::nalgebra::Matrix3::new(#(#r),*),
-                }
+                #pose_ctor
             }
             #jdoc
-            pub fn #jac_fn(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NQ> { #jac_body }
+            pub fn #jac_fn(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, 6, NQ> { #jac_body }
             #jddoc
-            pub fn #jd_fn(&self, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, 6> { #jd_body }
+            pub fn #jd_fn(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, 6> { #jd_body }
         });
         if f.planar {
             let pl_fn = ident(&format!("{}_planar_jacobian", f.name));
@@ -500,7 +567,7 @@ fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident) -> TokenStream {
             );
             methods.push(quote! {
                 #[doc = #doc]
-                pub fn #pl_fn(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, 3, NQ> { #body }
+                pub fn #pl_fn(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, 3, NQ> { #body }
             });
         }
         pose_arms.push(quote! { Frame::#v => self.#pose_fn(q) });
@@ -529,24 +596,19 @@ fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident) -> TokenStream {
             #(#methods)*
 
             /// Pose of `frame` in the base frame.
-            pub fn pose(&self, frame: Frame, q: &SVector<f64, NQ>) -> ::robodyn::model::Pose {
+            pub fn pose(&self, frame: Frame, q: &SVector<#t, NQ>) -> #pose_ty {
                 match frame { #(#pose_arms),* }
             }
             /// Geometric Jacobian of `frame` (LOCAL_WORLD_ALIGNED, 6 × NQ).
-            pub fn jacobian(&self, frame: Frame, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NQ> {
+            pub fn jacobian(&self, frame: Frame, q: &SVector<#t, NQ>) -> SMatrix<#t, 6, NQ> {
                 match frame { #(#jac_arms),* }
             }
             /// Drift `J̇(q, q̇) q̇` of `frame`.
-            pub fn jacobian_dot_qdot(&self, frame: Frame, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, 6> {
+            pub fn jacobian_dot_qdot(&self, frame: Frame, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, 6> {
                 match frame { #(#jd_arms),* }
             }
         }
 
-        impl ::robodyn::model::Kinematics<NQ> for #tname {
-            type Frame = Frame;
-            fn pose(&self, frame: Frame, q: &SVector<f64, NQ>) -> ::robodyn::model::Pose { #tname::pose(self, frame, q) }
-            fn jacobian(&self, frame: Frame, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NQ> { #tname::jacobian(self, frame, q) }
-            fn jacobian_dot_qdot(&self, frame: Frame, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, 6> { #tname::jacobian_dot_qdot(self, frame, q, qd) }
-        }
+        #kin_impl
     }
 }

@@ -10,12 +10,19 @@ use crate::reduction::Reduction;
 use quote::quote;
 
 /// Renders the reduced module as formatted Rust source.
-pub fn module(d: &Derivation, r: &Reduction, _opts: &EmitOptions) -> Result<String, syn::Error> {
+pub fn module(d: &Derivation, r: &Reduction, opts: &EmitOptions) -> Result<String, syn::Error> {
+    if !opts.runtime() {
+        return Err(syn::Error::new(
+            proc_macro2::Span::call_site(),
+            "reduced models need the runtime crate (std, f64): generate them without `no_std`/`f32`",
+        ));
+    }
     let ctx = Ctx {
         arena: &d.arena,
         symbols: &r.symbols,
         inertial: &d.inertial,
         dynamic: &d.dynamic,
+        flavor: opts.flavor(),
     };
     let names_all = d.robot.coordinate_names();
     let free: Vec<&str> = r.free.iter().map(|&i| names_all[i].as_str()).collect();
@@ -72,7 +79,7 @@ pub fn module(d: &Derivation, r: &Reduction, _opts: &EmitOptions) -> Result<Stri
     };
     let pleaf = ctx.params_leaf();
     let coef = |set: &crate::derivation::CoefficientSet| {
-        let Lowered { stmts, outputs } = code::lower(&d.arena, &set.values, &pleaf);
+        let Lowered { stmts, outputs } = code::lower(&d.arena, &set.values, &pleaf, &ctx.flavor);
         quote! { { #(#stmts)* [#(#outputs),*] } }
     };
     let (in_init, dyn_init) = (coef(&d.inertial), coef(&d.dynamic));
