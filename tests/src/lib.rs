@@ -1,5 +1,21 @@
-//! Generated code for every model in `models/`, included exactly as a user would, plus small
-//! numerical helpers shared by the tests.
-#![allow(missing_docs)]
+//! Generated code for every model of `models/` and `tests/models/`, included exactly as a user
+//! would, plus what the tests need to check it independently: an oracle (numeric multibody
+//! dynamics written from the physical conventions, reading only the numbers of a model file), a
+//! registry that drives every generated model generically, seeded sampling of parameters and
+//! states, numerical rank, and tolerance checks.
 
-include!(concat!(env!("OUT_DIR"), "/robodyn/models.rs"));
+#[allow(missing_docs)]
+mod generated {
+    include!(concat!(env!("OUT_DIR"), "/robodyn/models.rs"));
+}
+pub use generated::*;
+
+pub mod compare;
+pub mod finite_difference;
+pub mod known;
+pub mod oracle;
+pub mod rank;
+pub mod registry;
+pub mod sampling;
+
+pub use registry::GeneratedModel;
