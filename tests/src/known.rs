@@ -6,34 +6,14 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// `(model, check, what is wrong)`.
-pub const KNOWN_DISCREPANCIES: &[(&str, &str, &str)] = &[
-    (
-        "cylindrical_rppr",
-        "generated_vs_oracle",
-        "the rotor of a prismatic DH joint is placed after the constant offset Tz(d0) \
-         (codegen mechanics/chain.rs puts Tz(d) into the pre-transform for prismatic joints) instead \
-         of at the origin of frame j-1 (standard DH) / before Tz(d) (modified DH): M11 is off by \
-         m_rotor3 * d0^2 = 0.6 * 0.25^2 = 0.0375",
-    ),
-    (
-        "cylindrical_rppr",
-        "regressor_consistency",
-        "same rotor placement as generated_vs_oracle: the generated tau of draw 2 differs from the oracle",
-    ),
-    (
-        "cylindrical_rppr",
-        "energy_conservation",
-        "same rotor placement: the generated dynamics do not conserve the energy of the specified model",
-    ),
-    (
-        "ur5",
-        "base_parameters",
-        "P = 17 / P_INERTIAL = 16 but the standard regressor over the non-zero standard parameters has \
+pub const KNOWN_DISCREPANCIES: &[(&str, &str, &str)] = &[(
+    "ur5",
+    "base_parameters",
+    "P = 17 / P_INERTIAL = 16 but the standard regressor over the non-zero standard parameters has \
          rank 16 / 15: the grouped MX4 = 0.09465 m6 and XZ4 = -0.0088 m6 both come only from m6 (the \
          link's own mx4 and ixz4 are zero) and are kept as two coefficients; the generator removes \
          zero grouped parameters but does not see dependencies created by zero standard ones",
-    ),
-];
+)];
 
 /// The reason `check` is known to fail for `model`, if it is.
 pub fn known_discrepancy(model: &str, check: &str) -> Option<&'static str> {

@@ -314,7 +314,7 @@ impl Arena {
     /// `sin x`.
     pub fn sin(&mut self, x: Id) -> Id {
         if let Some(n) = self.as_num(x) {
-            return self.float_trig(n.to_f64().sin());
+            return self.trig_const(n.to_f64(), false);
         }
         if let (c, Some(rest)) = self.split_coef(x) {
             if c.is_negative() {
@@ -328,7 +328,7 @@ impl Arena {
     /// `cos x`.
     pub fn cos(&mut self, x: Id) -> Id {
         if let Some(n) = self.as_num(x) {
-            return self.float_trig(n.to_f64().cos());
+            return self.trig_const(n.to_f64(), true);
         }
         if let (c, Some(rest)) = self.split_coef(x) {
             if c.is_negative() {
@@ -338,16 +338,22 @@ impl Arena {
         }
         self.intern(Node::Cos(x))
     }
-    /// A sine or cosine value of a constant angle: values within 1e-10 of 0 or ±1 are snapped to
-    /// exact (angles such as `1.570796327` from a URDF mean π/2; `1.5708` is left alone).
-    fn float_trig(&mut self, v: f64) -> Id {
-        if v.abs() < 1e-10 {
-            self.zero()
-        } else if (v.abs() - 1.0).abs() < 1e-10 {
-            self.int(v.signum() as i64)
-        } else {
-            self.float(v)
+    /// Sine or cosine of a constant angle. An angle within 1e-10 of a multiple of π/2 (such as
+    /// `1.570796327` from a URDF) is taken as that multiple, for sine and cosine alike, so the
+    /// rotation stays orthonormal; any other angle (`1.5708`) keeps its float values.
+    fn trig_const(&mut self, x: f64, cosine: bool) -> Id {
+        let quarter = std::f64::consts::FRAC_PI_2;
+        let k = (x / quarter).round();
+        if (x - k * quarter).abs() <= 1e-10 && k.abs() < 1e9 {
+            let m = (k as i64).rem_euclid(4);
+            let v = if cosine {
+                [1, 0, -1, 0][m as usize]
+            } else {
+                [0, 1, 0, -1][m as usize]
+            };
+            return self.int(v);
         }
+        self.float(if cosine { x.cos() } else { x.sin() })
     }
     /// `√x`.
     pub fn sqrt(&mut self, x: Id) -> Id {

@@ -4,7 +4,7 @@
 //! |---|---|
 //! | `c·R·sin²u + c·R·cos²u → c·R` | [`merge_pythagorean`], inside every sum |
 //! | `sin(−x) → −sin x`, `cos(−x) → cos x` | `Arena::sin`, `Arena::cos` |
-//! | `sin/cos` of a constant, snapped to `0`, `±1` within 1e-10 | `Arena::sin`, `Arena::cos` |
+//! | `sin/cos` of a constant angle within 1e-10 of a multiple of π/2: exact `0`, `±1` | `Arena::sin`, `Arena::cos` |
 //! | `x · (1/x) → 1` | `Arena::mul` |
 //! | like terms collected, constants folded exactly | `Arena::add`, `Arena::mul` |
 

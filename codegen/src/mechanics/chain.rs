@@ -80,11 +80,9 @@ impl Chain {
                     let rx = Transform::rotation(a, rx);
                     let tz = trans(a, &z, &z, d);
                     let txrx = tx.then(a, &rx);
-                    if prismatic {
-                        (rz.then(a, &tz), txrx, spatial::identity(a))
-                    } else {
-                        (rz, tz.then(a, &txrx), spatial::identity(a))
-                    }
+                    // the offset d commutes with the joint motion along z: it stays after the motion,
+                    // so the rotor of joint j sits at the origin of frame j−1 for both kinds.
+                    (rz, tz.then(a, &txrx), spatial::identity(a))
                 }
                 Geometry::Mdh {
                     a: len,
@@ -99,15 +97,8 @@ impl Chain {
                     let rz = Transform::rotation(a, rz);
                     let tz = trans(a, &z, &z, d);
                     let base = rx.then(a, &tx).then(a, &rz);
-                    if prismatic {
-                        (
-                            base.then(a, &tz),
-                            Transform::identity(a),
-                            spatial::identity(a),
-                        )
-                    } else {
-                        (base, tz, spatial::identity(a))
-                    }
+                    // as above: the rotor sits before the offset d, for both kinds.
+                    (base, tz, spatial::identity(a))
                 }
                 Geometry::Origin { xyz, rpy, axis } => {
                     let o = pose(a, xyz, rpy);
