@@ -20,6 +20,7 @@ use crate::mechanics::{bodies, crba};
 use crate::model::Robot;
 use crate::regressor::base::{self, Basis, BasisError, SplitMix};
 use crate::regressor::grouping::{self, Grouped};
+use crate::regressor::values;
 
 /// A minimal coefficient set.
 #[derive(Debug, Clone)]
@@ -32,6 +33,9 @@ pub struct CoefficientSet {
     pub values: Vec<Id>,
     /// The rank analysis behind it.
     pub basis: Basis,
+    /// Coefficients merged away because their value is a combination of kept ones
+    /// (see [`crate::regressor::values`]): `(grouped index, [(kept grouped index, γ)])`.
+    pub merged: Vec<(usize, Vec<(usize, Number)>)>,
 }
 
 impl CoefficientSet {
@@ -185,20 +189,49 @@ impl Derivation {
         .map_err(err)?;
         let dynamic = coefficient_set(&mut a, &grouped, dyn_basis);
         let inertial = coefficient_set(&mut a, &grouped, m_basis);
+        let forms = values::linear_forms(&mut a, &chain, &phys, &grouped);
+        let dynamic = merge_values(&mut a, robot, &forms, &grouped, dynamic).map_err(err)?;
+        let inertial = merge_values(&mut a, robot, &forms, &grouped, inertial).map_err(err)?;
 
-        // substitute: coefficients outside a set -> 0, constant coefficients -> their value
-        let restrict = |a: &mut Arena, set: &CoefficientSet, exprs: &[Id]| -> Vec<Id> {
-            let consts: Vec<Option<Number>> = set.values.iter().map(|&v| a.as_num(v)).collect();
-            let map = |a: &mut Arena, v: Var| -> Option<Id> {
-                let Var::Coef(c) = v else { return None };
-                match set.position(c as usize) {
-                    None => Some(a.zero()),
-                    Some(p) => consts[p].map(|n| a.num(n)),
-                }
+        // substitute: coefficients outside a set -> 0, merged ones -> their combination of kept
+        // ones, constant coefficients -> their value (when `fold`)
+        let restrict_with =
+            |a: &mut Arena, set: &CoefficientSet, exprs: &[Id], fold: bool| -> Vec<Id> {
+                let consts: Vec<Option<Number>> = set
+                    .values
+                    .iter()
+                    .map(|&v| if fold { a.as_num(v) } else { None })
+                    .collect();
+                let map = |a: &mut Arena, v: Var| -> Option<Id> {
+                    let Var::Coef(c) = v else { return None };
+                    let kept = |a: &mut Arena, k: usize| -> Id {
+                        match set.position(k).and_then(|p| consts[p]) {
+                            Some(n) => a.num(n),
+                            None => a.var(Var::Coef(k as u32)),
+                        }
+                    };
+                    match set.position(c as usize) {
+                        Some(_) => Some(kept(a, c as usize)),
+                        None => match set.merged.iter().find(|(d, _)| *d == c as usize) {
+                            Some((_, combo)) => {
+                                let terms: Vec<Id> = combo
+                                    .iter()
+                                    .map(|&(k, g)| {
+                                        let x = kept(a, k);
+                                        a.scale(g, x)
+                                    })
+                                    .collect();
+                                Some(a.add(terms))
+                            }
+                            None => Some(a.zero()),
+                        },
+                    }
+                };
+                let mut s = Substitution::new(&map);
+                exprs.iter().map(|&e| s.apply(a, e)).collect()
             };
-            let mut s = Substitution::new(&map);
-            exprs.iter().map(|&e| s.apply(a, e)).collect()
-        };
+        let restrict =
+            |a: &mut Arena, set: &CoefficientSet, exprs: &[Id]| restrict_with(a, set, exprs, true);
         let m_flat: Vec<Id> = m_sym.concat();
         let m_r = restrict(&mut a, &inertial, &m_flat);
         let mass_matrix: Vec<Vec<Id>> = m_r.chunks(nq).map(|c| c.to_vec()).collect();
@@ -213,11 +246,20 @@ impl Derivation {
         let joint_forces = restrict(&mut a, &dynamic, &jf);
 
         // regressors: the columns of the kept parameters
+        // (derivatives of τ with the set's substitutions, constants not folded)
+        let tau_set = restrict_with(&mut a, &dynamic, &tau_sym, false);
+        let mut y_cols: Vec<Vec<Id>> = Vec::with_capacity(dynamic.len());
+        for &c in &dynamic.grouped {
+            let mut d = Differentiator::new(Var::Coef(c as u32));
+            y_cols.push(tau_set.iter().map(|&t| d.diff(&mut a, t)).collect());
+        }
+        let _ = &tau_cols;
         let regressor: Vec<Vec<Id>> = (0..nq)
-            .map(|r| dynamic.grouped.iter().map(|&c| tau_cols[c][r]).collect())
+            .map(|r| y_cols.iter().map(|col| col[r]).collect())
             .collect();
         // Y_M: derivatives of the Newton–Euler recursion at q̇ = 0 without gravity (= M q̈)
         let tau_m_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &zeros, &qdd, Terms::INERTIAL);
+        let tau_m_sym = restrict_with(&mut a, &inertial, &tau_m_sym, false);
         let mut ym_cols: Vec<Vec<Id>> = Vec::with_capacity(inertial.len());
         for &c in &inertial.grouped {
             let mut d = Differentiator::new(Var::Coef(c as u32));
@@ -298,6 +340,53 @@ impl Derivation {
     }
 }
 
+/// Removes the coefficients of `set` whose values depend linearly on kept ones.
+fn merge_values(
+    a: &mut Arena,
+    robot: &Robot,
+    forms: &[Id],
+    g: &Grouped,
+    set: CoefficientSet,
+) -> Result<CoefficientSet, BasisError> {
+    // linear forms of the coefficients
+    let mut lin = Vec::with_capacity(set.len());
+    for (i, &k) in set.grouped.iter().enumerate() {
+        let mut terms = vec![forms[k]];
+        for &(d, beta) in &set.basis.absorbs[i] {
+            let x = forms[d];
+            terms.push(a.scale(beta, x));
+        }
+        lin.push(a.add(terms));
+    }
+    let vm = values::find(a, robot, &lin, &set.names, robot.joints.len())?;
+    let mut keep: Vec<usize> = vm.kept.clone();
+    let absorbed: Vec<usize> = vm.absorbs.iter().flatten().map(|(d, _)| *d).collect();
+    // a position neither kept nor absorbed (zero linear form) is kept as it was
+    for p in 0..set.len() {
+        if !keep.contains(&p) && !absorbed.contains(&p) {
+            keep.push(p);
+        }
+    }
+    keep.sort_unstable();
+    let mut merged: Vec<(usize, Vec<(usize, Number)>)> = Vec::new();
+    for (ki, deps) in vm.kept.iter().zip(&vm.absorbs) {
+        for &(d, gamma) in deps {
+            match merged.iter_mut().find(|(x, _)| *x == set.grouped[d]) {
+                Some((_, v)) => v.push((set.grouped[*ki], gamma)),
+                None => merged.push((set.grouped[d], vec![(set.grouped[*ki], gamma)])),
+            }
+        }
+    }
+    let _ = g;
+    Ok(CoefficientSet {
+        names: keep.iter().map(|&p| set.names[p].clone()).collect(),
+        grouped: keep.iter().map(|&p| set.grouped[p]).collect(),
+        values: keep.iter().map(|&p| set.values[p]).collect(),
+        basis: set.basis,
+        merged,
+    })
+}
+
 fn coefficient_set(a: &mut Arena, g: &Grouped, basis: Basis) -> CoefficientSet {
     let mut names = Vec::new();
     let mut values = Vec::new();
@@ -320,5 +409,6 @@ fn coefficient_set(a: &mut Arena, g: &Grouped, basis: Basis) -> CoefficientSet {
         grouped: basis.kept.clone(),
         values,
         basis,
+        merged: Vec::new(),
     }
 }

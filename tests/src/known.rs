@@ -6,14 +6,9 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// `(model, check, what is wrong)`.
-pub const KNOWN_DISCREPANCIES: &[(&str, &str, &str)] = &[(
-    "ur5",
-    "base_parameters",
-    "P = 17 / P_INERTIAL = 16 but the standard regressor over the non-zero standard parameters has \
-         rank 16 / 15: the grouped MX4 = 0.09465 m6 and XZ4 = -0.0088 m6 both come only from m6 (the \
-         link's own mx4 and ixz4 are zero) and are kept as two coefficients; the generator removes \
-         zero grouped parameters but does not see dependencies created by zero standard ones",
-)];
+/// Empty: the discrepancies this suite found (the rotor position of motorised prismatic DH
+/// joints, and UR5's non-minimal coefficient set) were fixed in the generator.
+pub const KNOWN_DISCREPANCIES: &[(&str, &str, &str)] = &[];
 
 /// The reason `check` is known to fail for `model`, if it is.
 pub fn known_discrepancy(model: &str, check: &str) -> Option<&'static str> {

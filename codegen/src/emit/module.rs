@@ -174,13 +174,29 @@ impl Ctx<'_> {
             Var::Param(i) => syms[i as usize].name.clone(),
             _ => "?".into(),
         };
-        let mut s = String::new();
+        // a text block: formulas are wrapped at `+`/`-` with an indent, never reflowed as markdown
+        let mut s = String::from("\n\n```text");
         for (k, (n, &v)) in set.names.iter().zip(&set.values).enumerate() {
-            s.push_str(&format!(
-                "\n- `a[{k}]` = `{n}` = `{}`",
-                render(self.arena, v, Style::Text, &namer)
-            ));
+            let f = render(self.arena, v, Style::Text, &namer);
+            let mut line = format!("a[{k}] = {n} = ");
+            for (i, term) in f.split(" + ").enumerate() {
+                let piece = if i == 0 {
+                    term.to_string()
+                } else {
+                    format!("+ {term}")
+                };
+                if line.len() + piece.len() > 92 && !line.trim_end().ends_with('=') {
+                    s.push('\n');
+                    s.push_str(line.trim_end());
+                    line = String::from("        ");
+                }
+                line.push_str(&piece);
+                line.push(' ');
+            }
+            s.push('\n');
+            s.push_str(line.trim_end());
         }
+        s.push_str("\n```");
         s
     }
 }

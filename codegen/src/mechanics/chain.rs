@@ -65,7 +65,6 @@ impl Chain {
         let mut kinds = Vec::new();
         let mut prev_post = Transform::identity(a);
         for j in &robot.joints {
-            let prismatic = j.kind == JointKind::Prismatic;
             let (pre, b, ra): (Transform, Transform, Mat3) = match &j.geometry {
                 Geometry::Dh {
                     a: len,

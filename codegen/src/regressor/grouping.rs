@@ -83,10 +83,11 @@ fn order(kind: JointKind) -> &'static [(usize, &'static str)] {
     }
 }
 
-/// Groups the physical parameters of `phys`.
-pub fn group(a: &mut Arena, robot: &Robot, chain: &Chain, phys: &Dynamics) -> Grouped {
+/// The tip-to-base merging of invariant parts: each body's parameters after grouping, in its body
+/// frame (linear in the input parameters).
+pub fn transfer(a: &mut Arena, chain: &Chain, input: &[Std]) -> Vec<Std> {
     let n = chain.len();
-    let mut bodies = phys.bodies.clone();
+    let mut bodies = input.to_vec();
     let z = a.zero();
     for j in (0..n).rev() {
         let b = bodies[j];
@@ -126,6 +127,14 @@ pub fn group(a: &mut Arena, robot: &Robot, chain: &Chain, phys: &Dynamics) -> Gr
             bodies[j - 1] = bodies[j - 1].plus(a, &moved);
         }
     }
+    bodies
+}
+
+/// Groups the physical parameters of `phys`.
+pub fn group(a: &mut Arena, robot: &Robot, chain: &Chain, phys: &Dynamics) -> Grouped {
+    let n = chain.len();
+    let bodies = transfer(a, chain, &phys.bodies);
+    let z = a.zero();
     let mut names = Vec::new();
     let mut values = Vec::new();
     let mut kinds = Vec::new();
