@@ -366,6 +366,12 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
             ("inertial_regressor", d.inertial_regressor.concat()),
             ("regressor", d.regressor.concat()),
         ];
+        let mut fns: Vec<(String, Vec<Id>)> =
+            fns.into_iter().map(|(n, o)| (n.to_string(), o)).collect();
+        for f in &d.frames {
+            fns.push((format!("{}_jacobian", f.name), f.jacobian.concat()));
+            fns.push((format!("{}_jacobian_dot_qdot", f.name), f.jdot_qd.clone()));
+        }
         for (name, outs) in fns {
             let c = stats::count(&d.arena, &outs);
             line(

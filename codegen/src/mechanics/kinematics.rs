@@ -4,12 +4,12 @@
 //! Conventions (Pinocchio's LOCAL_WORLD_ALIGNED): rows 0–2 are the linear velocity of the frame
 //! origin, rows 3–5 the angular velocity, both in base-frame coordinates. Column of a revolute joint
 //! `i` on the frame's path: `[z_i × (p − p_i); z_i]`; prismatic: `[z_i; 0]`; other columns (other
-//! branches, motor coordinates) are zero. `J̇q̇` is the derivative of `J(q) q̇` along `q̇` at `q̈ = 0`:
-//! the classical acceleration of the frame origin and the angular acceleration.
+//! branches, motor coordinates) are zero. `J̇q̇` is the derivative of `J(q) q̇` at `q̈ = 0`: the
+//! classical acceleration of the frame origin and the angular acceleration, computed by an outward
+//! recursion over the bodies of the frame's path.
 
 use super::chain::{self, Chain};
 use super::spatial::{self, Transform};
-use crate::expr::transform::Differentiator;
 use crate::expr::{Arena, Id, Var};
 use crate::model::{JointKind, Robot};
 
@@ -70,23 +70,50 @@ pub fn frames(a: &mut Arena, robot: &Robot, ch: &Chain) -> Vec<FrameKinematics> 
                 }
             }
         }
-        // J q̇ then its derivative along q̇
-        let qd: Vec<Id> = (0..nq).map(|k| a.var(Var::Qd(k as u32))).collect();
-        let twist: Vec<Id> = (0..6)
-            .map(|r| {
-                let terms: Vec<Id> = (0..nq).map(|k| a.mul2(jac[r][k], qd[k])).collect();
-                a.add(terms)
-            })
-            .collect();
-        let mut jdot = vec![z; 6];
-        for k in 0..robot.joints.len() {
-            let mut d = Differentiator::new(Var::Q(k as u32));
-            for r in 0..6 {
-                let dv = d.diff(a, twist[r]);
-                let term = a.mul2(dv, qd[k]);
-                jdot[r] = a.add2(jdot[r], term);
+        // J̇q̇ by an outward recursion at q̈ = 0, in base coordinates: angular velocity ω and
+        // acceleration α of each body, classical acceleration of each body-frame origin, then of the
+        // frame origin (O(n), instead of differentiating J q̇).
+        let jdot = match f.parent {
+            None => vec![z; 6],
+            Some(j) => {
+                let mut w = spatial::zero3(a);
+                let mut al = spatial::zero3(a);
+                let mut acc = spatial::zero3(a);
+                let mut prev = spatial::zero3(a);
+                for i in 0..=j {
+                    let zi = chain::z_axis(&bodies[i]);
+                    let qd = a.var(Var::Qd(i as u32));
+                    let r = spatial::sub(a, &bodies[i].p, &prev);
+                    let ar = spatial::cross(a, &al, &r);
+                    let wr = spatial::cross(a, &w, &r);
+                    let wwr = spatial::cross(a, &w, &wr);
+                    acc = spatial::add(a, &acc, &ar);
+                    acc = spatial::add(a, &acc, &wwr);
+                    let rate = spatial::scale(a, qd, &zi);
+                    match ch.kinds[i] {
+                        JointKind::Revolute => {
+                            let gyro = spatial::cross(a, &w, &rate);
+                            al = spatial::add(a, &al, &gyro);
+                            w = spatial::add(a, &w, &rate);
+                        }
+                        JointKind::Prismatic => {
+                            let cor = spatial::cross(a, &w, &rate);
+                            let two = a.int(2);
+                            let cor2 = spatial::scale(a, two, &cor);
+                            acc = spatial::add(a, &acc, &cor2);
+                        }
+                    }
+                    prev = bodies[i].p;
+                }
+                let r = spatial::sub(a, &t.p, &prev);
+                let ar = spatial::cross(a, &al, &r);
+                let wr = spatial::cross(a, &w, &r);
+                let wwr = spatial::cross(a, &w, &wr);
+                let acc = spatial::add(a, &acc, &ar);
+                let acc = spatial::add(a, &acc, &wwr);
+                vec![acc[0], acc[1], acc[2], al[0], al[1], al[2]]
             }
-        }
+        };
         out.push(FrameKinematics {
             name: f.name.clone(),
             parent: f.parent,
