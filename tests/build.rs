@@ -26,21 +26,6 @@ fn main() {
     }
 }
 
-/// `planar_2r_elastic` → `Planar2rElastic` (the generated type name).
-fn camel_case(snake: &str) -> String {
-    snake
-        .split('_')
-        .filter(|s| !s.is_empty())
-        .map(|s| {
-            let mut c = s.chars();
-            match c.next() {
-                Some(f) => f.to_ascii_uppercase().to_string() + c.as_str(),
-                None => String::new(),
-            }
-        })
-        .collect()
-}
-
 fn model_files() -> Result<Vec<PathBuf>, String> {
     let manifest = std::env::var("CARGO_MANIFEST_DIR").map_err(|e| e.to_string())?;
     let mut out = Vec::new();
@@ -65,7 +50,7 @@ fn write_registry() -> Result<(), String> {
     for path in model_files()? {
         let robot = robodyn_codegen::model::load(&path).map_err(|e| e.to_string())?;
         let module = &robot.name;
-        let ty = camel_case(module);
+        let ty = robodyn_codegen::emit::names::camel_case(module);
         let canonical = path
             .canonicalize()
             .map_err(|e| format!("{}: {e}", path.display()))?;

@@ -215,26 +215,14 @@ impl Builder {
         let mut out: Vec<Generated> = Vec::new();
         let mut derived: Vec<(Option<usize>, Derivation)> = Vec::new();
         let explicit = self.models.len();
+        let mut robots: Vec<(Option<usize>, Robot)> = Vec::new();
         for (k, p) in self.model_paths()?.iter().enumerate() {
-            let robot = model::load(p)?;
-            if out.iter().any(|g| g.name == robot.name) {
-                return Err(Error::DuplicateModel(robot.name));
-            }
-            let d = Derivation::new(&robot)?;
-            let source = module::module(&d, &self.emit).map_err(|e| Error::Emit {
-                model: robot.name.clone(),
-                message: e.to_string(),
-            })?;
-            out.push(Generated {
-                name: robot.name.clone(),
-                path: robot.path.clone(),
-                source,
-                warnings: warnings(&d),
-            });
-            derived.push(((k < explicit).then_some(k), d));
+            robots.push(((k < explicit).then_some(k), model::load(p)?));
         }
         for u in &self.urdfs {
-            let robot = load_urdf(u)?;
+            robots.push((None, load_urdf(u)?));
+        }
+        for (k, robot) in robots {
             if out.iter().any(|g| g.name == robot.name) {
                 return Err(Error::DuplicateModel(robot.name));
             }
@@ -249,7 +237,7 @@ impl Builder {
                 source,
                 warnings: warnings(&d),
             });
-            derived.push((None, d));
+            derived.push((k, d));
         }
         for r in &self.reductions {
             let pos = match (&r.model, r.after) {
