@@ -168,6 +168,66 @@ impl Ctx<'_> {
         }
     }
 
+    /// The fields of `Params` (one per symbol, documented with its meaning and nominal value)
+    /// and, when every symbol has a nominal value, `Default` for `Params` and the robot type.
+    pub(crate) fn params_items(
+        &self,
+        tname: &Ident,
+        params_doc: &str,
+        robot_doc: &str,
+    ) -> (Vec<TokenStream>, TokenStream) {
+        let t = &self.flavor.t;
+        let fields = self
+            .symbols
+            .iter()
+            .map(|s| {
+                let f = ident(&s.name);
+                let doc = match (&s.doc, s.nominal) {
+                    (Some(doc), Some(v)) => format!("{doc} (nominal {v})."),
+                    (Some(doc), None) => format!("{doc}."),
+                    (None, Some(v)) => format!("Parameter `{}` (nominal {v}).", s.name),
+                    (None, None) => format!("Parameter `{}`.", s.name),
+                };
+                quote! { #[doc = #doc] pub #f: #t }
+            })
+            .collect();
+        let Some(vals) = self
+            .symbols
+            .iter()
+            .map(|s| s.nominal)
+            .collect::<Option<Vec<f64>>>()
+        else {
+            return (fields, quote! {});
+        };
+        let inits = self.symbols.iter().zip(vals).map(|(s, v)| {
+            let f = ident(&s.name);
+            let lit = code::float_lit(v.abs());
+            if v < 0.0 {
+                quote! { #f: -#lit }
+            } else {
+                quote! { #f: #lit }
+            }
+        });
+        let default_impl = quote! {
+            impl Default for Params {
+                #[doc = #params_doc]
+                fn default() -> Self { Params { #(#inits),* } }
+            }
+            impl Default for #tname {
+                #[doc = #robot_doc]
+                fn default() -> Self { Self::new(Params::default()) }
+            }
+        };
+        (fields, default_impl)
+    }
+
+    /// The block computing the values of a coefficient set from `params` (closed forms).
+    pub(crate) fn coefficient_init(&self, set: &CoefficientSet) -> TokenStream {
+        let pleaf = self.params_leaf();
+        let Lowered { stmts, outputs } = code::lower(self.arena, &set.values, &pleaf, &self.flavor);
+        quote! { { #(#stmts)* [#(#outputs),*] } }
+    }
+
     fn coefficient_docs(&self, set: &CoefficientSet) -> String {
         let syms = &self.symbols;
         let namer = |v: Var| match v {
@@ -224,58 +284,15 @@ pub fn module(d: &Derivation, opts: &EmitOptions) -> Result<String, syn::Error> 
     let nsym = idx(sym_names.len());
 
     // Params
-    let fields: Vec<TokenStream> = robot
-        .symbols
-        .iter()
-        .map(|s| {
-            let f = ident(&s.name);
-            let doc = match (&s.doc, s.nominal) {
-                (Some(doc), Some(v)) => format!("{doc} (nominal {v})."),
-                (Some(doc), None) => format!("{doc}."),
-                (None, Some(v)) => format!("Parameter `{}` (nominal {v}).", s.name),
-                (None, None) => format!("Parameter `{}`.", s.name),
-            };
-            quote! { #[doc = #doc] pub #f: #t }
-        })
-        .collect();
-    let default_impl = match robot.nominal_values() {
-        Some(vals) => {
-            let inits: Vec<TokenStream> = robot
-                .symbols
-                .iter()
-                .zip(vals)
-                .map(|(s, v)| {
-                    let f = ident(&s.name);
-                    let lit = code::float_lit(v.abs());
-                    if v < 0.0 {
-                        quote! { #f: -#lit }
-                    } else {
-                        quote! { #f: #lit }
-                    }
-                })
-                .collect();
-            quote! {
-                impl Default for Params {
-                    /// The nominal values given in the model file.
-                    fn default() -> Self { Params { #(#inits),* } }
-                }
-                impl Default for #tname {
-                    /// The robot with nominal parameters.
-                    fn default() -> Self { Self::new(Params::default()) }
-                }
-            }
-        }
-        None => quote! {},
-    };
-
-    // coefficient closed forms
-    let pleaf = ctx.params_leaf();
-    let coef_body = |set: &CoefficientSet| {
-        let Lowered { stmts, outputs } = code::lower(&d.arena, &set.values, &pleaf, &ctx.flavor);
-        quote! { { #(#stmts)* [#(#outputs),*] } }
-    };
-    let dyn_init = coef_body(&d.dynamic);
-    let in_init = coef_body(&d.inertial);
+    let (fields, default_impl) = ctx.params_items(
+        &tname,
+        "The nominal values given in the model file.",
+        "The robot with nominal parameters.",
+    );
+    let (in_init, dyn_init) = (
+        ctx.coefficient_init(&d.inertial),
+        ctx.coefficient_init(&d.dynamic),
+    );
 
     let m_body = ctx.matrix_fn(&d.mass_matrix, Coefs::Inertial);
     let ym_body = ctx.matrix_fn(&d.inertial_regressor, Coefs::Inertial);

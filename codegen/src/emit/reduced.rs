@@ -2,7 +2,6 @@
 //! inertia `M_aa`, the coupling `M_ab`, the non-inertial terms `n_a`, `n_b`, and the laws built on
 //! them (forward dynamics, constraint forces, zero-force torque, feedback linearization).
 
-use super::code::{self, Lowered};
 use super::module::{Coefs, Ctx, EmitOptions, doc_attrs, ident, idx};
 use super::names;
 use crate::derivation::Derivation;
@@ -31,58 +30,15 @@ pub fn module(d: &Derivation, r: &Reduction, opts: &EmitOptions) -> Result<Strin
     let (p, pm) = (idx(d.dynamic.len()), idx(d.inertial.len()));
     let modname = ident(&r.name);
     let tname = ident(&names::camel_case(&r.name));
-    let fields: Vec<_> = r
-        .symbols
-        .iter()
-        .map(|s| {
-            let f = ident(&s.name);
-            let doc = s
-                .doc
-                .clone()
-                .unwrap_or_else(|| format!("Parameter `{}`.", s.name));
-            quote! { #[doc = #doc] pub #f: f64 }
-        })
-        .collect();
-    let default_impl = match r
-        .symbols
-        .iter()
-        .map(|s| s.nominal)
-        .collect::<Option<Vec<f64>>>()
-    {
-        Some(vals) => {
-            let inits: Vec<_> = r
-                .symbols
-                .iter()
-                .zip(vals)
-                .map(|(s, v)| {
-                    let f = ident(&s.name);
-                    let lit = code::float_lit(v.abs());
-                    if v < 0.0 {
-                        quote! { #f: -#lit }
-                    } else {
-                        quote! { #f: #lit }
-                    }
-                })
-                .collect();
-            quote! {
-                impl Default for Params {
-                    /// Nominal values of the full model; fixed coordinates held at 0.
-                    fn default() -> Self { Params { #(#inits),* } }
-                }
-                impl Default for #tname {
-                    /// The reduced robot with default parameters.
-                    fn default() -> Self { Self::new(Params::default()) }
-                }
-            }
-        }
-        None => quote! {},
-    };
-    let pleaf = ctx.params_leaf();
-    let coef = |set: &crate::derivation::CoefficientSet| {
-        let Lowered { stmts, outputs } = code::lower(&d.arena, &set.values, &pleaf, &ctx.flavor);
-        quote! { { #(#stmts)* [#(#outputs),*] } }
-    };
-    let (in_init, dyn_init) = (coef(&d.inertial), coef(&d.dynamic));
+    let (fields, default_impl) = ctx.params_items(
+        &tname,
+        "Nominal values of the full model; fixed coordinates held at 0.",
+        "The reduced robot with default parameters.",
+    );
+    let (in_init, dyn_init) = (
+        ctx.coefficient_init(&d.inertial),
+        ctx.coefficient_init(&d.dynamic),
+    );
     let maa = ctx.matrix_fn(&r.m_aa, Coefs::Inertial);
     let mab = ctx.matrix_fn(&r.m_ab, Coefs::Inertial);
     let n_a = ctx.vector_fn(&r.n_a, Coefs::Dynamic);

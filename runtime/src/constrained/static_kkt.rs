@@ -4,7 +4,9 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::error::ConstraintError;
+#[allow(unused_imports)] // named by the doc links below
 use super::terms::SYMMETRY_TOLERANCE;
+use super::terms::check_symmetric;
 
 /// Largest accepted condition-number estimate `κ∞(A M⁻¹ Aᵀ) = ‖S‖∞ ‖S⁻¹‖∞` in
 /// [`kkt_solve_static`]. `κ(S)` grows like the square of the condition of `A`, so `1e14`
@@ -62,24 +64,7 @@ pub fn kkt_solve_static<const N: usize, const K: usize>(
     check_finite("A", jacobian.as_slice(), K)?;
     check_finite("Ȧq̇", a_dot_qdot.as_slice(), K)?;
     check_finite("τ", tau.as_slice(), N)?;
-    let scale = mass.amax();
-    let mut worst = (0, 0, 0.0_f64);
-    for c in 0..N {
-        for r in (c + 1)..N {
-            let asymmetry = (mass[(r, c)] - mass[(c, r)]).abs();
-            if asymmetry > worst.2 {
-                worst = (r, c, asymmetry);
-            }
-        }
-    }
-    if worst.2 > SYMMETRY_TOLERANCE * scale {
-        return Err(ConstraintError::MassNotSymmetric {
-            row: worst.0,
-            col: worst.1,
-            asymmetry: worst.2,
-            tolerance: SYMMETRY_TOLERANCE,
-        });
-    }
+    check_symmetric(N, mass.amax(), |r, c| mass[(r, c)])?;
     let m_factor = mass
         .cholesky()
         .ok_or(ConstraintError::NotPositiveDefinite { what: "M" })?;

@@ -162,18 +162,17 @@ pub(super) fn check_vector(
     }
 }
 
-/// Checks that `M` is a non-empty, finite, symmetric positive-definite square matrix; returns `n`.
-pub(super) fn check_mass(m: &DMatrix<f64>) -> Result<usize, ConstraintError> {
-    let n = m.nrows();
-    if n == 0 {
-        return Err(ConstraintError::NoCoordinates);
-    }
-    check_matrix("M", m, n, n)?;
-    let scale = m.amax();
+/// Checks that the `n × n` matrix given by `entry` is symmetric to [`SYMMETRY_TOLERANCE`]
+/// relative to `scale` (its largest entry), naming the worst pair otherwise.
+pub(super) fn check_symmetric(
+    n: usize,
+    scale: f64,
+    entry: impl Fn(usize, usize) -> f64,
+) -> Result<(), ConstraintError> {
     let mut worst = (0, 0, 0.0_f64);
     for c in 0..n {
         for r in (c + 1)..n {
-            let asymmetry = (m[(r, c)] - m[(c, r)]).abs();
+            let asymmetry = (entry(r, c) - entry(c, r)).abs();
             if asymmetry > worst.2 {
                 worst = (r, c, asymmetry);
             }
@@ -187,6 +186,17 @@ pub(super) fn check_mass(m: &DMatrix<f64>) -> Result<usize, ConstraintError> {
             tolerance: SYMMETRY_TOLERANCE,
         });
     }
+    Ok(())
+}
+
+/// Checks that `M` is a non-empty, finite, symmetric positive-definite square matrix; returns `n`.
+pub(super) fn check_mass(m: &DMatrix<f64>) -> Result<usize, ConstraintError> {
+    let n = m.nrows();
+    if n == 0 {
+        return Err(ConstraintError::NoCoordinates);
+    }
+    check_matrix("M", m, n, n)?;
+    check_symmetric(n, m.amax(), |r, c| m[(r, c)])?;
     if m.clone().cholesky().is_none() {
         return Err(ConstraintError::NotPositiveDefinite { what: "M" });
     }
