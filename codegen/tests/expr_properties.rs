@@ -6,7 +6,8 @@
 //! textbook formulas, never the engine:
 //! - the folded DAG evaluates to the tree's value;
 //! - `poly::expand` followed by `poly::to_expr` keeps the value;
-//! - `Differentiator::diff` matches a Richardson-extrapolated central difference of the tree;
+//! - `Differentiator::diff` matches the complex-step derivative of the tree (exact to rounding)
+//!   and, where it has converged, a Richardson-extrapolated central difference;
 //! - `Substitution` matches evaluating the tree with the variable replaced by the value of the
 //!   substituted tree;
 //! - building the same tree twice (or with the operands of every `+` and `·` swapped) gives the
@@ -203,19 +204,128 @@ fn eval_dag(a: &Arena, id: Id, x: &[f64; 3]) -> f64 {
         [0]
 }
 
-/// `∂f/∂x_i` by central differences with one Richardson step (error O(h⁴)).
-fn central_difference(t: &Tree, x: &[f64; 3], i: usize, h: f64) -> f64 {
+/// A complex number, for the complex-step derivative.
+#[derive(Debug, Clone, Copy)]
+struct Complex {
+    re: f64,
+    im: f64,
+}
+
+impl Complex {
+    fn real(re: f64) -> Self {
+        Complex { re, im: 0.0 }
+    }
+    fn add(self, o: Self) -> Self {
+        Complex {
+            re: self.re + o.re,
+            im: self.im + o.im,
+        }
+    }
+    fn sub(self, o: Self) -> Self {
+        Complex {
+            re: self.re - o.re,
+            im: self.im - o.im,
+        }
+    }
+    fn mul(self, o: Self) -> Self {
+        Complex {
+            re: self.re * o.re - self.im * o.im,
+            im: self.re * o.im + self.im * o.re,
+        }
+    }
+    fn neg(self) -> Self {
+        Complex {
+            re: -self.re,
+            im: -self.im,
+        }
+    }
+    /// `sin(a + ib) = sin a cosh b + i cos a sinh b`.
+    fn sin(self) -> Self {
+        Complex {
+            re: self.re.sin() * self.im.cosh(),
+            im: self.re.cos() * self.im.sinh(),
+        }
+    }
+    /// `cos(a + ib) = cos a cosh b − i sin a sinh b`.
+    fn cos(self) -> Self {
+        Complex {
+            re: self.re.cos() * self.im.cosh(),
+            im: -self.re.sin() * self.im.sinh(),
+        }
+    }
+    /// Principal square root of a number with a positive real part (no cancellation in the
+    /// imaginary part: `im = b / (2 re)`).
+    fn sqrt(self) -> Self {
+        let re = ((self.re.hypot(self.im) + self.re) / 2.0).sqrt();
+        Complex {
+            re,
+            im: self.im / (2.0 * re),
+        }
+    }
+    fn recip(self) -> Self {
+        let d = self.re * self.re + self.im * self.im;
+        Complex {
+            re: self.re / d,
+            im: -self.im / d,
+        }
+    }
+}
+
+/// The tree evaluated in complex arithmetic.
+fn complex_value(t: &Tree, x: &[Complex; 3]) -> Complex {
+    match t {
+        Tree::Var(i) => x[*i],
+        Tree::Half(k) => Complex::real(f64::from(*k) / 2.0),
+        Tree::Add(p, q) => complex_value(p, x).add(complex_value(q, x)),
+        Tree::Sub(p, q) => complex_value(p, x).sub(complex_value(q, x)),
+        Tree::Mul(p, q) => complex_value(p, x).mul(complex_value(q, x)),
+        Tree::Neg(p) => complex_value(p, x).neg(),
+        Tree::Sin(p) => complex_value(p, x).sin(),
+        Tree::Cos(p) => complex_value(p, x).cos(),
+        Tree::SqrtSquares(p, q) => {
+            let (a, b) = (complex_value(p, x), complex_value(q, x));
+            a.mul(a).add(b.mul(b)).sqrt()
+        }
+        Tree::RecipOnePlusSquare(p) => {
+            let a = complex_value(p, x);
+            Complex::real(1.0).add(a.mul(a)).recip()
+        }
+        Tree::Powi(p, n) => {
+            let a = complex_value(p, x);
+            (0..*n).fold(Complex::real(1.0), |acc, _| acc.mul(a))
+        }
+    }
+}
+
+/// `∂f/∂x_i` by the complex step, `Im f(x + i h e_i) / h` with `h = 1e-20`: no subtraction, so
+/// exact to rounding (error O(h²)), however fast `f` varies.
+fn complex_step(t: &Tree, x: &[f64; 3], i: usize) -> f64 {
+    let h = 1e-20;
+    let mut z = x.map(Complex::real);
+    z[i].im = h;
+    complex_value(t, &z).im / h
+}
+
+/// `∂f/∂x_i` by central differences with one Richardson step (error O(h⁴)), and the difference
+/// from the same estimate at step `h/2` (a measure of its own error).
+fn central_difference(t: &Tree, x: &[f64; 3], i: usize, h: f64) -> (f64, f64) {
     let d = |h: f64| {
         let (mut xp, mut xm) = (*x, *x);
         xp[i] += h;
         xm[i] -= h;
         (value(t, &xp) - value(t, &xm)) / (2.0 * h)
     };
-    (4.0 * d(h / 2.0) - d(h)) / 3.0
+    let richardson = |h: f64| (4.0 * d(h / 2.0) - d(h)) / 3.0;
+    let (coarse, fine) = (richardson(h), richardson(h / 2.0));
+    (fine, (fine - coarse).abs())
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 1024, ..ProptestConfig::default() })]
+    // 1024 cases per property; `PROPTEST_CASES=N` searches longer.
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(1024),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn folded_dag_evaluates_like_the_tree(t in tree(), x in point()) {
@@ -240,15 +350,26 @@ proptest! {
     }
 
     #[test]
-    fn derivative_matches_central_differences(t in tree(), x in point(), i in 0..VARS.len()) {
+    fn derivative_matches_complex_step_and_central_differences(
+        t in tree(), x in point(), i in 0..VARS.len()
+    ) {
         prop_assume!(min_sqrt_argument(&t, &x) > 1e-4);
         let mut a = Arena::new();
         let id = build(&t, &mut a, false);
         let d = Differentiator::new(VARS[i]).diff(&mut a, id);
         let got = eval_dag(&a, d, &x);
-        let want = central_difference(&t, &x, i, 1e-3);
-        let tol = 1e-6 * scale(&t, &x).max(got.abs()).max(1.0);
-        prop_assert!((got - want).abs() <= tol, "diff {got} vs finite difference {want} (tol {tol})");
+        let scale = scale(&t, &x).max(1.0);
+        // the complex step is exact to rounding: tight
+        let exact = complex_step(&t, &x, i);
+        let tol = 1e-9 * scale.max(exact.abs());
+        prop_assert!((got - exact).abs() <= tol, "diff {got} vs complex step {exact} (tol {tol})");
+        // central differences, wherever they have converged (fast oscillations such as
+        // cos(x⁴·y⁴) need far smaller steps than 1e-3)
+        let (fd, fd_error) = central_difference(&t, &x, i, 1e-3);
+        if fd_error <= 1e-9 * scale.max(fd.abs()) {
+            let tol = 1e-6 * scale.max(got.abs());
+            prop_assert!((got - fd).abs() <= tol, "diff {got} vs finite difference {fd} (tol {tol})");
+        }
     }
 
     #[test]

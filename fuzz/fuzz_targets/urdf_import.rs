@@ -5,12 +5,29 @@
 //! back with `model::parse_str`, as `robodyn import` and `Builder::model_urdf` do.
 //!
 //! Any panic, stack overflow or time-out is a bug: a bad URDF must give a `UrdfImportError`.
+//! One exception, known and handled: RustyXML (under urdf-rs) panics on some namespace
+//! declarations, and `import` catches that panic and returns an error (see the regression test
+//! `xml_layer_panic_is_an_error`); libFuzzer's panic hook would still abort on it, so panics
+//! raised inside RustyXML's own source are let through to `import`'s handler.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use robodyn_codegen::model::{self, urdf};
 
+static HOOK: std::sync::Once = std::sync::Once::new();
+
 fuzz_target!(|data: &[u8]| {
+    HOOK.call_once(|| {
+        let abort_on_panic = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let in_rustyxml = info
+                .location()
+                .is_some_and(|l| l.file().contains("/RustyXML-"));
+            if !in_rustyxml {
+                abort_on_panic(info);
+            }
+        }));
+    });
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };

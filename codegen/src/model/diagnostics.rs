@@ -46,8 +46,11 @@ pub struct Located {
     pub message: String,
     /// How to fix it.
     pub help: Option<String>,
-    /// The source line.
+    /// The source line, or a window of it around the problem (see [`CONTEXT_CHARS`]).
     pub source_line: String,
+    /// 1-based character position of the problem in `source_line` (equal to `column` unless the
+    /// line was cut).
+    pub caret: usize,
     /// Width of the caret underline (characters, at least 1).
     pub width: usize,
 }
@@ -86,9 +89,15 @@ impl ModelError {
     pub fn invalid(path: &str, source: &str, mut diags: Vec<Diagnostic>) -> Self {
         diags.sort_by_key(|d| d.span.start);
         diags.dedup();
+        let lines = LineIndex::new(source);
+        // Problems are sorted: columns on a shared line are counted on from the previous one.
+        let mut cursor = None;
         ModelError::Invalid {
             path: path.to_string(),
-            problems: diags.iter().map(|d| locate(source, d)).collect(),
+            problems: diags
+                .iter()
+                .map(|d| lines.locate(source, d, &mut cursor))
+                .collect(),
         }
     }
     /// The located problems (empty for I/O errors).
@@ -100,26 +109,75 @@ impl ModelError {
     }
 }
 
-/// Resolves a byte span to line, column and the line's text.
+/// Characters of context kept on each side of a problem in [`Located::source_line`]: a problem on
+/// a very long line (a one-line table) shows a window of the line, not all of it.
+pub const CONTEXT_CHARS: usize = 80;
+
+/// Resolves a byte span to line, column and the line's text (a window of at most
+/// [`CONTEXT_CHARS`] characters each side of the span's start).
 pub fn locate(source: &str, d: &Diagnostic) -> Located {
-    let start = d.span.start.min(source.len());
-    let line_start = source[..start].rfind('\n').map_or(0, |i| i + 1);
-    let line_end = source[start..]
-        .find('\n')
-        .map_or(source.len(), |i| start + i);
-    let line = source[..start].matches('\n').count() + 1;
-    let column = source[line_start..start].chars().count() + 1;
-    let end = d.span.end.clamp(start, line_end);
-    let width = source[start..end].chars().count().max(1);
-    Located {
-        line,
-        column,
-        message: d.message.clone(),
-        help: d.help.clone(),
-        source_line: source[line_start..line_end]
-            .trim_end_matches('\r')
-            .to_string(),
-        width,
+    LineIndex::new(source).locate(source, d, &mut None)
+}
+
+/// Where the previous problem was: line index, byte offset and its 1-based column.
+type Cursor = Option<(usize, usize, usize)>;
+
+/// Byte offsets of line starts, so that locating many problems costs a binary search each
+/// instead of a scan of the file.
+struct LineIndex {
+    starts: Vec<usize>,
+}
+
+impl LineIndex {
+    fn new(source: &str) -> Self {
+        let starts = std::iter::once(0)
+            .chain(source.match_indices('\n').map(|(i, _)| i + 1))
+            .collect();
+        LineIndex { starts }
+    }
+
+    fn locate(&self, source: &str, d: &Diagnostic, cursor: &mut Cursor) -> Located {
+        let mut start = d.span.start.min(source.len());
+        while !source.is_char_boundary(start) {
+            start -= 1;
+        }
+        let k = self.starts.partition_point(|&s| s <= start) - 1;
+        let line_start = self.starts[k];
+        let line_end = self.starts.get(k + 1).map_or(source.len(), |&s| s - 1);
+        let before = &source[line_start..start];
+        let column = match *cursor {
+            Some((line, at, col)) if line == k && at <= start => {
+                col + source[at..start].chars().count()
+            }
+            _ => before.chars().count() + 1,
+        };
+        *cursor = Some((k, start, column));
+        let window_start = before
+            .char_indices()
+            .rev()
+            .nth(CONTEXT_CHARS - 1)
+            .map_or(line_start, |(i, _)| line_start + i);
+        let after = &source[start..line_end];
+        let window_end = after
+            .char_indices()
+            .nth(CONTEXT_CHARS)
+            .map_or(line_end, |(i, _)| start + i);
+        let end = d.span.end.clamp(start, window_end);
+        let end = (end..=window_end)
+            .find(|&e| source.is_char_boundary(e))
+            .unwrap_or(window_end);
+        let width = source[start..end].chars().count().max(1);
+        Located {
+            line: k + 1,
+            column,
+            caret: source[window_start..start].chars().count() + 1,
+            message: d.message.clone(),
+            help: d.help.clone(),
+            source_line: source[window_start..window_end]
+                .trim_end_matches('\r')
+                .to_string(),
+            width,
+        }
     }
 }
 
@@ -277,7 +335,7 @@ fn render(path: &str, problems: &[Located]) -> String {
             p.line,
             p.source_line,
             "",
-            " ".repeat(p.column - 1),
+            " ".repeat(p.caret - 1),
             "^".repeat(p.width)
         ));
         if let Some(h) = &p.help {

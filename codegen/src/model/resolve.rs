@@ -80,6 +80,9 @@ const KEYWORDS: &[&str] = &[
     "override", "priv", "try", "typeof", "unsized", "virtual", "yield",
 ];
 const RESERVED: &[&str] = &["pi", "sin", "cos", "sqrt"];
+/// Deepest chain of derived parameters defined through one another (`a = "b"`, `b = "c"`, ...):
+/// resolution recurses along the chain.
+const MAX_DERIVED_NESTING: usize = 64;
 
 /// What is wrong with `s` as a name in generated code, if anything: "is a Rust keyword" or
 /// "is not a valid identifier".
@@ -352,6 +355,15 @@ impl Resolver<'_> {
             return None;
         }
         let (text, span) = self.raw_params.get(name)?.clone();
+        if self.derived_stack.len() >= MAX_DERIVED_NESTING {
+            self.err_help(
+                span,
+                format!("parameter `{name}` is defined through more than {MAX_DERIVED_NESTING} nested derived parameters"),
+                "define it from fewer intermediate parameters",
+            );
+            self.failed.insert(name.to_string());
+            return None;
+        }
         self.derived_stack.push(name.to_string());
         let s = self.expr(&text, span);
         self.derived_stack.pop();

@@ -66,6 +66,36 @@ impl Scalar {
         }
     }
 
+    /// Number of nodes of the tree.
+    pub fn size(&self) -> usize {
+        match self {
+            Scalar::Num(_) | Scalar::Pi | Scalar::Param(_) => 1,
+            Scalar::Neg(a)
+            | Scalar::Pow(a, _)
+            | Scalar::Sin(a)
+            | Scalar::Cos(a)
+            | Scalar::Sqrt(a) => 1 + a.size(),
+            Scalar::Add(a, b) | Scalar::Sub(a, b) | Scalar::Mul(a, b) | Scalar::Div(a, b) => {
+                1 + a.size() + b.size()
+            }
+        }
+    }
+
+    /// Depth of the tree (a leaf has depth 1).
+    pub fn depth(&self) -> usize {
+        match self {
+            Scalar::Num(_) | Scalar::Pi | Scalar::Param(_) => 1,
+            Scalar::Neg(a)
+            | Scalar::Pow(a, _)
+            | Scalar::Sin(a)
+            | Scalar::Cos(a)
+            | Scalar::Sqrt(a) => 1 + a.depth(),
+            Scalar::Add(a, b) | Scalar::Sub(a, b) | Scalar::Mul(a, b) | Scalar::Div(a, b) => {
+                1 + a.depth().max(b.depth())
+            }
+        }
+    }
+
     /// True if the expression mentions a symbolic parameter.
     pub fn is_symbolic(&self) -> bool {
         match self {
@@ -205,6 +235,14 @@ pub const MAX_DEPTH: usize = 64;
 /// Most tokens accepted in one expression (the resolved tree is walked recursively later).
 pub const MAX_TOKENS: usize = 1000;
 
+/// Largest resolved scalar, in nodes (derived parameters substituted): bounds the memory and time
+/// of models whose parameters double at every definition (`p2 = "p1*p1"`, ...).
+pub const MAX_NODES: usize = 10_000;
+
+/// Deepest resolved scalar tree (derived parameters substituted): bounds the recursion of every
+/// later pass over scalars (evaluation, lowering, cloning).
+pub const MAX_RESOLVED_DEPTH: usize = 256;
+
 /// Why an identifier of an expression has no value (the answer of the `resolve` callback).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Unresolved {
@@ -302,21 +340,33 @@ pub fn parse(
             "empty expression: expected a number or a formula such as \"l1/2\"",
         ));
     }
-    if toks.len() > MAX_TOKENS {
+    let too_long = toks.len() > MAX_TOKENS;
+    let mut p = Parser {
+        toks,
+        pos: 0,
+        depth: 0,
+        nodes: 0,
+        resolve,
+        len: text.len(),
+    };
+    // Parsing is bounded by the nesting limit, so a nesting error is found (and reported at its
+    // place) before the length limit applies.
+    let e = p.sum()?;
+    if too_long {
         return Err(ParseError::at(
             0..text.len(),
             format!("expression longer than {MAX_TOKENS} tokens"),
         )
         .with_help("split it into derived parameters"));
     }
-    let mut p = Parser {
-        toks,
-        pos: 0,
-        depth: 0,
-        resolve,
-        len: text.len(),
-    };
-    let e = p.sum()?;
+    let depth = e.depth();
+    if depth > MAX_RESOLVED_DEPTH {
+        return Err(ParseError::at(
+            0..text.len(),
+            format!("expression is {depth} levels deep once its parameters are substituted (at most {MAX_RESOLVED_DEPTH})"),
+        )
+        .with_help("split it into fewer nested derived parameters"));
+    }
     if let Some((r, tok)) = p.toks.get(p.pos).cloned() {
         return Err(match tok {
             Tok::Op(')') => ParseError::at(r, "unmatched `)`"),
@@ -397,6 +447,8 @@ struct Parser<'r> {
     toks: Vec<Token>,
     pos: usize,
     depth: usize,
+    /// Nodes brought in by resolved parameters so far (against [`MAX_NODES`]).
+    nodes: usize,
     resolve: &'r mut dyn FnMut(&str) -> Result<Scalar, Unresolved>,
     len: usize,
 }
@@ -416,11 +468,12 @@ impl Parser<'_> {
             .get(self.pos)
             .map_or(self.len..self.len, |t| t.0.clone())
     }
-    fn descend(&mut self) -> Result<(), ParseError> {
+    /// Enters one level of nesting opened by the token at `opener` (a sign, `(`, or a call).
+    fn descend(&mut self, opener: Range<usize>) -> Result<(), ParseError> {
         self.depth += 1;
         if self.depth > MAX_DEPTH {
             return Err(ParseError::at(
-                self.here(),
+                opener,
                 format!("expression nested more than {MAX_DEPTH} levels deep"),
             ));
         }
@@ -461,8 +514,9 @@ impl Parser<'_> {
     fn unary(&mut self) -> PResult {
         match self.peek_op() {
             Some(op @ ('-' | '+')) => {
+                let sign = self.here();
                 self.pos += 1;
-                self.descend()?;
+                self.descend(sign)?;
                 let x = self.unary()?;
                 self.depth -= 1;
                 Ok(if op == '-' { Scalar::Neg(x.into()) } else { x })
@@ -518,7 +572,7 @@ impl Parser<'_> {
         match tok {
             Tok::Num(n) => Ok(Scalar::Num(n)),
             Tok::Op('(') => {
-                self.descend()?;
+                self.descend(at.clone())?;
                 let e = self.sum()?;
                 self.close(at)?;
                 self.depth -= 1;
@@ -536,7 +590,7 @@ impl Parser<'_> {
                             .with_help("the functions are `sin`, `cos` and `sqrt`; products are written with `*`"));
                     }
                     self.pos += 1;
-                    self.descend()?;
+                    self.descend(open.clone())?;
                     let arg = self.sum()?;
                     self.close(open)?;
                     self.depth -= 1;
@@ -549,14 +603,20 @@ impl Parser<'_> {
                 if name == "pi" {
                     return Ok(Scalar::Pi);
                 }
-                (self.resolve)(&name).map_err(|u| match u {
+                let v = (self.resolve)(&name).map_err(|u| match u {
                     Unresolved::Unknown { message, help } => ParseError::At {
-                        range: at,
+                        range: at.clone(),
                         message,
                         help,
                     },
                     Unresolved::Reported => ParseError::Reported,
-                })
+                })?;
+                self.nodes = self.nodes.saturating_add(v.size());
+                if self.nodes > MAX_NODES {
+                    return Err(ParseError::at(at, format!("expression has more than {MAX_NODES} nodes once its parameters are substituted"))
+                        .with_help("parameters are substituted as trees: avoid definitions that repeat a parameter many times over"));
+                }
+                Ok(v)
             }
         }
     }

@@ -40,6 +40,7 @@
 mod chain;
 mod error;
 pub mod names;
+pub mod nesting;
 pub mod rigid;
 
 use std::path::Path;
@@ -111,12 +112,43 @@ pub fn import(
         }
         UrdfSource::Text { text, name } => (text.to_string(), name.to_string()),
     };
-    let robot = urdf_rs::read_from_string(&text).map_err(|e| UrdfImportError::Malformed {
+    let depth = nesting::depth(&text);
+    if depth > nesting::MAX_DEPTH {
+        return Err(UrdfImportError::Malformed {
+            file,
+            message: format!(
+                "XML elements nested more than {} levels deep",
+                nesting::MAX_DEPTH
+            ),
+        });
+    }
+    let robot = parse_urdf(&text).map_err(|message| UrdfImportError::Malformed {
         file: file.clone(),
-        message: e.to_string(),
+        message,
     })?;
     let chain = chain::extract(&robot, &file, base, tip, locks)?;
     build_model(&chain, &file, base, tip, locks, options)
+}
+
+/// `urdf_rs::read_from_string`, with a panic inside it (its XML layer, RustyXML 0.3, panics with
+/// "No namespace prefix bound" when it re-serializes a root element declaring `xmlns:xmlns`)
+/// turned into an error message like its other failures.
+fn parse_urdf(text: &str) -> Result<urdf_rs::Robot, String> {
+    // Only the shared `&str` crosses the boundary and nothing is observed after a panic.
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        urdf_rs::read_from_string(text)
+    })) {
+        Ok(Ok(robot)) => Ok(robot),
+        Ok(Err(e)) => Err(e.to_string()),
+        Err(payload) => {
+            let why = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown reason".to_string());
+            Err(format!("the XML parser failed: {why}"))
+        }
+    }
 }
 
 /// The model as TOML text, opening with comment lines naming the URDF and the command that
