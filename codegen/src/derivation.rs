@@ -190,8 +190,8 @@ impl Derivation {
         let dynamic = coefficient_set(&mut a, &grouped, dyn_basis);
         let inertial = coefficient_set(&mut a, &grouped, m_basis);
         let forms = values::linear_forms(&mut a, &chain, &phys, &grouped);
-        let dynamic = merge_values(&mut a, robot, &forms, &grouped, dynamic).map_err(err)?;
-        let inertial = merge_values(&mut a, robot, &forms, &grouped, inertial).map_err(err)?;
+        let dynamic = merge_values(&mut a, robot, &forms, dynamic).map_err(err)?;
+        let inertial = merge_values(&mut a, robot, &forms, inertial).map_err(err)?;
 
         // substitute: coefficients outside a set -> 0, merged ones -> their combination of kept
         // ones, constant coefficients -> their value (when `fold`)
@@ -253,7 +253,6 @@ impl Derivation {
             let mut d = Differentiator::new(Var::Coef(c as u32));
             y_cols.push(tau_set.iter().map(|&t| d.diff(&mut a, t)).collect());
         }
-        let _ = &tau_cols;
         let regressor: Vec<Vec<Id>> = (0..nq)
             .map(|r| y_cols.iter().map(|col| col[r]).collect())
             .collect();
@@ -270,7 +269,6 @@ impl Derivation {
             .collect();
 
         // C(q, q̇) from Christoffel symbols of M
-        let q = vars(&mut a, nq, Var::Q);
         let dm: Vec<Vec<Vec<Id>>> = (0..nq)
             .map(|kk| {
                 let mut d = Differentiator::new(Var::Q(kk as u32));
@@ -280,7 +278,6 @@ impl Derivation {
                     .collect()
             })
             .collect();
-        let _ = q;
         let half = a.num(Number::ratio(1, 2));
         let coriolis_matrix: Vec<Vec<Id>> = (0..nq)
             .map(|i| {
@@ -345,7 +342,6 @@ fn merge_values(
     a: &mut Arena,
     robot: &Robot,
     forms: &[Id],
-    g: &Grouped,
     set: CoefficientSet,
 ) -> Result<CoefficientSet, BasisError> {
     // linear forms of the coefficients
@@ -377,7 +373,6 @@ fn merge_values(
             }
         }
     }
-    let _ = g;
     Ok(CoefficientSet {
         names: keep.iter().map(|&p| set.names[p].clone()).collect(),
         grouped: keep.iter().map(|&p| set.grouped[p]).collect(),

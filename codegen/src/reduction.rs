@@ -115,13 +115,10 @@ pub fn reduce(d: &mut Derivation, name: &str, fixed: &[&str]) -> Result<Reductio
         });
     }
     let a: &mut Arena = &mut d.arena;
-    let zero = a.zero();
-    let qdd0: Vec<Id> = vec![zero; names.len()];
     // n(q, q̇) = τ(q, q̇, 0): substitute q̈ → 0 in the inverse dynamics
     let kill_qdd = |a: &mut Arena, v: Var| matches!(v, Var::Qdd(_)).then(|| a.zero());
     let mut s0 = Substitution::new(&kill_qdd);
     let bias: Vec<Id> = d.inverse_dynamics.iter().map(|&e| s0.apply(a, e)).collect();
-    let _ = qdd0;
     let free_c = free.clone();
     let fixed_c = fixed_idx.clone();
     let map = move |a: &mut Arena, v: Var| -> Option<Id> {
