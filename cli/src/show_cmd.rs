@@ -84,11 +84,11 @@ impl Printer<'_> {
             Var::Q(i) => self.coord(i as usize),
             Var::Qd(i) => match self.style {
                 Style::Text => format!("d{}", self.coord(i as usize)),
-                Style::Latex => format!("\\dot{{{}}}", self.coord(i as usize)),
+                Style::Latex => accent("\\dot", &self.coord(i as usize)),
             },
             Var::Qdd(i) => match self.style {
                 Style::Text => format!("dd{}", self.coord(i as usize)),
-                Style::Latex => format!("\\ddot{{{}}}", self.coord(i as usize)),
+                Style::Latex => accent("\\ddot", &self.coord(i as usize)),
             },
             Var::Coef(k) => {
                 let pos = set
@@ -115,6 +115,14 @@ impl Printer<'_> {
             }
         };
         render(arena, shown, self.style, &|v| self.name(v, set))
+    }
+}
+
+/// `\\dot` over the symbol only, not its subscript: `\\dot{\\theta}_{m2}`.
+fn accent(cmd: &str, name: &str) -> String {
+    match name.find("_{") {
+        Some(k) => format!("{cmd}{{{}}}{}", &name[..k], &name[k..]),
+        None => format!("{cmd}{{{name}}}"),
     }
 }
 
@@ -185,9 +193,12 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
         line(
             &mut out,
             format!(
-                "\\paragraph{{Model \\texttt{{{}}}.}} {}",
+                "\\paragraph{{Model \\texttt{{{}}}.}} {}.",
                 r.name.replace('_', "\\_"),
-                r.description.clone().unwrap_or_default()
+                r.description
+                    .clone()
+                    .unwrap_or_default()
+                    .trim_end_matches('.')
             ),
         );
         line(
