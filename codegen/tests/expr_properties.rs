@@ -10,6 +10,9 @@
 //!   and, where it has converged, a Richardson-extrapolated central difference;
 //! - `Substitution` matches evaluating the tree with the variable replaced by the value of the
 //!   substituted tree;
+//! - the emitted straight-line program (`emit::straight_line`, with its shared partial sums,
+//!   weights and factors) of several trees at once evaluates to each tree's value, never costs
+//!   more operations than the unrewritten program, and is the same program when built twice;
 //! - building the same tree twice (or with the operands of every `+` and `·` swapped) gives the
 //!   same `Id`.
 //!
@@ -18,6 +21,7 @@
 //! argument's scale), so that cancellation in a sum is not mistaken for an error.
 
 use proptest::prelude::*;
+use robodyn_codegen::emit::straight_line::StraightLine;
 use robodyn_codegen::expr::eval::Program;
 use robodyn_codegen::expr::poly;
 use robodyn_codegen::expr::transform::{Differentiator, Substitution};
@@ -402,5 +406,28 @@ proptest! {
         let first = build(&t, &mut a, false);
         let swapped = build(&t, &mut a, true);
         prop_assert_eq!(first, swapped);
+    }
+
+    #[test]
+    fn straight_line_program_evaluates_like_the_trees(
+        ts in proptest::collection::vec(tree(), 1..6),
+        x in point(),
+    ) {
+        let mut a = Arena::new();
+        let ids: Vec<Id> = ts.iter().map(|t| build(t, &mut a, false)).collect();
+        let prog = StraightLine::new(&a, &ids);
+        let env = |v: Var| x[VARS.iter().position(|w| *w == v).expect("tree variable")];
+        let got = prog.eval(&env);
+        for (t, g) in ts.iter().zip(&got) {
+            let want = value(t, &x);
+            let tol = 1e-9 * scale(t, &x).max(1.0);
+            prop_assert!((g - want).abs() <= tol, "program {g} vs tree {want} (tol {tol})");
+        }
+        let plain = StraightLine::from_arena(&a, &ids).count();
+        let opt = prog.count();
+        prop_assert!(opt.mul + opt.add <= plain.mul + plain.add, "{opt:?} costs more than {plain:?}");
+        let again = StraightLine::new(&a, &ids);
+        prop_assert_eq!(&again.ops, &prog.ops);
+        prop_assert_eq!(&again.outputs, &prog.outputs);
     }
 }

@@ -6,3 +6,4 @@ pub mod module;
 pub mod names;
 pub mod reduced;
 pub mod stats;
+pub mod straight_line;

@@ -1,9 +1,9 @@
 //! Operation counts of generated functions, as emitted (after common-subexpression sharing):
 //! multiplications (a division counts as one), additions/subtractions, and sines/cosines
-//! (one `sin_cos` call per distinct angle).
+//! (one `sin_cos` call per distinct angle), from the same [`StraightLine`] program as the code.
 
-use crate::expr::{Arena, Id, Node};
-use std::collections::HashSet;
+use super::straight_line::StraightLine;
+use crate::expr::{Arena, Id};
 
 /// Operation counts of one function.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -20,30 +20,5 @@ pub struct OpCount {
 
 /// Counts the operations needed to evaluate `outputs` as [`super::code::lower`] emits them.
 pub fn count(arena: &Arena, outputs: &[Id]) -> OpCount {
-    let plan = super::code::schedule(arena, outputs);
-    let mut c = OpCount::default();
-    let mut trig_args: HashSet<Id> = HashSet::new();
-    for &id in &plan.order {
-        match arena.node(id) {
-            Node::Add(t) => c.add += t.len() - 1,
-            Node::Mul(f) => {
-                let coef = arena.as_num(f[0]);
-                let unit = coef.is_some_and(|n| n.is_one() || n.is_minus_one());
-                if plan.alias.contains_key(&id) {
-                    c.mul += usize::from(!unit);
-                } else {
-                    c.mul += (f.len() - usize::from(unit)).saturating_sub(1);
-                }
-            }
-            Node::Sin(x) | Node::Cos(x) => {
-                if trig_args.insert(*x) {
-                    c.trig += 1;
-                }
-            }
-            Node::Sqrt(_) => c.sqrt += 1,
-            Node::Recip(_) => c.mul += 1,
-            Node::Num(_) | Node::Var(_) | Node::Sign(_) => {}
-        }
-    }
-    c
+    StraightLine::new(arena, outputs).count()
 }

@@ -1,0 +1,722 @@
+//! Straight-line programs: the form in which a set of expressions is emitted, and the
+//! rewrites that make it cheaper to evaluate.
+//!
+//! The expression arena keeps sums and products flat and canonical, which is what symbolic work
+//! needs, but it hides the sharing of *partial* sums and products: `a + b + c` and `a + b + d`
+//! are two unrelated nodes there. A [`StraightLine`] holds sums as lists of weighted terms
+//! `Σ cᵢ·xᵢ` and products as `c·Πxᵢ` over slots, and rewrites them, each step exact in real
+//! arithmetic:
+//!
+//! 1. terms of a sum with the same constant weight share one multiplication,
+//!    `0.4·x + 0.4·y → 0.4·(x + y)`;
+//! 2. single-use products in a sum that have a factor in common share it,
+//!    `s·x·y + s·z → s·(x·y + z)` (greedily, the most frequent factor first);
+//! 3. a pair of terms that occurs in several sums is computed once (greedy pair extraction, the
+//!    most frequent pair first, up to a common sign);
+//! 4. the same for pairs of factors in products.
+//!
+//! Every decision is taken in a deterministic order (slots, then number keys), so the same input
+//! gives the same program.
+
+use super::stats::OpCount;
+use crate::expr::number::NumberKey;
+use crate::expr::{Arena, Id, Node, Number, Var};
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BinaryHeap, HashMap, HashSet};
+use std::hash::Hash;
+
+/// Index of an operation in a [`StraightLine`].
+pub type Slot = usize;
+
+/// A weighted term `coef · slot` of a sum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Term {
+    /// The constant weight (never zero).
+    pub coef: Number,
+    /// The value it multiplies.
+    pub slot: Slot,
+}
+
+/// One operation of a straight-line program.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Op {
+    /// A constant.
+    Num(Number),
+    /// A variable.
+    Var(Var),
+    /// `Σ coef·slot` over two or more terms (a constant term multiplies the constant one).
+    Add(Vec<Term>),
+    /// `c · Π slots` (at least one factor; repeated factors are powers).
+    Mul(Number, Vec<Slot>),
+    /// Sine.
+    Sin(Slot),
+    /// Cosine.
+    Cos(Slot),
+    /// Square root.
+    Sqrt(Slot),
+    /// Reciprocal.
+    Recip(Slot),
+    /// Sign with `sign(0) = 0`.
+    Sign(Slot),
+}
+
+impl Op {
+    /// The slots this operation reads.
+    pub fn children(&self) -> Vec<Slot> {
+        match self {
+            Op::Num(_) | Op::Var(_) => Vec::new(),
+            Op::Add(t) => t.iter().map(|t| t.slot).collect(),
+            Op::Mul(_, f) => f.clone(),
+            Op::Sin(x) | Op::Cos(x) | Op::Sqrt(x) | Op::Recip(x) | Op::Sign(x) => vec![*x],
+        }
+    }
+}
+
+/// A straight-line program computing some outputs.
+#[derive(Debug, Clone, Default)]
+pub struct StraightLine {
+    /// The operations; slots index this vector. Not necessarily in evaluation order (see
+    /// [`StraightLine::order`]).
+    pub ops: Vec<Op>,
+    index: HashMap<Op, Slot>,
+    /// The slots of the requested outputs.
+    pub outputs: Vec<Slot>,
+}
+
+fn unit(c: Number) -> bool {
+    c.is_one() || c.is_minus_one()
+}
+
+impl StraightLine {
+    /// The program for `outputs`, converted from the arena and optimized.
+    pub fn new(arena: &Arena, outputs: &[Id]) -> Self {
+        let mut p = Self::from_arena(arena, outputs);
+        p.optimize();
+        p
+    }
+
+    /// The program for `outputs` as the arena holds them (no rewriting).
+    pub fn from_arena(arena: &Arena, outputs: &[Id]) -> Self {
+        let mut p = StraightLine::default();
+        // arena ids are a topological order: children before parents
+        let mut needed: Vec<bool> = vec![false; arena.len()];
+        let mut stack: Vec<Id> = outputs.to_vec();
+        while let Some(id) = stack.pop() {
+            if std::mem::replace(&mut needed[id.index()], true) {
+                continue;
+            }
+            stack.extend_from_slice(arena.node(id).children());
+        }
+        let mut slot: HashMap<Id, Slot> = HashMap::new();
+        for (k, _) in needed.iter().enumerate().filter(|(_, n)| **n) {
+            let id = Id(k as u32);
+            let s = p.convert(arena, id, &slot);
+            slot.insert(id, s);
+        }
+        p.outputs = outputs.iter().map(|o| slot[o]).collect();
+        p
+    }
+
+    fn convert(&mut self, arena: &Arena, id: Id, slot: &HashMap<Id, Slot>) -> Slot {
+        match arena.node(id) {
+            Node::Num(n) => self.intern(Op::Num(*n)),
+            Node::Var(v) => self.intern(Op::Var(*v)),
+            Node::Sin(x) => self.intern(Op::Sin(slot[x])),
+            Node::Cos(x) => self.intern(Op::Cos(slot[x])),
+            Node::Sqrt(x) => self.intern(Op::Sqrt(slot[x])),
+            Node::Recip(x) => self.intern(Op::Recip(slot[x])),
+            Node::Sign(x) => self.intern(Op::Sign(slot[x])),
+            Node::Add(ts) => {
+                let terms: Vec<Term> = ts.iter().map(|&t| self.term_of(arena, t, slot)).collect();
+                self.add(terms)
+            }
+            Node::Mul(f) => {
+                let (c, rest) = split_coef(arena, f);
+                let factors = self.factors_of(arena, rest, slot);
+                self.mul(c, factors)
+            }
+        }
+    }
+
+    /// A coefficient-free product: the existing node if the arena has it, else its factors.
+    fn factors_of(&mut self, arena: &Arena, rest: &[Id], slot: &HashMap<Id, Slot>) -> Vec<Slot> {
+        if rest.len() >= 2 {
+            if let Some(r) = arena.lookup(&Node::Mul(rest.into())) {
+                if let Some(&s) = slot.get(&r) {
+                    return vec![s];
+                }
+            }
+        }
+        rest.iter().map(|x| slot[x]).collect()
+    }
+
+    fn term_of(&mut self, arena: &Arena, t: Id, slot: &HashMap<Id, Slot>) -> Term {
+        match arena.node(t) {
+            Node::Num(n) => Term {
+                coef: *n,
+                slot: self.intern(Op::Num(Number::one())),
+            },
+            Node::Mul(f) if arena.as_num(f[0]).is_some() => {
+                let (c, rest) = split_coef(arena, f);
+                let factors = self.factors_of(arena, rest, slot);
+                Term {
+                    coef: c,
+                    slot: self.mul(Number::one(), factors),
+                }
+            }
+            _ => Term {
+                coef: Number::one(),
+                slot: slot[&t],
+            },
+        }
+    }
+
+    fn intern(&mut self, op: Op) -> Slot {
+        if let Some(&s) = self.index.get(&op) {
+            return s;
+        }
+        let s = self.ops.len();
+        self.ops.push(op.clone());
+        self.index.insert(op, s);
+        s
+    }
+
+    /// `Σ terms`, normalized: equal slots merged, sorted, a single unit term is the slot itself.
+    pub fn add(&mut self, terms: Vec<Term>) -> Slot {
+        let mut merged: BTreeMap<Slot, Number> = BTreeMap::new();
+        for t in terms {
+            let c = merged.entry(t.slot).or_insert(Number::zero());
+            *c = c.add(t.coef);
+        }
+        let terms: Vec<Term> = merged
+            .into_iter()
+            .filter(|(_, c)| !c.is_zero())
+            .map(|(slot, coef)| Term { coef, slot })
+            .collect();
+        match terms.as_slice() {
+            [] => self.intern(Op::Num(Number::zero())),
+            [t] => self.mul(t.coef, vec![t.slot]),
+            _ => self.intern(Op::Add(terms)),
+        }
+    }
+
+    /// `c · Π factors`, normalized: sorted, a unit product of one factor is the factor itself.
+    pub fn mul(&mut self, c: Number, mut factors: Vec<Slot>) -> Slot {
+        factors.sort_unstable();
+        if c.is_zero() {
+            return self.intern(Op::Num(Number::zero()));
+        }
+        match factors.as_slice() {
+            [] => self.intern(Op::Num(c)),
+            [x] if c.is_one() => *x,
+            [x] if matches!(self.ops[*x], Op::Num(_)) => {
+                let Op::Num(n) = self.ops[*x] else {
+                    unreachable!()
+                };
+                self.intern(Op::Num(c.mul(n)))
+            }
+            _ => self.intern(Op::Mul(c, factors)),
+        }
+    }
+
+    /// Replaces the operation at `s` by an equal-valued one, keeping the index truthful.
+    fn replace(&mut self, s: Slot, op: Op) {
+        if self.index.get(&self.ops[s]) == Some(&s) {
+            self.index.remove(&self.ops[s]);
+        }
+        self.index.entry(op.clone()).or_insert(s);
+        self.ops[s] = op;
+    }
+
+    /// Every slot needed by the outputs, children before parents (deterministic post-order).
+    pub fn order(&self) -> Vec<Slot> {
+        let mut order = Vec::new();
+        let mut state: Vec<u8> = vec![0; self.ops.len()];
+        for &o in &self.outputs {
+            let mut stack: Vec<(Slot, bool)> = vec![(o, false)];
+            while let Some((s, done)) = stack.pop() {
+                if done {
+                    state[s] = 2;
+                    order.push(s);
+                    continue;
+                }
+                if state[s] != 0 {
+                    continue;
+                }
+                state[s] = 1;
+                stack.push((s, true));
+                for k in self.ops[s].children().into_iter().rev() {
+                    if state[k] == 0 {
+                        stack.push((k, false));
+                    }
+                }
+            }
+        }
+        order
+    }
+
+    /// How many times each slot is read by the needed operations and the outputs.
+    pub fn uses(&self, order: &[Slot]) -> Vec<usize> {
+        let mut uses = vec![0; self.ops.len()];
+        for &s in order {
+            for k in self.ops[s].children() {
+                uses[k] += 1;
+            }
+        }
+        for &o in &self.outputs {
+            uses[o] += 1;
+        }
+        uses
+    }
+
+    /// The operation counts of evaluating the outputs once.
+    pub fn count(&self) -> OpCount {
+        let mut c = OpCount::default();
+        let mut trig: HashSet<Slot> = HashSet::new();
+        for s in self.order() {
+            match &self.ops[s] {
+                Op::Add(t) => {
+                    c.add += t.len() - 1;
+                    c.mul += t
+                        .iter()
+                        .filter(|t| !unit(t.coef) && !self.is_one(t.slot))
+                        .count();
+                }
+                Op::Mul(k, f) => c.mul += f.len() - 1 + usize::from(!unit(*k)),
+                Op::Sin(x) | Op::Cos(x) => {
+                    if trig.insert(*x) {
+                        c.trig += 1;
+                    }
+                }
+                Op::Sqrt(_) => c.sqrt += 1,
+                Op::Recip(_) => c.mul += 1,
+                Op::Num(_) | Op::Var(_) | Op::Sign(_) => {}
+            }
+        }
+        c
+    }
+
+    /// Evaluates the outputs in `f64`, in the order the emitted code evaluates them (used to
+    /// check the rewrites against the arena).
+    pub fn eval(&self, env: &dyn Fn(Var) -> f64) -> Vec<f64> {
+        let mut v = vec![0.0; self.ops.len()];
+        for s in self.order() {
+            v[s] = match &self.ops[s] {
+                Op::Num(n) => n.to_f64(),
+                Op::Var(x) => env(*x),
+                Op::Add(t) => t.iter().map(|t| t.coef.to_f64() * v[t.slot]).sum(),
+                Op::Mul(c, f) => f.iter().fold(c.to_f64(), |p, x| p * v[*x]),
+                Op::Sin(x) => v[*x].sin(),
+                Op::Cos(x) => v[*x].cos(),
+                Op::Sqrt(x) => v[*x].sqrt(),
+                Op::Recip(x) => 1.0 / v[*x],
+                Op::Sign(x) => {
+                    if v[*x] == 0.0 {
+                        0.0
+                    } else {
+                        v[*x].signum()
+                    }
+                }
+            };
+        }
+        self.outputs.iter().map(|&o| v[o]).collect()
+    }
+
+    /// True if the slot is the constant one (a constant term of a sum).
+    pub fn is_one(&self, s: Slot) -> bool {
+        matches!(&self.ops[s], Op::Num(n) if n.is_one())
+    }
+
+    /// Applies the rewrites of the module documentation, then drops dead operations.
+    pub fn optimize(&mut self) {
+        self.share_weights();
+        self.factor_sums();
+        self.share_term_pairs();
+        self.share_factor_pairs();
+        self.compact();
+    }
+
+    fn live_adds(&self) -> Vec<Slot> {
+        let mut adds: Vec<Slot> = self
+            .order()
+            .into_iter()
+            .filter(|&s| matches!(self.ops[s], Op::Add(_)))
+            .collect();
+        adds.sort_unstable();
+        adds
+    }
+
+    /// Rewrite 1: `c·x + c·y → c·(x + y)` (and `c·x − c·y → c·(x − y)`).
+    fn share_weights(&mut self) {
+        for s in self.live_adds() {
+            let Op::Add(terms) = self.ops[s].clone() else {
+                continue;
+            };
+            let mut groups: BTreeMap<NumberKey, Vec<Term>> = BTreeMap::new();
+            let mut keep: Vec<Term> = Vec::new();
+            for t in terms {
+                if unit(t.coef) {
+                    keep.push(t);
+                } else {
+                    groups.entry(abs(t.coef).key()).or_default().push(t);
+                }
+            }
+            let mut changed = false;
+            for (_, g) in groups {
+                if g.len() < 2 {
+                    keep.extend(g);
+                    continue;
+                }
+                let w = abs(g[0].coef);
+                let inner: Vec<Term> = g
+                    .iter()
+                    .map(|t| Term {
+                        coef: if t.coef.is_negative() {
+                            Number::int(-1)
+                        } else {
+                            Number::one()
+                        },
+                        slot: t.slot,
+                    })
+                    .collect();
+                let inner = self.add(inner);
+                keep.push(Term {
+                    coef: w,
+                    slot: inner,
+                });
+                changed = true;
+            }
+            if changed {
+                keep.sort_by_key(|t| t.slot);
+                self.replace(s, Op::Add(keep));
+            }
+        }
+    }
+
+    /// Rewrite 2: single-use products in a sum share their most frequent common factor.
+    fn factor_sums(&mut self) {
+        let order = self.order();
+        let mut uses = self.uses(&order);
+        let mut work: Vec<Slot> = self.live_adds();
+        work.reverse();
+        while let Some(s) = work.pop() {
+            while let Op::Add(terms) = self.ops[s].clone() {
+                // candidate terms: single-use products of two or more factors
+                let mut freq: BTreeMap<Slot, usize> = BTreeMap::new();
+                for t in &terms {
+                    if let Op::Mul(_, f) = &self.ops[t.slot] {
+                        if uses[t.slot] == 1 && f.len() >= 2 {
+                            let mut seen = f.clone();
+                            seen.dedup();
+                            for x in seen {
+                                *freq.entry(x).or_insert(0) += 1;
+                            }
+                        }
+                    }
+                }
+                let Some((&f, _)) = freq
+                    .iter()
+                    .filter(|(_, n)| **n >= 2)
+                    .max_by_key(|(x, n)| (**n, Reverse(**x)))
+                else {
+                    break;
+                };
+                let mut inner: Vec<Term> = Vec::new();
+                let mut keep: Vec<Term> = Vec::new();
+                let mut taken = 0;
+                for t in terms {
+                    let hit = match &self.ops[t.slot] {
+                        Op::Mul(k, fs) if uses[t.slot] == 1 && fs.len() >= 2 && fs.contains(&f) => {
+                            Some((*k, fs.clone()))
+                        }
+                        _ => None,
+                    };
+                    let Some((k, mut fs)) = hit else {
+                        keep.push(t);
+                        continue;
+                    };
+                    if let Some(p) = fs.iter().position(|x| *x == f) {
+                        fs.remove(p);
+                    }
+                    // the old product is dropped; its other factors are read by the new one
+                    uses[t.slot] = 0;
+                    taken += 1;
+                    let before = self.ops.len();
+                    let r = self.mul(k, fs.clone());
+                    grow(&mut uses, self.ops.len());
+                    if r < before {
+                        for x in &fs {
+                            uses[*x] = uses[*x].saturating_sub(1);
+                        }
+                    }
+                    uses[r] += 1;
+                    inner.push(Term {
+                        coef: t.coef,
+                        slot: r,
+                    });
+                }
+                uses[f] = uses[f].saturating_sub(taken - 1);
+                let inner_slot = self.add(inner);
+                grow(&mut uses, self.ops.len());
+                uses[inner_slot] += 1;
+                let prod = self.mul(Number::one(), vec![f, inner_slot]);
+                grow(&mut uses, self.ops.len());
+                uses[prod] += 1;
+                keep.push(Term {
+                    coef: Number::one(),
+                    slot: prod,
+                });
+                if matches!(self.ops[inner_slot], Op::Add(_)) && uses[inner_slot] == 1 {
+                    work.push(inner_slot);
+                }
+                if keep.len() == 1 {
+                    // the whole sum became one product: the slot holds `1·prod`
+                    self.replace(s, Op::Mul(Number::one(), vec![prod]));
+                    break;
+                }
+                keep.sort_by_key(|t| t.slot);
+                self.replace(s, Op::Add(keep));
+            }
+        }
+    }
+
+    /// Rewrite 3: pairs of terms shared by several sums, up to a common sign.
+    fn share_term_pairs(&mut self) {
+        let adds = self.live_adds();
+        let mut bags: Vec<Vec<Term>> = adds
+            .iter()
+            .map(|&s| match &self.ops[s] {
+                Op::Add(t) => t.clone(),
+                _ => Vec::new(),
+            })
+            .collect();
+        let key = |a: &Term, b: &Term| -> (TermPair, bool) {
+            let (a, b) = if a.slot <= b.slot { (a, b) } else { (b, a) };
+            let flip = a.coef.is_negative();
+            let (ca, cb) = if flip {
+                (a.coef.neg(), b.coef.neg())
+            } else {
+                (a.coef, b.coef)
+            };
+            ((a.slot, ca.key(), b.slot, cb.key()), flip)
+        };
+        let mut made: HashMap<TermPair, Slot> = HashMap::new();
+        let mut make = |p: &mut StraightLine, k: &TermPair, a: &Term, b: &Term, flip: bool| {
+            let slot = *made.entry(*k).or_insert_with(|| {
+                let sign = |t: &Term| if flip { t.coef.neg() } else { t.coef };
+                let terms = vec![
+                    Term {
+                        coef: sign(a),
+                        slot: a.slot,
+                    },
+                    Term {
+                        coef: sign(b),
+                        slot: b.slot,
+                    },
+                ];
+                p.add(terms)
+            });
+            Term {
+                coef: if flip { Number::int(-1) } else { Number::one() },
+                slot,
+            }
+        };
+        extract_pairs(self, &mut bags, key, &mut make);
+        for (s, mut bag) in adds.into_iter().zip(bags) {
+            bag.sort_by_key(|t| t.slot);
+            let op = match bag.as_slice() {
+                // the sum was the shared pair itself: it stays as it is
+                [t] if t.slot == s => continue,
+                [t] => Op::Mul(t.coef, vec![t.slot]),
+                _ => Op::Add(bag),
+            };
+            self.replace(s, op);
+        }
+    }
+
+    /// Rewrite 4: pairs of factors shared by several products.
+    fn share_factor_pairs(&mut self) {
+        let muls: Vec<Slot> = {
+            let mut m: Vec<Slot> = self
+                .order()
+                .into_iter()
+                .filter(|&s| matches!(&self.ops[s], Op::Mul(_, f) if f.len() >= 2))
+                .collect();
+            m.sort_unstable();
+            m
+        };
+        let mut bags: Vec<Vec<Slot>> = muls
+            .iter()
+            .map(|&s| match &self.ops[s] {
+                Op::Mul(_, f) => f.clone(),
+                _ => Vec::new(),
+            })
+            .collect();
+        let key = |a: &Slot, b: &Slot| ((*a).min(*b), (*a).max(*b));
+        let key = |a: &Slot, b: &Slot| (key(a, b), false);
+        let mut made: HashMap<(Slot, Slot), Slot> = HashMap::new();
+        let mut make = |p: &mut StraightLine, k: &(Slot, Slot), _: &Slot, _: &Slot, _: bool| {
+            *made
+                .entry(*k)
+                .or_insert_with(|| p.mul(Number::one(), vec![k.0, k.1]))
+        };
+        extract_pairs(self, &mut bags, key, &mut make);
+        for (s, mut bag) in muls.into_iter().zip(bags) {
+            let Op::Mul(c, _) = self.ops[s] else { continue };
+            if bag == [s] {
+                // the product was the shared pair itself: it stays as it is
+                continue;
+            }
+            bag.sort_unstable();
+            self.replace(s, Op::Mul(c, bag));
+        }
+    }
+
+    /// Rebuilds the program from the outputs: equal operations merged, one-term sums and unit
+    /// products of one factor replaced by what they wrap, dead operations dropped.
+    fn compact(&mut self) {
+        let order = self.order();
+        let old = std::mem::take(self);
+        let mut map: HashMap<Slot, Slot> = HashMap::new();
+        for s in order {
+            let op = match &old.ops[s] {
+                Op::Num(n) => self.intern(Op::Num(*n)),
+                Op::Var(v) => self.intern(Op::Var(*v)),
+                Op::Sin(x) => self.intern(Op::Sin(map[x])),
+                Op::Cos(x) => self.intern(Op::Cos(map[x])),
+                Op::Sqrt(x) => self.intern(Op::Sqrt(map[x])),
+                Op::Recip(x) => self.intern(Op::Recip(map[x])),
+                Op::Sign(x) => self.intern(Op::Sign(map[x])),
+                Op::Add(t) => {
+                    let terms = t
+                        .iter()
+                        .map(|t| Term {
+                            coef: t.coef,
+                            slot: map[&t.slot],
+                        })
+                        .collect();
+                    self.add(terms)
+                }
+                Op::Mul(c, f) => {
+                    let f = f.iter().map(|x| map[x]).collect();
+                    self.mul(*c, f)
+                }
+            };
+            map.insert(s, op);
+        }
+        self.outputs = old.outputs.iter().map(|o| map[o]).collect();
+    }
+}
+
+type TermPair = (Slot, NumberKey, Slot, NumberKey);
+
+fn abs(c: Number) -> Number {
+    if c.is_negative() { c.neg() } else { c }
+}
+
+fn grow(v: &mut Vec<usize>, n: usize) {
+    if v.len() < n {
+        v.resize(n, 0);
+    }
+}
+
+fn split_coef<'n>(arena: &Arena, f: &'n [Id]) -> (Number, &'n [Id]) {
+    match arena.as_num(f[0]) {
+        Some(c) => (c, &f[1..]),
+        None => (Number::one(), f),
+    }
+}
+
+/// Greedy extraction of element pairs that several bags (sums or products) share: the most
+/// frequent pair is replaced, in every bag that holds it, by one element computed once; counts
+/// are updated incrementally. `key` gives an order-independent key of a pair and whether the bag
+/// holds it negated; `make` creates (once per key) the shared element and returns what replaces
+/// the pair in a bag.
+fn extract_pairs<E, K>(
+    p: &mut StraightLine,
+    bags: &mut [Vec<E>],
+    key: impl Fn(&E, &E) -> (K, bool),
+    make: &mut dyn FnMut(&mut StraightLine, &K, &E, &E, bool) -> E,
+) where
+    E: Clone,
+    K: Copy + Ord + Hash,
+{
+    let mut counts: HashMap<K, usize> = HashMap::new();
+    let mut holders: HashMap<K, Vec<usize>> = HashMap::new();
+    let mut heap: BinaryHeap<(usize, Reverse<K>)> = BinaryHeap::new();
+    let pairs_of = |bag: &[E]| -> Vec<K> {
+        let mut ks: Vec<K> = Vec::new();
+        for i in 0..bag.len() {
+            for j in i + 1..bag.len() {
+                ks.push(key(&bag[i], &bag[j]).0);
+            }
+        }
+        ks.sort_unstable();
+        ks.dedup();
+        ks
+    };
+    for (b, bag) in bags.iter().enumerate() {
+        for k in pairs_of(bag) {
+            *counts.entry(k).or_insert(0) += 1;
+            holders.entry(k).or_default().push(b);
+        }
+    }
+    let mut keys: Vec<(&K, &usize)> = counts.iter().collect();
+    keys.sort_unstable_by_key(|(k, _)| **k);
+    for (k, &n) in keys {
+        if n >= 2 {
+            heap.push((n, Reverse(*k)));
+        }
+    }
+    while let Some((n, Reverse(k))) = heap.pop() {
+        if counts.get(&k).copied() != Some(n) || n < 2 {
+            continue;
+        }
+        let mut hs = holders.remove(&k).unwrap_or_default();
+        hs.sort_unstable();
+        hs.dedup();
+        let mut still: Vec<usize> = Vec::new();
+        for b in hs {
+            let bag = &bags[b];
+            let found = (0..bag.len())
+                .flat_map(|i| (i + 1..bag.len()).map(move |j| (i, j)))
+                .find(|&(i, j)| key(&bag[i], &bag[j]).0 == k);
+            let Some((i, j)) = found else { continue };
+            for old in pairs_of(bag) {
+                if let Some(c) = counts.get_mut(&old) {
+                    *c -= 1;
+                    if *c >= 2 && old != k {
+                        heap.push((*c, Reverse(old)));
+                    }
+                }
+            }
+            let (a, e) = (bag[i].clone(), bag[j].clone());
+            let flip = key(&a, &e).1;
+            let repl = make(p, &k, &a, &e, flip);
+            let bag = &mut bags[b];
+            bag.remove(j);
+            bag.remove(i);
+            bag.push(repl);
+            for new in pairs_of(bag) {
+                let c = counts.entry(new).or_insert(0);
+                *c += 1;
+                if *c >= 2 {
+                    heap.push((*c, Reverse(new)));
+                }
+                if new == k {
+                    still.push(b);
+                } else {
+                    holders.entry(new).or_default().push(b);
+                }
+            }
+        }
+        if !still.is_empty() {
+            holders.insert(k, still);
+            if let Some(&c) = counts.get(&k) {
+                if c >= 2 {
+                    heap.push((c, Reverse(k)));
+                }
+            }
+        }
+    }
+}
