@@ -185,8 +185,13 @@ impl StraightLine {
     pub fn add(&mut self, terms: Vec<Term>) -> Slot {
         let mut merged: BTreeMap<Slot, Number> = BTreeMap::new();
         for t in terms {
-            let c = merged.entry(t.slot).or_insert(Number::zero());
-            *c = c.add(t.coef);
+            // a negated value enters with its sign flipped
+            let (coef, slot) = match &self.ops[t.slot] {
+                Op::Mul(k, f) if k.is_minus_one() && f.len() == 1 => (t.coef.neg(), f[0]),
+                _ => (t.coef, t.slot),
+            };
+            let c = merged.entry(slot).or_insert(Number::zero());
+            *c = c.add(coef);
         }
         let terms: Vec<Term> = merged
             .into_iter()
@@ -201,7 +206,16 @@ impl StraightLine {
     }
 
     /// `c · Π factors`, normalized: sorted, a unit product of one factor is the factor itself.
-    pub fn mul(&mut self, c: Number, mut factors: Vec<Slot>) -> Slot {
+    pub fn mul(&mut self, mut c: Number, mut factors: Vec<Slot>) -> Slot {
+        // negated factors give their sign to the coefficient
+        for x in factors.iter_mut() {
+            if let Op::Mul(k, f) = &self.ops[*x] {
+                if k.is_minus_one() && f.len() == 1 {
+                    c = c.neg();
+                    *x = f[0];
+                }
+            }
+        }
         factors.sort_unstable();
         if c.is_zero() {
             return self.intern(Op::Num(Number::zero()));
@@ -414,6 +428,14 @@ impl StraightLine {
                         }
                     }
                 }
+                // a weighted plain term `c·x` joins a factoring by `x` (its weight moves inside)
+                let plain =
+                    |ops: &[Op], t: &Term| !unit(t.coef) && !matches!(ops[t.slot], Op::Num(_));
+                for t in terms.iter().filter(|t| plain(&self.ops, t)) {
+                    if let Some(n) = freq.get_mut(&t.slot) {
+                        *n += 1;
+                    }
+                }
                 let Some((&f, _)) = freq
                     .iter()
                     .filter(|(_, n)| **n >= 2)
@@ -431,6 +453,16 @@ impl StraightLine {
                         }
                         _ => None,
                     };
+                    if hit.is_none() && t.slot == f && plain(&self.ops, &t) {
+                        taken += 1;
+                        let one = self.intern(Op::Num(Number::one()));
+                        grow(&mut uses, self.ops.len());
+                        inner.push(Term {
+                            coef: t.coef,
+                            slot: one,
+                        });
+                        continue;
+                    }
                     let Some((k, mut fs)) = hit else {
                         keep.push(t);
                         continue;
@@ -644,20 +676,36 @@ fn extract_pairs<E, K>(
     let mut counts: HashMap<K, usize> = HashMap::new();
     let mut holders: HashMap<K, Vec<usize>> = HashMap::new();
     let mut heap: BinaryHeap<(usize, Reverse<K>)> = BinaryHeap::new();
-    let pairs_of = |bag: &[E]| -> Vec<K> {
-        let mut ks: Vec<K> = Vec::new();
+    // each key of a bag with how many disjoint pairs of the bag have it (`x·x·y·y` holds `x·y`
+    // twice)
+    let pairs_of = |bag: &[E]| -> Vec<(K, usize)> {
+        let mut ks: Vec<(K, usize, usize)> = Vec::new();
         for i in 0..bag.len() {
             for j in i + 1..bag.len() {
-                ks.push(key(&bag[i], &bag[j]).0);
+                ks.push((key(&bag[i], &bag[j]).0, i, j));
             }
         }
-        ks.sort_unstable();
-        ks.dedup();
-        ks
+        ks.sort_unstable_by_key(|(k, _, _)| *k);
+        let mut out: Vec<(K, usize)> = Vec::new();
+        let mut used: Vec<bool> = vec![false; bag.len()];
+        for (n, &(k, i, j)) in ks.iter().enumerate() {
+            if n == 0 || ks[n - 1].0 != k {
+                used.iter_mut().for_each(|u| *u = false);
+                out.push((k, 0));
+            }
+            if !used[i] && !used[j] {
+                used[i] = true;
+                used[j] = true;
+                if let Some(last) = out.last_mut() {
+                    last.1 += 1;
+                }
+            }
+        }
+        out
     };
     for (b, bag) in bags.iter().enumerate() {
-        for k in pairs_of(bag) {
-            *counts.entry(k).or_insert(0) += 1;
+        for (k, n) in pairs_of(bag) {
+            *counts.entry(k).or_insert(0) += n;
             holders.entry(k).or_default().push(b);
         }
     }
@@ -675,47 +723,41 @@ fn extract_pairs<E, K>(
         let mut hs = holders.remove(&k).unwrap_or_default();
         hs.sort_unstable();
         hs.dedup();
-        let mut still: Vec<usize> = Vec::new();
         for b in hs {
-            let bag = &bags[b];
-            let found = (0..bag.len())
-                .flat_map(|i| (i + 1..bag.len()).map(move |j| (i, j)))
-                .find(|&(i, j)| key(&bag[i], &bag[j]).0 == k);
-            let Some((i, j)) = found else { continue };
-            for old in pairs_of(bag) {
+            let before = pairs_of(&bags[b]);
+            if !before.iter().any(|(x, _)| *x == k) {
+                continue;
+            }
+            for (old, m) in before {
                 if let Some(c) = counts.get_mut(&old) {
-                    *c -= 1;
+                    *c -= m;
                     if *c >= 2 && old != k {
                         heap.push((*c, Reverse(old)));
                     }
                 }
             }
-            let (a, e) = (bag[i].clone(), bag[j].clone());
-            let flip = key(&a, &e).1;
-            let repl = make(p, &k, &a, &e, flip);
-            let bag = &mut bags[b];
-            bag.remove(j);
-            bag.remove(i);
-            bag.push(repl);
-            for new in pairs_of(bag) {
+            // replace every disjoint occurrence
+            loop {
+                let bag = &bags[b];
+                let found = (0..bag.len())
+                    .flat_map(|i| (i + 1..bag.len()).map(move |j| (i, j)))
+                    .find(|&(i, j)| key(&bag[i], &bag[j]).0 == k);
+                let Some((i, j)) = found else { break };
+                let (x, y) = (bag[i].clone(), bag[j].clone());
+                let flip = key(&x, &y).1;
+                let repl = make(p, &k, &x, &y, flip);
+                let bag = &mut bags[b];
+                bag.remove(j);
+                bag.remove(i);
+                bag.push(repl);
+            }
+            for (new, m) in pairs_of(&bags[b]) {
                 let c = counts.entry(new).or_insert(0);
-                *c += 1;
+                *c += m;
                 if *c >= 2 {
                     heap.push((*c, Reverse(new)));
                 }
-                if new == k {
-                    still.push(b);
-                } else {
-                    holders.entry(new).or_default().push(b);
-                }
-            }
-        }
-        if !still.is_empty() {
-            holders.insert(k, still);
-            if let Some(&c) = counts.get(&k) {
-                if c >= 2 {
-                    heap.push((c, Reverse(k)));
-                }
+                holders.entry(new).or_default().push(b);
             }
         }
     }

@@ -24,7 +24,14 @@ pub fn mass_matrix(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Vec<Vec<Id>> {
     // composite inertias, tip to base
     let mut comp: Vec<Std> = d.bodies.clone();
     for j in (1..n).rev() {
-        let moved = comp[j].moved(a, &steps[j]);
+        // a revolute step is Rz(q) then the fixed transform: rotate about z first (cheaply)
+        let moved = match (chain.kinds[j], chain.trig[j]) {
+            (JointKind::Revolute, Some((c, s))) => {
+                let turned = comp[j].rotated_z(a, c, s);
+                turned.moved(a, &chain.c[j])
+            }
+            _ => comp[j].moved(a, &steps[j]),
+        };
         comp[j - 1] = comp[j - 1].plus(a, &moved);
     }
     let add = |a: &mut Arena, m: &mut Vec<Vec<Id>>, i: usize, j: usize, v: Id| {

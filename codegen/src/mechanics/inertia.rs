@@ -138,6 +138,41 @@ impl Std {
         Std { m: self.m, h, i }
     }
 
+    /// The same body expressed through a rotation about the common z axis,
+    /// `x_parent = Rz(q) x`, from `c = cos q`, `s = sin q`: `h' = Rz h`; with
+    /// `u = c·xx − s·xy` and `v = c·xy − s·yy` (the rows of `Rz I`), `xx' = c·u − s·v`,
+    /// `xy' = s·u + c·v`, `yy' = xx + yy − xx'` (the trace is invariant); `xz' = c·xz − s·yz`,
+    /// `yz' = s·xz + c·yz`, `zz' = zz`. Eight products for the tensor instead of the general
+    /// `R I Rᵀ`.
+    pub fn rotated_z(&self, a: &mut Arena, c: Id, s: Id) -> Std {
+        // c·x − s·y
+        let first = |a: &mut Arena, x: Id, y: Id| {
+            let (cx, sy) = (a.mul2(c, x), a.mul2(s, y));
+            a.sub(cx, sy)
+        };
+        let rot = |a: &mut Arena, x: Id, y: Id| {
+            let (sx, cy) = (a.mul2(s, x), a.mul2(c, y));
+            (first(a, x, y), a.add2(sx, cy))
+        };
+        let [hx, hy, hz] = self.h;
+        let (hx2, hy2) = rot(a, hx, hy);
+        let [xx, yy, zz, xy, xz, yz] = self.i;
+        let (xz2, yz2) = rot(a, xz, yz);
+        // the 2×2 block: rows rotated (u, v), then columns (xx', xy')
+        let u = first(a, xx, xy);
+        let v = first(a, xy, yy);
+        let (xx2, xy2) = rot(a, u, v);
+        let yy2 = {
+            let t = a.add2(xx, yy);
+            a.sub(t, xx2)
+        };
+        Std {
+            m: self.m,
+            h: [hx2, hy2, hz],
+            i: [xx2, yy2, zz, xy2, xz2, yz2],
+        }
+    }
+
     /// `I_O v`.
     pub fn inertia_times(&self, a: &mut Arena, v: &Vec3) -> Vec3 {
         let t = self.tensor();
@@ -147,13 +182,19 @@ impl Std {
     /// Force and moment (about the origin) needed to give the body angular velocity `w`,
     /// angular acceleration `dw` and origin acceleration `acc` (Newton–Euler in standard parameters):
     /// `f = m acc + dw × h + w × (w × h)`, `n = I dw + w × (I w) + h × acc`.
-    pub fn wrench(&self, a: &mut Arena, w: &Vec3, dw: &Vec3, acc: &Vec3) -> (Vec3, Vec3) {
+    ///
+    /// `u` is [`spatial::u_matrix`] of `w`, `dw`: `dw × h + w × (w × h) = U h`.
+    pub fn wrench(
+        &self,
+        a: &mut Arena,
+        w: &Vec3,
+        dw: &Vec3,
+        u: &spatial::Mat3,
+        acc: &Vec3,
+    ) -> (Vec3, Vec3) {
         let ma = spatial::scale(a, self.m, acc);
-        let dwh = spatial::cross(a, dw, &self.h);
-        let wh = spatial::cross(a, w, &self.h);
-        let wwh = spatial::cross(a, w, &wh);
-        let f1 = spatial::add(a, &ma, &dwh);
-        let f = spatial::add(a, &f1, &wwh);
+        let uh = spatial::mat_vec(a, u, &self.h);
+        let f = spatial::add(a, &ma, &uh);
         let idw = self.inertia_times(a, dw);
         let iw = self.inertia_times(a, w);
         let wiw = spatial::cross(a, w, &iw);

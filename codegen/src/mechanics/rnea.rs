@@ -72,15 +72,15 @@ pub fn inverse_dynamics(
     };
     let mut ws = Vec::with_capacity(n);
     let mut dws = Vec::with_capacity(n);
+    let mut us = Vec::with_capacity(n);
     let mut accs = Vec::with_capacity(n);
+    let mut u = [[z; 3]; 3];
     for j in 0..n {
         let t = &steps[j];
-        // origin acceleration of frame j expressed in the parent: acc + dw × p + w × (w × p)
-        let dwp = spatial::cross(a, &dw, &t.p);
-        let wp = spatial::cross(a, &w, &t.p);
-        let wwp = spatial::cross(a, &w, &wp);
-        let ap = spatial::add(a, &acc, &dwp);
-        let ap = spatial::add(a, &ap, &wwp);
+        // origin acceleration of frame j expressed in the parent: acc + U p, where
+        // U p = dw × p + w × (w × p) and U is shared with the parent's wrench
+        let up = spatial::mat_vec(a, &u, &t.p);
+        let ap = spatial::add(a, &acc, &up);
         let w_in = spatial::mat_t_vec(a, &t.r, &w);
         let dw_in = spatial::mat_t_vec(a, &t.r, &dw);
         let mut acc_j = spatial::mat_t_vec(a, &t.r, &ap);
@@ -104,8 +104,10 @@ pub fn inverse_dynamics(
                 (w_in, dw_in)
             }
         };
+        u = spatial::u_matrix(a, &w_j, &dw_j);
         ws.push(w_j);
         dws.push(dw_j);
+        us.push(u);
         accs.push(acc_j);
         w = w_j;
         dw = dw_j;
@@ -115,7 +117,7 @@ pub fn inverse_dynamics(
     let mut f: Vec<Vec3> = Vec::with_capacity(n);
     let mut nn: Vec<Vec3> = Vec::with_capacity(n);
     for j in 0..n {
-        let (fj, nj) = d.bodies[j].wrench(a, &ws[j], &dws[j], &accs[j]);
+        let (fj, nj) = d.bodies[j].wrench(a, &ws[j], &dws[j], &us[j], &accs[j]);
         f.push(fj);
         nn.push(nj);
     }

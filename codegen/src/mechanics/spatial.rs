@@ -58,6 +58,24 @@ pub fn cross(a: &mut Arena, u: &Vec3, v: &Vec3) -> Vec3 {
     [c(a, 1, 2), c(a, 2, 0), c(a, 0, 1)]
 }
 
+/// `U = [ω̇]× + [ω]×[ω]×`, so that `U p = ω̇ × p + ω × (ω × p)` for any `p` (the acceleration of
+/// a point fixed in a body, relative to its origin). Built from the six products `ωᵢωⱼ`, which
+/// every use shares: `[ω]×² = ω ωᵀ − |ω|² 1`.
+pub fn u_matrix(a: &mut Arena, w: &Vec3, dw: &Vec3) -> Mat3 {
+    let ww = |a: &mut Arena, i: usize, j: usize| a.mul2(w[i], w[j]);
+    let (w00, w11, w22) = (ww(a, 0, 0), ww(a, 1, 1), ww(a, 2, 2));
+    let (w01, w02, w12) = (ww(a, 0, 1), ww(a, 0, 2), ww(a, 1, 2));
+    let diag = |a: &mut Arena, x: Id, y: Id| {
+        let s = a.add2(x, y);
+        a.neg(s)
+    };
+    [
+        [diag(a, w11, w22), a.sub(w01, dw[2]), a.add2(w02, dw[1])],
+        [a.add2(w01, dw[2]), diag(a, w00, w22), a.sub(w12, dw[0])],
+        [a.sub(w02, dw[1]), a.add2(w12, dw[0]), diag(a, w00, w11)],
+    ]
+}
+
 /// `R v`.
 pub fn mat_vec(a: &mut Arena, r: &Mat3, v: &Vec3) -> Vec3 {
     let row = |a: &mut Arena, i: usize| dot(a, &r[i], v);
