@@ -34,11 +34,26 @@ pub(crate) fn norm_inf(v: &[f64]) -> f64 {
     v.iter().fold(0.0_f64, |acc, x| acc.max(x.abs()))
 }
 
+/// Norm of a column from its precomputed sum of squares `ss`: `√ss` when that is safely inside the
+/// normal range (what [`norm2`] computes from the same entries), otherwise [`norm2`] of the entries.
+#[inline]
+fn column_norm(ss: f64, column: &[f64]) -> f64 {
+    if ss.is_finite() && ss > 1e-280 {
+        ss.sqrt()
+    } else {
+        norm2(column)
+    }
+}
+
 /// Householder QR with column pivoting of the `p × q` matrix in `a` (leading dimension `ld`).
 ///
 /// At step `k` the remaining column of largest norm is moved to position `k`; the factorization
 /// stops, and that `k` is returned as the numerical rank, as soon as this largest norm is not above
 /// `threshold` (or is zero). `tau` and `perm` need `q` entries.
+///
+/// The squared norms of the remaining columns are accumulated while each reflector is applied
+/// (the same sums, in the same order, as recomputing them) and kept in the not yet used entries
+/// `tau[k..q]`; only `tau[..rank]` is meaningful on return.
 pub(crate) fn qr_pivoted(
     a: &mut [f64],
     ld: usize,
@@ -51,12 +66,19 @@ pub(crate) fn qr_pivoted(
     for (k, slot) in perm.iter_mut().enumerate().take(q) {
         *slot = k;
     }
+    for j in 0..q {
+        let mut ss = 0.0;
+        for x in &a[j * ld..j * ld + p] {
+            ss += x * x;
+        }
+        tau[j] = ss;
+    }
     let steps = p.min(q);
     for k in 0..steps {
         let mut best = k;
         let mut best_norm = -1.0;
         for j in k..q {
-            let nrm = norm2(&a[j * ld + k..j * ld + p]);
+            let nrm = column_norm(tau[j], &a[j * ld + k..j * ld + p]);
             if nrm > best_norm {
                 best_norm = nrm;
                 best = j;
@@ -66,29 +88,39 @@ pub(crate) fn qr_pivoted(
             return k;
         }
         if best != k {
-            for i in 0..p {
-                a.swap(k * ld + i, best * ld + i);
-            }
+            let (head, tail) = a.split_at_mut(best * ld);
+            head[k * ld..k * ld + p].swap_with_slice(&mut tail[..p]);
             perm.swap(k, best);
+            tau.swap(k, best);
         }
-        let x0 = a[k * ld + k];
+        let (head, tail) = a.split_at_mut((k + 1) * ld);
+        let pivot_column = &mut head[k * ld..k * ld + p];
+        let x0 = pivot_column[k];
         let beta = if x0 >= 0.0 { -best_norm } else { best_norm };
         let denom = x0 - beta;
-        tau[k] = (beta - x0) / beta;
-        for i in k + 1..p {
-            a[k * ld + i] /= denom;
+        let tk = (beta - x0) / beta;
+        tau[k] = tk;
+        let v = &mut pivot_column[k + 1..];
+        for x in v.iter_mut() {
+            *x /= denom;
         }
-        a[k * ld + k] = beta;
+        pivot_column[k] = beta;
+        let v = &pivot_column[k + 1..];
         for j in k + 1..q {
-            let mut w = a[j * ld + k];
-            for i in k + 1..p {
-                w += a[k * ld + i] * a[j * ld + i];
+            let column = &mut tail[(j - k - 1) * ld..(j - k - 1) * ld + p];
+            let (top, below) = column[k..].split_at_mut(1);
+            let mut w = top[0];
+            for (vi, ci) in v.iter().zip(below.iter()) {
+                w += vi * ci;
             }
-            w *= tau[k];
-            a[j * ld + k] -= w;
-            for i in k + 1..p {
-                a[j * ld + i] -= w * a[k * ld + i];
+            w *= tk;
+            top[0] -= w;
+            let mut ss = 0.0;
+            for (vi, ci) in v.iter().zip(below.iter_mut()) {
+                *ci -= w * vi;
+                ss += *ci * *ci;
             }
+            tau[j] = ss;
         }
     }
     steps
@@ -96,14 +128,18 @@ pub(crate) fn qr_pivoted(
 
 /// Applies one stored reflector `H_k = I − τ v vᵀ` (rows `k..p`) to `y`.
 fn reflect(a: &[f64], ld: usize, p: usize, k: usize, tau: f64, y: &mut [f64]) {
-    let mut w = y[k];
-    for i in k + 1..p {
-        w += a[k * ld + i] * y[i];
+    let v = &a[k * ld + k + 1..k * ld + p];
+    let Some((yk, rest)) = y[k..p].split_first_mut() else {
+        return;
+    };
+    let mut w = *yk;
+    for (vi, yi) in v.iter().zip(rest.iter()) {
+        w += vi * yi;
     }
     w *= tau;
-    y[k] -= w;
-    for i in k + 1..p {
-        y[i] -= w * a[k * ld + i];
+    *yk -= w;
+    for (vi, yi) in v.iter().zip(rest.iter_mut()) {
+        *yi -= w * vi;
     }
 }
 
@@ -138,10 +174,11 @@ pub(crate) fn solve_min_norm(
 ) {
     for k in 0..q {
         let mut acc = y[perm[k]];
-        for i in 0..k {
-            acc -= a[k * ld + i] * z[i];
+        let column = &a[k * ld..k * ld + k + 1];
+        for (aik, zi) in column.iter().zip(&z[..k]) {
+            acc -= aik * zi;
         }
-        z[k] = acc / a[k * ld + k];
+        z[k] = acc / column[k];
     }
     for zi in z.iter_mut().take(p).skip(q) {
         *zi = 0.0;
