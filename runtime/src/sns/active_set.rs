@@ -34,11 +34,16 @@ const MULTIPLIER_FLOOR: f64 = 1e-4;
 
 /// Runs the minimum-norm stage. Requires a feasible `u`, saturated joints (`w.state`) at their
 /// bounds in `u`, and free joints whose Jacobian has full row rank. Leaves the optimum in `u`.
+///
+/// `unique`: the feasible set at `s` is known to be a single point (the maximum-scale simplex
+/// certified it), so the first candidate reached by a full step is that point and the multiplier
+/// checks are skipped.
 pub(crate) fn minimum_norm<T: TraceSink>(
     d: &Data,
     s: f64,
     w: &mut WorkBufs,
     u: &mut [f64],
+    unique: bool,
     trace: &mut T,
 ) -> Result<(), SnsError> {
     let (m, n) = (d.m, d.n);
@@ -138,6 +143,12 @@ pub(crate) fn minimum_norm<T: TraceSink>(
             let j = w.free[i];
             u[j] = w.tmp[i].clamp(d.lo[j], d.hi[j]);
             w.step[i] = w.tmp[i];
+        }
+        if unique {
+            verify(d, s, u, beta)?;
+            let norm = super::linalg::norm2(&u[..n]);
+            trace.record(|| TraceStep::MinimumNorm { norm });
+            return Ok(());
         }
         // λ from J_Fᵀ λ = u_F (a consistent tall system).
         solve_least_squares(w.qr, n, p, m, w.tau, w.perm, w.step, w.y1);

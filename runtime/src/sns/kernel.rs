@@ -8,7 +8,7 @@
 use super::basic::basic;
 use super::error::SnsError;
 use super::linalg::{apply_q, norm2, qr_pivoted, solve_least_squares, solve_min_norm};
-use super::optimal::optimal;
+use super::optimal::{Strategy, optimal};
 use super::problem::{Method, Options, check_bounds, check_finite, check_len};
 use super::scaled::scaled;
 use super::scratch::{Arenas, ProblemBufs, Scratch, WorkBufs};
@@ -225,11 +225,34 @@ fn compress(
 }
 
 /// Solves one task with `method`, writing `u` and each joint's status in the result.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn solve_task<T: TraceSink>(
     input: &TaskInput,
     method: Method,
     options: &Options,
+    arenas: Arenas<'_>,
+    u: &mut [f64],
+    status: &mut [JointStatus],
+    trace: &mut T,
+) -> Result<TaskOutcome, SnsError> {
+    solve_task_with(
+        input,
+        method,
+        options,
+        Strategy::FAST,
+        arenas,
+        u,
+        status,
+        trace,
+    )
+}
+
+/// [`solve_task`] with the shortcuts of the optimal method chosen by `strategy`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn solve_task_with<T: TraceSink>(
+    input: &TaskInput,
+    method: Method,
+    options: &Options,
+    strategy: Strategy,
     arenas: Arenas<'_>,
     u: &mut [f64],
     status: &mut [JointStatus],
@@ -288,7 +311,7 @@ pub(crate) fn solve_task<T: TraceSink>(
     let scale = match method {
         Method::Basic => basic(&data, &mut work, u, trace)?,
         Method::ScaledPseudoinverse => scaled(&data, &mut work, u, trace)?,
-        Method::Optimal => optimal(&data, &mut work, &mut lp, u, trace)?,
+        Method::Optimal => optimal(&data, &mut work, &mut lp, u, strategy, trace)?,
     };
 
     for j in 0..n {

@@ -3,9 +3,17 @@
 //!
 //! `max s  subject to  J u − s·task = −drift,  lower ≤ u ≤ upper,  0 ≤ s ≤ 1`.
 //!
-//! Phase 1 starts every joint at the bound nearest zero and `s = 0`, with one artificial variable
-//! per row, and minimizes their sum: a positive optimum proves the problem infeasible
-//! ([`SnsError::Infeasible`]). Phase 2 fixes the artificials at zero and maximizes `s`. Columns are
+//! Cold start: phase 1 starts every joint at the bound nearest zero and `s = 0`, with one artificial
+//! variable per row, and minimizes their sum: a positive optimum proves the problem infeasible
+//! ([`SnsError::Infeasible`]). Phase 2 fixes the artificials at zero and maximizes `s`.
+//!
+//! Warm start (from basic SNS): a feasible point `(u₀, s₀)` is already known, so phase 1 is not
+//! needed. Its saturated joints start non-basic at their bounds, the other joints and `s` non-basic
+//! at their values inside the bounds (a non-basic variable may sit strictly between its bounds and
+//! then moves either way), and the artificials, all at round-off level, are pivoted out at once,
+//! preferring such interior variables. Phase 2 then starts from `s₀`; when basic SNS already found
+//! the maximum it only prices. Every variable that leaves the interior stays at a bound or in the
+//! basis, so Bland's rule still terminates. Columns are
 //! scaled by the joint bound magnitudes and rows by their largest coefficient, so the fixed
 //! tolerances below act relatively: pivots `|t| > 1e-9`, reduced costs `1e-10`, phase-1 residual
 //! `1e-9`.
@@ -14,6 +22,11 @@
 //! the most critical joint, and entering a saturated joint with a favourable reduced cost releases
 //! it. The optimal vertex leaves the joint command `u` at the maximum scale and a saturation set
 //! whose free joints span the task, the starting point of the minimum-norm stage.
+//!
+//! Uniqueness: when every non-basic, non-fixed variable has a reduced cost of the non-improving sign
+//! with margin `1e-4` (and none is left inside its bounds), every feasible direction lowers `s`, so
+//! the feasible set at the maximum scale is this vertex alone, and it is also the minimum-norm
+//! point: the caller may skip the minimum-norm iterations ([`MaxScale::unique`]).
 
 use super::error::SnsError;
 use super::kernel::Data;
@@ -25,65 +38,105 @@ const EPS_PIVOT: f64 = 1e-9;
 const EPS_COST: f64 = 1e-10;
 const EPS_FEASIBLE: f64 = 1e-9;
 const EPS_DRIVE_OUT: f64 = 1e-12;
+/// Reduced-cost margin of the uniqueness certificate (scaled units: a move of one bound magnitude of
+/// a non-basic joint lowers `s` by at least this much).
+const EPS_UNIQUE: f64 = 1e-4;
+/// Smallest pivot for which a warm-start artificial is exchanged with an interior variable rather
+/// than with the largest entry overall.
+const EPS_INTERIOR_PIVOT: f64 = 1e-6;
+
+/// The result of [`max_scale`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MaxScale {
+    /// The maximum admissible scale.
+    pub(crate) scale: f64,
+    /// The feasible set at `scale` is a single point (the vertex found).
+    pub(crate) unique: bool,
+    /// Warm start only: no step changed a value, so the warm-start point in `u` is the vertex.
+    pub(crate) unchanged: bool,
+}
 
 struct Lp<'b, 'a> {
     m: usize,
     l: usize,
+    /// Columns kept up to date by a pivot: all `l` in phase 1; only the `n + 1` structural ones
+    /// once the artificials are out of the basis and fixed at zero (their columns are never read
+    /// again, and each column is updated independently of the others).
+    width: usize,
     bufs: &'b mut LpBufs<'a>,
 }
 
 impl Lp<'_, '_> {
     fn pivot(&mut self, r: usize, j: usize) {
-        let (m, l) = (self.m, self.l);
-        let tab = &mut *self.bufs.tab;
-        let piv = tab[r * l + j];
-        for c in 0..l {
-            tab[r * l + c] /= piv;
+        let (m, l, width) = (self.m, self.l, self.width);
+        let tab = &mut self.bufs.tab[..m * l];
+        let (before, rest) = tab.split_at_mut(r * l);
+        let (pivot_row, after) = rest.split_at_mut(l);
+        let pivot_row = &mut pivot_row[..width];
+        let piv = pivot_row[j];
+        for v in pivot_row.iter_mut() {
+            *v /= piv;
         }
-        for k in 0..m {
-            if k == r {
-                continue;
-            }
-            let f = tab[k * l + j];
+        let pivot_row = &*pivot_row;
+        for row in before.chunks_exact_mut(l).chain(after.chunks_exact_mut(l)) {
+            let f = row[j];
             if f != 0.0 {
-                for c in 0..l {
-                    let v = tab[r * l + c];
-                    tab[k * l + c] -= f * v;
+                for (x, v) in row[..width].iter_mut().zip(pivot_row) {
+                    *x -= f * v;
                 }
             }
         }
     }
 
-    /// Runs the simplex for the cost `cost(variable)`; returns the number of iterations.
-    fn run(&mut self, cost: impl Fn(usize) -> f64, cap: usize) -> Result<usize, SnsError> {
+    /// Reduced cost `c_j − c_Bᵀ B⁻¹ a_j` of variable `j` for the cost `cost(variable)`.
+    fn reduced_cost(&self, cost: &impl Fn(usize) -> f64, j: usize) -> f64 {
         let (m, l) = (self.m, self.l);
+        let mut dj = cost(j);
+        for k in 0..m {
+            let cb = cost(self.bufs.basis[k]);
+            if cb != 0.0 {
+                dj -= cb * self.bufs.tab[k * l + j];
+            }
+        }
+        dj
+    }
+
+    /// Runs the simplex for the cost `cost(variable)`; returns the number of iterations and whether
+    /// any step had a positive length (changed a value).
+    fn run(&mut self, cost: impl Fn(usize) -> f64, cap: usize) -> Result<(usize, bool), SnsError> {
+        let (m, l) = (self.m, self.l);
+        let mut moved = false;
         for iteration in 0..cap {
             let mut entering = None;
             for j in 0..l {
-                let st = self.bufs.vstat[j];
-                if st == JointStatus::Free || self.bufs.vhi[j] <= self.bufs.vlo[j] {
+                if self.bufs.vstat[j] == JointStatus::Free {
                     continue;
                 }
-                let mut dj = cost(j);
-                for k in 0..m {
-                    let cb = cost(self.bufs.basis[k]);
-                    if cb != 0.0 {
-                        dj -= cb * self.bufs.tab[k * l + j];
-                    }
+                // A non-basic variable moves away from the bound it sits at, or either way from
+                // inside its bounds; a fixed one never moves.
+                let (v, lo, hi) = (self.bufs.val[j], self.bufs.vlo[j], self.bufs.vhi[j]);
+                let (up, down) = (v < hi, v > lo);
+                if !up && !down {
+                    continue;
                 }
-                if st == JointStatus::AtLower && dj < -EPS_COST {
+                let dj = self.reduced_cost(&cost, j);
+                if up && dj < -EPS_COST {
                     entering = Some((j, 1.0));
                     break;
                 }
-                if st == JointStatus::AtUpper && dj > EPS_COST {
+                if down && dj > EPS_COST {
                     entering = Some((j, -1.0));
                     break;
                 }
             }
             let Some((j, dir)) = entering else {
-                return Ok(iteration);
+                return Ok((iteration, moved));
             };
-            let mut theta = self.bufs.vhi[j] - self.bufs.vlo[j];
+            let mut theta = if dir > 0.0 {
+                self.bufs.vhi[j] - self.bufs.val[j]
+            } else {
+                self.bufs.val[j] - self.bufs.vlo[j]
+            };
             let mut leave: Option<(usize, JointStatus)> = None;
             for k in 0..m {
                 let coef = dir * self.bufs.tab[k * l + j];
@@ -117,6 +170,7 @@ impl Lp<'_, '_> {
                     stage: "maximum-scale simplex (unbounded ray)",
                 });
             }
+            moved |= theta > 0.0;
             for k in 0..m {
                 self.bufs.beta[k] -= theta * dir * self.bufs.tab[k * l + j];
             }
@@ -153,15 +207,11 @@ impl Lp<'_, '_> {
     }
 }
 
-/// Computes the maximum admissible scale. On success `u` holds a vertex solution at that scale,
-/// `w.state` a saturation set whose free joints have full row rank, and `w.un` the saturated values.
-pub(crate) fn max_scale<T: TraceSink>(
-    d: &Data,
-    w: &mut WorkBufs,
-    bufs: &mut LpBufs,
-    u: &mut [f64],
-    trace: &mut T,
-) -> Result<f64, SnsError> {
+/// Sets up the tableau with the artificial basis. Cold (`warm == None`): every joint at the bound
+/// nearest zero, `s = 0`. Warm (`Some(s0)`): the joints saturated in `state` at their bounds, the
+/// others at their values in `u` (snapped to a bound within the round-off slack), `s = s0`.
+/// Returns the total (scaled) infeasibility, the sum of the artificials.
+fn setup(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], warm: Option<f64>) -> f64 {
     let (m, n) = (d.m, d.n);
     let l = n + 1 + m;
     let si = n;
@@ -171,10 +221,25 @@ pub(crate) fn max_scale<T: TraceSink>(
         bufs.colscale[j] = wj;
         bufs.vlo[j] = d.lo[j] / wj;
         bufs.vhi[j] = d.hi[j] / wj;
-        let (st, v) = if bufs.vhi[j].abs() < bufs.vlo[j].abs() {
-            (JointStatus::AtUpper, bufs.vhi[j])
-        } else {
-            (JointStatus::AtLower, bufs.vlo[j])
+        let (st, v) = match warm {
+            None if bufs.vhi[j].abs() < bufs.vlo[j].abs() => (JointStatus::AtUpper, bufs.vhi[j]),
+            None => (JointStatus::AtLower, bufs.vlo[j]),
+            Some(_) => {
+                let uj = u[j].clamp(d.lo[j], d.hi[j]);
+                let slack = d.slack(j);
+                match state[j] {
+                    JointStatus::AtUpper => (JointStatus::AtUpper, bufs.vhi[j]),
+                    JointStatus::AtLower => (JointStatus::AtLower, bufs.vlo[j]),
+                    JointStatus::Free if uj - d.lo[j] <= slack => {
+                        (JointStatus::AtLower, bufs.vlo[j])
+                    }
+                    JointStatus::Free if d.hi[j] - uj <= slack => {
+                        (JointStatus::AtUpper, bufs.vhi[j])
+                    }
+                    // Non-basic inside its bounds (the status only marks it non-basic).
+                    JointStatus::Free => (JointStatus::AtLower, uj / wj),
+                }
+            }
         };
         bufs.vstat[j] = st;
         bufs.val[j] = v;
@@ -182,13 +247,14 @@ pub(crate) fn max_scale<T: TraceSink>(
     bufs.vlo[si] = 0.0;
     bufs.vhi[si] = 1.0;
     bufs.vstat[si] = JointStatus::AtLower;
-    bufs.val[si] = 0.0;
+    bufs.val[si] = warm.map_or(0.0, |s0| s0.clamp(0.0, 1.0));
     for k in 0..m {
         let a = n + 1 + k;
         bufs.vlo[a] = 0.0;
         bufs.vhi[a] = f64::INFINITY;
         bufs.val[a] = 0.0;
     }
+    let mut infeasibility = 0.0;
     for k in 0..m {
         let mut scale = d.cx[k].abs();
         for j in 0..n {
@@ -204,6 +270,9 @@ pub(crate) fn max_scale<T: TraceSink>(
         for j in 0..n {
             residual -= row[j] * bufs.val[j];
         }
+        if warm.is_some() {
+            residual -= row[si] * bufs.val[si];
+        }
         let sign = if residual >= 0.0 { 1.0 } else { -1.0 };
         for v in row.iter_mut().take(n + 1) {
             *v *= sign;
@@ -212,33 +281,80 @@ pub(crate) fn max_scale<T: TraceSink>(
             row[n + 1 + i] = if i == k { 1.0 } else { 0.0 };
         }
         bufs.beta[k] = residual.abs();
+        infeasibility += bufs.beta[k];
         bufs.basis[k] = n + 1 + k;
         bufs.vstat[n + 1 + k] = JointStatus::Free;
     }
+    infeasibility
+}
+
+/// Computes the maximum admissible scale.
+///
+/// `warm`: `Some(s0)` when `u` holds a feasible point at scale `s0` whose saturated joints (at their
+/// bounds) are marked in `w.state` (basic SNS's best point); `None` for a cold start. A warm point
+/// that turns out infeasible beyond round-off falls back to the cold start.
+///
+/// On success `u` holds a vertex solution at that scale (left untouched when
+/// [`MaxScale::unchanged`]), `w.state` a saturation set whose free joints have full row rank, and
+/// `w.un` the saturated values.
+pub(crate) fn max_scale<T: TraceSink>(
+    d: &Data,
+    w: &mut WorkBufs,
+    bufs: &mut LpBufs,
+    u: &mut [f64],
+    warm: Option<f64>,
+    trace: &mut T,
+) -> Result<MaxScale, SnsError> {
+    let (m, n) = (d.m, d.n);
+    let l = n + 1 + m;
+    let si = n;
     let cap = 20 * (l + m) + 50;
-    let mut lp = Lp { m, l, bufs };
-    let mut pivots = lp.run(|v| if v > si { 1.0 } else { 0.0 }, cap)?;
-    let infeasibility: f64 = (0..m)
-        .filter(|&k| lp.bufs.basis[k] > si)
-        .map(|k| lp.bufs.beta[k])
-        .sum();
-    if infeasibility > EPS_FEASIBLE {
-        return Err(SnsError::Infeasible);
+    let warm = warm.filter(|_| setup(d, w.state, bufs, u, warm) <= EPS_FEASIBLE);
+    let mut pivots = 0;
+    if warm.is_none() {
+        setup(d, w.state, bufs, u, None);
+        let mut lp = Lp {
+            m,
+            l,
+            width: l,
+            bufs: &mut *bufs,
+        };
+        pivots += lp.run(|v| if v > si { 1.0 } else { 0.0 }, cap)?.0;
+        let infeasibility: f64 = (0..m)
+            .filter(|&k| lp.bufs.basis[k] > si)
+            .map(|k| lp.bufs.beta[k])
+            .sum();
+        if infeasibility > EPS_FEASIBLE {
+            return Err(SnsError::Infeasible);
+        }
     }
-    // Drive the remaining (zero) artificials out of the basis, then fix every artificial at 0.
+    let mut lp = Lp {
+        m,
+        l,
+        width: si + 1,
+        bufs,
+    };
+    // Drive the remaining (zero) artificials out of the basis, then fix every artificial at 0. On a
+    // warm start a variable inside its bounds is preferred, so that the saturated joints stay
+    // non-basic and the basis is the warm point's vertex where it has one.
     for k in 0..m {
         if lp.bufs.basis[k] <= si {
             continue;
         }
         let mut best = None;
-        let mut best_abs = EPS_DRIVE_OUT;
+        let mut best_key = (false, EPS_DRIVE_OUT);
         for j in 0..=si {
             if lp.bufs.vstat[j] == JointStatus::Free {
                 continue;
             }
             let t = lp.bufs.tab[k * l + j].abs();
-            if t > best_abs {
-                best_abs = t;
+            let v = lp.bufs.val[j];
+            let interior = warm.is_some()
+                && t > EPS_INTERIOR_PIVOT
+                && v > lp.bufs.vlo[j]
+                && v < lp.bufs.vhi[j];
+            if t > EPS_DRIVE_OUT && (interior, t) > best_key {
+                best_key = (interior, t);
                 best = Some(j);
             }
         }
@@ -259,13 +375,50 @@ pub(crate) fn max_scale<T: TraceSink>(
     for k in 0..m {
         lp.bufs.vhi[n + 1 + k] = 0.0;
     }
-    pivots += lp.run(|v| if v == si { -1.0 } else { 0.0 }, cap)?;
+    let phase2_cost = |v| if v == si { -1.0 } else { 0.0 };
+    let (phase2, moved) = lp.run(phase2_cost, cap)?;
+    pivots += phase2;
+
+    // Uniqueness certificate: every non-basic, movable variable strictly non-improving.
+    let mut unique = true;
+    for j in 0..=si {
+        if lp.bufs.vstat[j] == JointStatus::Free {
+            continue;
+        }
+        let (v, lo, hi) = (lp.bufs.val[j], lp.bufs.vlo[j], lp.bufs.vhi[j]);
+        if hi <= lo {
+            continue;
+        }
+        let dj = lp.reduced_cost(&phase2_cost, j);
+        let holds = if v <= lo {
+            dj > EPS_UNIQUE
+        } else if v >= hi {
+            dj < -EPS_UNIQUE
+        } else {
+            false
+        };
+        if !holds {
+            unique = false;
+            break;
+        }
+    }
+    let unchanged = warm.is_some() && !moved;
 
     let bufs = lp.bufs;
     let mut s = bufs.val[si];
     let mut s_row = None;
     for j in 0..n {
-        w.state[j] = bufs.vstat[j];
+        let st = bufs.vstat[j];
+        let v = bufs.val[j];
+        w.state[j] = if st == JointStatus::Free || (v > bufs.vlo[j] && v < bufs.vhi[j]) {
+            // Basic, or non-basic inside its bounds.
+            if st != JointStatus::Free && !unchanged {
+                u[j] = (v * bufs.colscale[j]).clamp(d.lo[j], d.hi[j]);
+            }
+            JointStatus::Free
+        } else {
+            st
+        };
         if w.state[j] == JointStatus::AtUpper {
             u[j] = d.hi[j];
         } else if w.state[j] == JointStatus::AtLower {
@@ -275,7 +428,9 @@ pub(crate) fn max_scale<T: TraceSink>(
     for k in 0..m {
         let v = bufs.basis[k];
         if v < n {
-            u[v] = (bufs.beta[k] * bufs.colscale[v]).clamp(d.lo[v], d.hi[v]);
+            if !unchanged {
+                u[v] = (bufs.beta[k] * bufs.colscale[v]).clamp(d.lo[v], d.hi[v]);
+            }
         } else if v == si {
             s = bufs.beta[k];
             s_row = Some(k);
@@ -316,5 +471,9 @@ pub(crate) fn max_scale<T: TraceSink>(
         };
     }
     trace.record(|| TraceStep::MaxScale { scale: s, pivots });
-    Ok(s)
+    Ok(MaxScale {
+        scale: s,
+        unique,
+        unchanged,
+    })
 }

@@ -2,11 +2,14 @@
 //!
 //! 1. Run basic SNS. If it executes the task fully (`s = 1`) its saturation set is a valid start.
 //! 2. Otherwise (basic SNS scaled the task, or found nothing) compute the exact maximum scale with
-//!    the simplex of `max_scale.rs`; this also proves infeasibility when no scale
-//!    works.
-//! 3. At that fixed scale run the minimum-norm stage of `active_set.rs`: KKT
-//!    multiplier signs of the saturated joints, releasing wrongly saturated ones and saturating
-//!    joints that block the way.
+//!    the simplex of `max_scale.rs`; this also proves infeasibility when no scale works. When basic
+//!    SNS found a scaled point, the simplex is warm-started from it (a feasible point, so no phase
+//!    1; when basic SNS already reached the maximum, phase 2 only prices).
+//! 3. At that fixed scale run the minimum-norm stage of `active_set.rs`: KKT multiplier signs of
+//!    the saturated joints, releasing wrongly saturated ones and saturating joints that block the
+//!    way. When the simplex certifies that the feasible set at the maximum scale is a single point,
+//!    that point is the answer: the stage is skipped if the point is basic SNS's own, and otherwise
+//!    stops at its first candidate.
 //!
 //! The result is unique: the maximum scale is a number, and the minimum-norm point of a convex set
 //! is unique.
@@ -18,7 +21,32 @@ use super::kernel::Data;
 use super::max_scale::max_scale;
 use super::scratch::{LpBufs, WorkBufs};
 use super::solution::JointStatus;
-use super::trace::TraceSink;
+use super::trace::{TraceSink, TraceStep};
+
+/// Which shortcuts the optimal method may take. Every combination computes the same solution (to
+/// round-off); [`Strategy::FAST`] is the one used, [`Strategy::PLAIN`] (cold simplex, full
+/// minimum-norm stage) is kept as the reference the shortcuts are tested against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Strategy {
+    /// Warm-start the maximum-scale simplex from basic SNS's scaled point.
+    pub(crate) warm_start: bool,
+    /// Use the simplex's certificate that the point at the maximum scale is unique.
+    pub(crate) unique_shortcut: bool,
+}
+
+impl Strategy {
+    /// All shortcuts.
+    pub(crate) const FAST: Self = Self {
+        warm_start: true,
+        unique_shortcut: true,
+    };
+    /// No shortcut: cold simplex, then the full minimum-norm stage.
+    #[cfg(test)]
+    pub(crate) const PLAIN: Self = Self {
+        warm_start: false,
+        unique_shortcut: false,
+    };
+}
 
 /// Runs optimal SNS; writes `u` and returns the scale.
 pub(crate) fn optimal<T: TraceSink>(
@@ -26,9 +54,10 @@ pub(crate) fn optimal<T: TraceSink>(
     w: &mut WorkBufs,
     lp: &mut LpBufs,
     u: &mut [f64],
+    strategy: Strategy,
     trace: &mut T,
 ) -> Result<f64, SnsError> {
-    let s = match basic(d, w, u, trace) {
+    let (s, unique) = match basic(d, w, u, trace) {
         Ok(s) if s >= 1.0 => {
             for j in 0..d.n {
                 u[j] = u[j].clamp(d.lo[j], d.hi[j]);
@@ -38,10 +67,177 @@ pub(crate) fn optimal<T: TraceSink>(
             }
             // Basic SNS ended on a full-rank factorization of exactly this saturation set.
             w.cached_factorization = Some(d.m);
-            1.0
+            (1.0, false)
         }
-        _ => max_scale(d, w, lp, u, trace)?,
+        basic_result => {
+            let warm = basic_result.ok().filter(|_| strategy.warm_start);
+            let found = max_scale(d, w, lp, u, warm, trace)?;
+            let unique = found.unique && strategy.unique_shortcut;
+            if unique && found.unchanged {
+                // Basic SNS's point is the only feasible point at the maximum scale.
+                trace.record(|| TraceStep::UniqueAtMaxScale);
+                return Ok(found.scale);
+            }
+            (found.scale, unique)
+        }
     };
-    minimum_norm(d, s, w, u, trace)?;
+    minimum_norm(d, s, w, u, unique, trace)?;
     Ok(s)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::sns::kernel::{TaskInput, solve_task_with};
+    use crate::sns::problem::{Method, Options};
+    use crate::sns::scratch::HeapArenas;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    struct Outcome {
+        u: Vec<f64>,
+        scale: f64,
+        steps: Vec<TraceStep>,
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        m: usize,
+        n: usize,
+        jac: &[f64],
+        x: &[f64],
+        drift: Option<&[f64]>,
+        lo: &[f64],
+        hi: &[f64],
+        strategy: Strategy,
+    ) -> Result<Outcome, SnsError> {
+        let input = TaskInput {
+            m,
+            n,
+            jacobian: jac,
+            task: x,
+            drift,
+            lower: lo,
+            upper: hi,
+            allow_wide: false,
+        };
+        let mut arenas = HeapArenas::new(m, n);
+        let mut u = vec![0.0; n];
+        let mut status = vec![JointStatus::Free; n];
+        let mut steps = Vec::new();
+        let out = solve_task_with(
+            &input,
+            Method::Optimal,
+            &Options::default(),
+            strategy,
+            arenas.arenas(),
+            &mut u,
+            &mut status,
+            &mut steps,
+        )?;
+        Ok(Outcome {
+            u,
+            scale: out.scale,
+            steps,
+        })
+    }
+
+    /// Warm start and uniqueness shortcuts against the plain cold simplex and full minimum-norm
+    /// stage, on random problems that scale the task (the path the shortcuts change): the same
+    /// scale to 1e-12 and the same joint command to 1e-10, each shortcut alone and both together.
+    #[test]
+    fn shortcuts_match_the_plain_optimal_method() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let strategies = [
+            Strategy::FAST,
+            Strategy {
+                warm_start: true,
+                unique_shortcut: false,
+            },
+            Strategy {
+                warm_start: false,
+                unique_shortcut: true,
+            },
+        ];
+        let (mut scaled, mut skipped, mut first_candidate) = (0, 0, 0);
+        for _ in 0..4000 {
+            let m = rng.gen_range(1..=6);
+            let n = rng.gen_range(m..=m + 4);
+            let jac: Vec<f64> = (0..m * n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let hi: Vec<f64> = (0..n).map(|_| rng.gen_range(0.2..1.5)).collect();
+            let lo: Vec<f64> = hi
+                .iter()
+                .map(|h| {
+                    if rng.gen_bool(0.2) {
+                        rng.gen_range(-0.2..0.5) * h
+                    } else {
+                        -rng.gen_range(0.2..1.5)
+                    }
+                })
+                .collect();
+            let dir: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let gain = rng.gen_range(0.5..4.0);
+            let x: Vec<f64> = (0..m)
+                .map(|k| gain * (0..n).map(|j| jac[j * m + k] * dir[j]).sum::<f64>())
+                .collect();
+            let drift: Option<Vec<f64>> = rng.gen_bool(0.5).then(|| {
+                let ud: Vec<f64> = hi.iter().map(|h| rng.gen_range(-0.4..0.4) * h).collect();
+                (0..m)
+                    .map(|k| -(0..n).map(|j| jac[j * m + k] * ud[j]).sum::<f64>())
+                    .collect()
+            });
+            let drift = drift.as_deref();
+            let plain = run(m, n, &jac, &x, drift, &lo, &hi, Strategy::PLAIN);
+            for strategy in strategies {
+                let got = run(m, n, &jac, &x, drift, &lo, &hi, strategy);
+                match (&plain, &got) {
+                    (Ok(a), Ok(b)) => {
+                        assert!(
+                            (a.scale - b.scale).abs() <= 1e-12,
+                            "{strategy:?}: scale {} vs plain {}",
+                            b.scale,
+                            a.scale
+                        );
+                        let diff =
+                            a.u.iter()
+                                .zip(&b.u)
+                                .fold(0.0_f64, |acc, (p, q)| acc.max((p - q).abs()));
+                        assert!(diff <= 1e-10, "{strategy:?}: u differs by {diff}");
+                    }
+                    (Err(a), Err(b)) => assert_eq!(a, b, "{strategy:?}"),
+                    _ => panic!(
+                        "{strategy:?}: plain {:?} vs shortcut {:?}",
+                        plain.as_ref().map(|o| o.scale),
+                        got.as_ref().map(|o| o.scale)
+                    ),
+                }
+            }
+            if let Ok(a) = &plain {
+                if a.scale < 1.0 {
+                    scaled += 1;
+                }
+            }
+            if let Ok(fast) = run(m, n, &jac, &x, drift, &lo, &hi, Strategy::FAST) {
+                let has = |f: fn(&TraceStep) -> bool| fast.steps.iter().any(f);
+                if has(|s| matches!(s, TraceStep::UniqueAtMaxScale)) {
+                    skipped += 1;
+                } else if has(|s| matches!(s, TraceStep::MaxScale { .. }))
+                    && !has(|s| matches!(s, TraceStep::Multipliers { .. }))
+                {
+                    first_candidate += 1;
+                }
+            }
+        }
+        // The comparison must have covered the scaled path, and both shortcuts, many times.
+        assert!(scaled > 1000, "only {scaled} scaled problems");
+        assert!(
+            skipped > 300,
+            "minimum-norm stage skipped only {skipped} times"
+        );
+        assert!(
+            first_candidate > 30,
+            "stopped at the first candidate only {first_candidate} times"
+        );
+    }
 }

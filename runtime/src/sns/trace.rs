@@ -86,6 +86,10 @@ pub enum TraceStep {
         /// Simplex pivots used.
         pivots: usize,
     },
+    /// The simplex proved that the feasible set at the maximum scale is a single point (every
+    /// non-basic variable's reduced cost is nonzero), and basic SNS had already found it: it is
+    /// the minimum-norm solution, and the minimum-norm stage is not needed.
+    UniqueAtMaxScale,
     /// Start of the minimum-norm stage at a fixed scale, with its initial saturated set.
     MinimumNormStart {
         /// The scale, fixed from here on.
@@ -387,6 +391,11 @@ impl Trace {
                 f,
                 "Maximum admissible task scale (simplex over u and s, {pivots} pivots): s = {}",
                 format_number(*scale)
+            ),
+            TraceStep::UniqueAtMaxScale => writeln!(
+                f,
+                "  only one joint command achieves this scale (every move off the saturations \
+                 lowers s), and basic SNS found it: it is the minimum-norm solution."
             ),
             TraceStep::MinimumNormStart { scale, saturated } => {
                 let list: Vec<String> = saturated
