@@ -1,8 +1,14 @@
 //! SNS solve times: 7 joints, 6-D task (velocity level, and acceleration level with drift),
 //! feasible and saturating cases, basic and optimal, dynamic and fixed-size paths; plus a 3-D
-//! task on 7 joints where basic SNS saturates 3 joints and still executes the task fully (a 6-D
-//! task on 7 joints can saturate at most one joint with the task executed, two before it must
-//! scale).
+//! task on 7 joints where basic SNS saturates 3 joints and still executes the task fully, at both
+//! levels. Each case is labelled with the number of joints basic SNS saturates.
+//!
+//! What a 6-D task on 7 joints can saturate: executed in full (`s = 1`) the free joints must span
+//! the 6 task rows, so at most one joint is saturated; basic SNS may saturate a second one, after
+//! which the 5 free joints lose rank and the task must be scaled (`2-saturated-scaled`). At the
+//! maximum scale the optimal solution is (generically) a vertex of the LP with 2 joints at bounds
+//! (6 equations, 8 unknowns `u, s`). Three saturated joints with a 6-D task happen only by
+//! coincidence (a degenerate vertex), so the 3-saturated cases use a 3-D task.
 //!
 //! Run: `cargo bench -p robodyn --bench sns`.
 #![allow(missing_docs, clippy::unwrap_used)] // criterion_group! emits an undocumented fn; setup unwraps known-good data
@@ -62,7 +68,7 @@ fn cases() -> Vec<Case> {
             problem: find(6, false, |c, s| c == 1 && s == 1.0),
         },
         Case {
-            name: "6x7/velocity/scaled",
+            name: "6x7/velocity/2-saturated-scaled",
             problem: find(6, false, |c, s| c == 2 && s < 1.0),
         },
         Case {
@@ -74,12 +80,16 @@ fn cases() -> Vec<Case> {
             problem: find(6, true, |c, s| c == 1 && s == 1.0),
         },
         Case {
-            name: "6x7/acceleration/scaled",
+            name: "6x7/acceleration/2-saturated-scaled",
             problem: find(6, true, |c, s| c == 2 && s < 1.0),
         },
         Case {
             name: "3x7/velocity/3-saturated",
             problem: find(3, false, |c, s| c == 3 && s == 1.0),
+        },
+        Case {
+            name: "3x7/acceleration/3-saturated",
+            problem: find(3, true, |c, s| c == 3 && s == 1.0),
         },
     ]
 }
