@@ -343,8 +343,8 @@ impl StraightLine {
 
     /// Applies the rewrites of the module documentation, then drops dead operations.
     pub fn optimize(&mut self) {
-        self.share_weights();
         self.factor_sums();
+        self.share_weights();
         self.share_term_pairs();
         self.share_factor_pairs();
         self.compact();
