@@ -1,4 +1,5 @@
-//! Elementary functions for generated code: a fast simultaneous sine and cosine.
+//! Elementary functions for generated code: a fast simultaneous sine and cosine, and a fused
+//! multiply-add where the target has one.
 //!
 //! [`sin_cos`] reduces the argument by multiples of π/2 with a three-part Cody–Waite constant and
 //! evaluates minimax polynomials on [−π/4, π/4] (coefficients of the classic fdlibm kernels), so one
@@ -59,9 +60,50 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `a·b + c`: one fused multiply-add (a single rounding) when the build targets a CPU with FMA
+/// (`-C target-cpu=native` on a recent x86-64, or `-C target-feature=+fma`), else the plain
+/// product and sum. Generated code spells its sums of products with it, so the same source is
+/// fast on both (a software `fma` call would be far slower than the two operations).
+#[inline(always)]
+pub fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+    #[cfg(target_feature = "fma")]
+    {
+        a.mul_add(b, c)
+    }
+    #[cfg(not(target_feature = "fma"))]
+    {
+        a * b + c
+    }
+}
+
+/// [`mul_add`] for `f32`.
+#[inline(always)]
+pub fn mul_add_f32(a: f32, b: f32, c: f32) -> f32 {
+    #[cfg(target_feature = "fma")]
+    {
+        a.mul_add(b, c)
+    }
+    #[cfg(not(target_feature = "fma"))]
+    {
+        a * b + c
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::sin_cos;
+    use super::{mul_add, mul_add_f32, sin_cos};
+
+    #[test]
+    fn mul_add_is_a_product_plus_a_sum() {
+        // exact cases agree whichever path is compiled
+        assert_eq!(mul_add(3.0, -2.5, 1.25), -6.25);
+        assert_eq!(mul_add_f32(0.5, 4.0, -3.0), -1.0);
+        // fused or not, the error is at most one rounding of the product
+        let (a, b, c) = (1.0 + f64::EPSILON, 1.0 - f64::EPSILON, -1.0);
+        let got = mul_add(a, b, c);
+        assert!((got - (-f64::EPSILON * f64::EPSILON)).abs() <= f64::EPSILON);
+        assert!(mul_add(f64::NAN, 1.0, 0.0).is_nan());
+    }
 
     fn ulps(a: f64, b: f64) -> f64 {
         if a == b {

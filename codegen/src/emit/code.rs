@@ -3,7 +3,7 @@
 //! sines and cosines of the same angle are computed together with `sin_cos`, and operator
 //! precedence is handled here so the printed code carries no redundant parentheses.
 
-use super::straight_line::{Op, Slot, StraightLine};
+use super::straight_line::{Op, Slot, StraightLine, Term};
 use crate::expr::{Arena, Id, Number, Var};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::quote;
@@ -22,6 +22,8 @@ pub struct Flavor {
     pub sign: TokenStream,
     /// A function `T -> T` for the square root.
     pub sqrt: TokenStream,
+    /// A function `(a, b, c) -> a·b + c` that fuses where the target can (`None`: plain `a * b + c`).
+    pub mul_add: Option<TokenStream>,
 }
 
 impl Flavor {
@@ -48,12 +50,18 @@ impl Flavor {
         } else {
             quote! { sign }
         };
+        let mul_add = match (float32, no_std) {
+            (false, false) => Some(quote! { ::robodyn::math::mul_add }),
+            (true, false) => Some(quote! { ::robodyn::math::mul_add_f32 }),
+            (_, true) => None,
+        };
         Flavor {
             t,
             na,
             sin_cos,
             sign,
             sqrt,
+            mul_add,
         }
     }
 }
@@ -70,6 +78,12 @@ pub struct Lowered {
     pub stmts: Vec<TokenStream>,
     /// One expression per requested output.
     pub outputs: Vec<TokenStream>,
+}
+
+/// A factor of a product being printed: a constant or a slot.
+enum Piece {
+    Lit(f64),
+    Slot(Slot),
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -233,23 +247,14 @@ impl Lowerer<'_> {
             }
             Op::Var(v) => ((self.leaf)(*v), Prec::Atom),
             Op::Add(terms) => {
-                // positive terms first reads better: keep the order but start with a positive one
-                let mut items: Vec<(bool, TokenStream)> =
-                    terms.iter().map(|t| self.term(t.coef, t.slot)).collect();
-                if let Some(k) = items.iter().position(|(neg, _)| !neg) {
-                    let first = items.remove(k);
-                    items.insert(0, first);
-                }
-                let mut out = TokenStream::new();
-                for (k, (neg, ts)) in items.into_iter().enumerate() {
-                    match (k, neg) {
-                        (0, true) => out.extend(quote! { -#ts }),
-                        (0, false) => out.extend(ts),
-                        (_, true) => out.extend(quote! { - #ts }),
-                        (_, false) => out.extend(quote! { + #ts }),
+                if let Some(fma) = self.flavor.mul_add.clone() {
+                    if let Some(ts) = self.fused_sum(terms, &fma) {
+                        return (ts, Prec::Atom);
                     }
                 }
-                (out, Prec::Sum)
+                let items: Vec<(bool, TokenStream)> =
+                    terms.iter().map(|t| self.term(t.coef, t.slot)).collect();
+                (signed_sum(items), Prec::Sum)
             }
             Op::Mul(c, f) => {
                 let (neg, ts) = self.product(*c, f);
@@ -283,6 +288,108 @@ impl Lowerer<'_> {
                 let f = &self.flavor.sign;
                 (quote! { #f(#a) }, Prec::Atom)
             }
+        }
+    }
+
+    /// A sum with product terms as nested fused multiply-adds: the other terms are summed
+    /// first, then each product is added with one `mul_add(a, b, acc)`. `None` if no term is a
+    /// product.
+    fn fused_sum(&mut self, terms: &[Term], fma: &TokenStream) -> Option<TokenStream> {
+        let mut plain: Vec<(bool, TokenStream)> = Vec::new();
+        let mut prods: Vec<(bool, Vec<Piece>, Slot)> = Vec::new();
+        let lone = terms
+            .iter()
+            .filter(|t| self.split_product(t).is_none())
+            .count()
+            == 1;
+        for t in terms {
+            match self.split_product(t) {
+                Some(p) => prods.push(p),
+                // a lone unit term is a whole argument: no parentheses
+                None if lone && t.coef.is_one() => {
+                    plain.push((false, self.expr(t.slot, Prec::Sum)))
+                }
+                None => plain.push(self.term(t.coef, t.slot)),
+            }
+        }
+        if prods.is_empty() {
+            return None;
+        }
+        let mut acc = if plain.is_empty() {
+            let (neg, x, y) = prods.remove(0);
+            let x = self.pieces(&x, Prec::Product);
+            let y = self.expr(y, Prec::Product);
+            if neg {
+                quote! { -#x * #y }
+            } else {
+                quote! { #x * #y }
+            }
+        } else {
+            signed_sum(plain)
+        };
+        for (neg, x, y) in prods {
+            let y = self.expr(y, Prec::Sum);
+            acc = if neg {
+                let x = self.pieces(&x, Prec::Unary);
+                quote! { #fma(-#x, #y, #acc) }
+            } else {
+                let x = self.pieces(&x, Prec::Sum);
+                quote! { #fma(#x, #y, #acc) }
+            };
+        }
+        Some(acc)
+    }
+
+    /// A term of a sum as `(negative?, a, b)` with `|term| = a·b`, `a` a product of pieces,
+    /// when it is a product computed in place (not a named value, no division).
+    fn split_product(&mut self, t: &Term) -> Option<(bool, Vec<Piece>, Slot)> {
+        if self.prog.is_one(t.slot) {
+            return None;
+        }
+        let neg_c = t.coef.is_negative();
+        let c = if neg_c { t.coef.neg() } else { t.coef };
+        match &self.prog.ops[t.slot] {
+            Op::Mul(k, f) if !self.names.contains_key(&t.slot) => {
+                if f.iter().any(|x| matches!(self.prog.ops[*x], Op::Recip(_))) {
+                    return None;
+                }
+                let neg_k = k.is_negative();
+                let w = c.mul(if neg_k { k.neg() } else { *k });
+                let (last, rest) = f.split_last()?;
+                if w.is_one() && rest.is_empty() {
+                    return None;
+                }
+                let mut a: Vec<Piece> = Vec::new();
+                if !w.is_one() {
+                    a.push(Piece::Lit(w.to_f64()));
+                }
+                a.extend(rest.iter().map(|&x| Piece::Slot(x)));
+                Some((neg_c != neg_k, a, *last))
+            }
+            _ if !c.is_one() => Some((neg_c, vec![Piece::Lit(c.to_f64())], t.slot)),
+            _ => None,
+        }
+    }
+
+    /// A product of pieces in a context of precedence `ctx`.
+    fn pieces(&mut self, p: &[Piece], ctx: Prec) -> TokenStream {
+        if let [Piece::Slot(x)] = p {
+            return self.expr(*x, ctx);
+        }
+        let mut ts = TokenStream::new();
+        for (i, piece) in p.iter().enumerate() {
+            if i > 0 {
+                ts.extend(quote! { * });
+            }
+            ts.extend(match piece {
+                Piece::Lit(v) => float_lit(*v),
+                Piece::Slot(x) => self.expr(*x, Prec::Product),
+            });
+        }
+        if Prec::Product < ctx {
+            quote! { (#ts) }
+        } else {
+            ts
         }
     }
 
@@ -344,6 +451,24 @@ impl Lowerer<'_> {
         }
         (neg, ts)
     }
+}
+
+/// Signed terms joined into a sum, starting with a positive one (it reads better).
+fn signed_sum(mut items: Vec<(bool, TokenStream)>) -> TokenStream {
+    if let Some(k) = items.iter().position(|(neg, _)| !neg) {
+        let first = items.remove(k);
+        items.insert(0, first);
+    }
+    let mut out = TokenStream::new();
+    for (k, (neg, ts)) in items.into_iter().enumerate() {
+        match (k, neg) {
+            (0, true) => out.extend(quote! { -#ts }),
+            (0, false) => out.extend(ts),
+            (_, true) => out.extend(quote! { - #ts }),
+            (_, false) => out.extend(quote! { + #ts }),
+        }
+    }
+    out
 }
 
 /// An `f64` literal (always with a decimal point or exponent).
