@@ -60,6 +60,56 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `(sin xᵢ, cos xᵢ)` of several angles at once: the same reduction and polynomials as
+/// [`sin_cos`], written without branches per lane so that the compiler evaluates the angles
+/// side by side in vector registers. If any angle is non-finite or larger than 1e5 in magnitude,
+/// every angle takes the scalar [`sin_cos`] path.
+#[inline]
+pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
+    if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
+        return x.map(sin_cos);
+    }
+    // with 4-lane registers a group of 4 or 8 fills them (zeros pad the group)
+    #[cfg(target_feature = "avx")]
+    {
+        if N <= 4 {
+            return padded::<N, 4>(x);
+        }
+        if N <= 8 {
+            return padded::<N, 8>(x);
+        }
+    }
+    let (s, c) = sin_cos_lanes(x);
+    std::array::from_fn(|i| (s[i], c[i]))
+}
+
+#[cfg(target_feature = "avx")]
+#[inline(always)]
+fn padded<const N: usize, const L: usize>(x: [f64; N]) -> [(f64, f64); N] {
+    let mut group = [0.0; L];
+    group[..N].copy_from_slice(&x);
+    let (s, c) = sin_cos_lanes(group);
+    std::array::from_fn(|i| (s[i], c[i]))
+}
+
+#[inline(always)]
+fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
+    let mut s = [0.0; L];
+    let mut c = [0.0; L];
+    for i in 0..L {
+        let k = (x[i] * TWO_OVER_PI).round_ties_even();
+        let r = ((x[i] - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+        let (sr, cr) = kernel(r);
+        // quadrant k mod 4 as a float in {0, 1, 2, 3}
+        let quad = k - 4.0 * (k * 0.25).floor();
+        let swap = quad == 1.0 || quad == 3.0;
+        let (a, b) = if swap { (cr, sr) } else { (sr, cr) };
+        s[i] = if quad >= 2.0 { -a } else { a };
+        c[i] = if quad == 1.0 || quad == 2.0 { -b } else { b };
+    }
+    (s, c)
+}
+
 /// `a·b + c`: one fused multiply-add (a single rounding) when the build targets a CPU with FMA
 /// (`-C target-cpu=native` on a recent x86-64, or `-C target-feature=+fma`), else the plain
 /// product and sum. Generated code spells its sums of products with it, so the same source is
@@ -91,7 +141,7 @@ pub fn mul_add_f32(a: f32, b: f32, c: f32) -> f32 {
 
 #[cfg(test)]
 mod tests {
-    use super::{mul_add, mul_add_f32, sin_cos};
+    use super::{mul_add, mul_add_f32, sin_cos, sin_cos_n};
 
     #[test]
     fn mul_add_is_a_product_plus_a_sum() {
@@ -149,6 +199,42 @@ mod tests {
         let (s, c) = sin_cos(-0.7);
         let (s2, c2) = sin_cos(0.7);
         assert_eq!((s, c), (-s2, c2));
+    }
+
+    #[test]
+    fn batched_angles_agree_with_the_scalar_path() {
+        // the same kernels: equal except where x·2/π is a tie, which no sample here is
+        let mut state: u64 = 0x0bad_cafe_f00d_1234;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 40.0
+        };
+        for _ in 0..20_000 {
+            let x: [f64; 7] = std::array::from_fn(|_| next());
+            let got = sin_cos_n(x);
+            for (g, &xi) in got.iter().zip(&x) {
+                let (s0, c0) = xi.sin_cos();
+                assert!((g.0 - s0).abs() <= 4.0 * f64::EPSILON, "sin({xi})");
+                assert!((g.1 - c0).abs() <= 4.0 * f64::EPSILON, "cos({xi})");
+                assert_eq!(*g, sin_cos(xi), "batched and scalar differ at {xi}");
+            }
+        }
+        // every quadrant, both signs, and the exact points
+        let x = [
+            0.0, 1.0, 2.0, 3.0, 4.0, 5.0, -1.0, -2.0, -3.0, -4.0, -5.0, 6.0,
+        ];
+        for (g, &xi) in sin_cos_n(x).iter().zip(&x) {
+            assert!((g.0 - xi.sin()).abs() <= 4.0 * f64::EPSILON, "sin({xi})");
+            assert!((g.1 - xi.cos()).abs() <= 4.0 * f64::EPSILON, "cos({xi})");
+        }
+        assert_eq!(sin_cos_n([0.0])[0], (0.0, 1.0));
+        // one bad lane sends all to the scalar path, which still answers each
+        let got = sin_cos_n([0.5, f64::NAN, 2e6]);
+        assert_eq!(got[0], sin_cos(0.5));
+        assert!(got[1].0.is_nan() && got[1].1.is_nan());
+        assert_eq!(got[2], 2e6f64.sin_cos());
     }
 
     #[test]

@@ -22,6 +22,8 @@ pub struct Flavor {
     pub sign: TokenStream,
     /// A function `T -> T` for the square root.
     pub sqrt: TokenStream,
+    /// A function `[T; N] -> [(sin, cos); N]` for several angles at once (`None`: one call each).
+    pub sin_cos_n: Option<TokenStream>,
     /// A function `(a, b, c) -> a·b + c` that fuses where the target can (`None`: plain `a * b + c`).
     pub mul_add: Option<TokenStream>,
 }
@@ -55,10 +57,12 @@ impl Flavor {
             (true, false) => Some(quote! { ::robodyn::math::mul_add_f32 }),
             (_, true) => None,
         };
+        let sin_cos_n = (!float32 && !no_std).then(|| quote! { ::robodyn::math::sin_cos_n });
         Flavor {
             t,
             na,
             sin_cos,
+            sin_cos_n,
             sign,
             sqrt,
             mul_add,
@@ -136,6 +140,48 @@ pub fn lower(
             Op::Sin(x) => pairs.entry(x).or_default().0 = Some(s),
             Op::Cos(x) => pairs.entry(x).or_default().1 = Some(s),
             _ => {}
+        }
+    }
+    // the sines and cosines of the coordinates, all in one call where the flavour batches them
+    if let Some(batch) = flavor.sin_cos_n.clone() {
+        let mut args: Vec<Slot> = Vec::new();
+        for &s in &order {
+            if let Op::Sin(x) | Op::Cos(x) = prog.ops[s] {
+                if matches!(prog.ops[x], Op::Var(_)) && !args.contains(&x) {
+                    args.push(x);
+                }
+            }
+        }
+        // in coordinate order (reads better; the slots of variables are distinct)
+        args.sort_by_key(|&x| match prog.ops[x] {
+            Op::Var(v) => Some(v),
+            _ => None,
+        });
+        if args.len() >= 2 {
+            let mut pats = Vec::new();
+            let mut vals = Vec::new();
+            for &x in &args {
+                let (si, co) = pairs.get(&x).copied().unwrap_or((None, None));
+                let (sn, cn) = l.trig_names(x);
+                let sp = match si {
+                    Some(si) => {
+                        l.names.insert(si, quote! { #sn });
+                        quote! { #sn }
+                    }
+                    None => quote! { _ },
+                };
+                let cp = match co {
+                    Some(co) => {
+                        l.names.insert(co, quote! { #cn });
+                        quote! { #cn }
+                    }
+                    None => quote! { _ },
+                };
+                pats.push(quote! { (#sp, #cp) });
+                vals.push(l.expr(x, Prec::Sum));
+            }
+            l.stmts
+                .push(quote! { let [#(#pats),*] = #batch([#(#vals),*]); });
         }
     }
     for &s in &order {
