@@ -64,10 +64,10 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// [`sin_cos`], written without branches per lane so that the compiler evaluates the angles
 /// side by side in vector registers. If any angle is non-finite or larger than 1e5 in magnitude,
 /// every angle takes the scalar [`sin_cos`] path.
-#[inline]
+#[inline(always)]
 pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
     if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
-        return x.map(sin_cos);
+        return one_by_one(x);
     }
     // with 4-lane registers a group of 4 or 8 fills them (zeros pad the group)
     #[cfg(target_feature = "avx")]
@@ -81,6 +81,13 @@ pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
     }
     let (s, c) = sin_cos_lanes(x);
     std::array::from_fn(|i| (s[i], c[i]))
+}
+
+/// The rare path of [`sin_cos_n`], kept out of the callers' code.
+#[cold]
+#[inline(never)]
+fn one_by_one<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
+    x.map(sin_cos)
 }
 
 #[cfg(target_feature = "avx")]

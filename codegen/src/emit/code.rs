@@ -112,8 +112,10 @@ pub fn lower(
     let prog = StraightLine::new(arena, outputs);
     let order = prog.order();
     let uses = prog.uses(&order);
+    let ready = prog.ready_times(&order);
     let mut l = Lowerer {
         prog: &prog,
+        ready,
         leaf,
         names: HashMap::new(),
         stmts: Vec::new(),
@@ -238,6 +240,8 @@ pub fn lower(
 
 struct Lowerer<'a> {
     prog: &'a StraightLine,
+    /// When each slot's value is ready ([`StraightLine::ready_times`]).
+    ready: Vec<u32>,
     leaf: &'a dyn Fn(Var) -> TokenStream,
     names: HashMap<Slot, TokenStream>,
     stmts: Vec<TokenStream>,
@@ -293,6 +297,10 @@ impl Lowerer<'_> {
             }
             Op::Var(v) => ((self.leaf)(*v), Prec::Atom),
             Op::Add(terms) => {
+                // earliest operands first, so the latest one enters last
+                let mut terms = terms.clone();
+                terms.sort_by_key(|t| self.ready[t.slot]);
+                let terms = &terms;
                 if let Some(fma) = self.flavor.mul_add.clone() {
                     if let Some(ts) = self.fused_sum(terms, &fma) {
                         return (ts, Prec::Atom);

@@ -141,9 +141,16 @@ impl Ctx<'_> {
         let c = idx(rows.first().map_or(0, |x| x.len()));
         let flat: Vec<Id> = rows.concat();
         let Lowered { stmts, outputs } = self.body(&flat, coefs);
+        // built in place, column by column (nalgebra's storage order), instead of copied from a
+        // row-major slice
+        let ncols = rows.first().map_or(0, |x| x.len());
+        let cols = (0..ncols).map(|j| {
+            let col = outputs.iter().skip(j).step_by(ncols.max(1));
+            quote! { [#(#col),*] }
+        });
         quote! {
             #(#stmts)*
-            #na::SMatrix::<#t, #r, #c>::from_row_slice(&[#(#outputs),*])
+            #na::SMatrix::<#t, #r, #c>::from_array_storage(#na::ArrayStorage([#(#cols),*]))
         }
     }
 
@@ -153,7 +160,7 @@ impl Ctx<'_> {
         let Lowered { stmts, outputs } = self.body(v, coefs);
         quote! {
             #(#stmts)*
-            #na::SVector::<#t, #n>::from_column_slice(&[#(#outputs),*])
+            #na::SVector::<#t, #n>::from_array_storage(#na::ArrayStorage([[#(#outputs),*]]))
         }
     }
 

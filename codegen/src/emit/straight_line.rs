@@ -283,6 +283,31 @@ impl StraightLine {
         uses
     }
 
+    /// A latency model of the program in cycles (4 per floating-point operation, 40 for a
+    /// sine/cosine, 15 for a square root or division): when each slot's value is ready, its sums
+    /// evaluated with the earliest terms first. The emitter orders the terms of sums by it so
+    /// that the latest operand enters last and the rest of the sum is done by then.
+    pub fn ready_times(&self, order: &[Slot]) -> Vec<u32> {
+        let mut t = vec![0u32; self.ops.len()];
+        for &s in order {
+            t[s] = match &self.ops[s] {
+                Op::Num(_) | Op::Var(_) => 0,
+                Op::Sin(x) | Op::Cos(x) => t[*x] + 40,
+                Op::Sqrt(x) | Op::Recip(x) => t[*x] + 15,
+                Op::Sign(x) => t[*x] + 2,
+                Op::Mul(_, f) => {
+                    f.iter().map(|x| t[*x]).max().unwrap_or(0) + 4 * (f.len().max(2) as u32 - 1)
+                }
+                Op::Add(terms) => {
+                    let mut r: Vec<u32> = terms.iter().map(|x| t[x.slot]).collect();
+                    r.sort_unstable();
+                    r.iter().skip(1).fold(r[0], |acc, &x| acc.max(x) + 4)
+                }
+            };
+        }
+        t
+    }
+
     /// The operation counts of evaluating the outputs once.
     pub fn count(&self) -> OpCount {
         let mut c = OpCount::default();
@@ -347,6 +372,10 @@ impl StraightLine {
         self.share_weights();
         self.share_term_pairs();
         self.share_factor_pairs();
+        self.compact();
+        // the shared pairs expose new common factors
+        self.factor_sums();
+        self.share_weights();
         self.compact();
     }
 
