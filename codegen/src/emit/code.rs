@@ -26,6 +26,8 @@ pub struct Flavor {
     pub sin_cos_n: Option<TokenStream>,
     /// A function `(a, b, c) -> a·b + c` that fuses where the target can (`None`: plain `a * b + c`).
     pub mul_add: Option<TokenStream>,
+    /// `use` items that bring the runtime's elementary functions into a generated module.
+    pub prelude: TokenStream,
 }
 
 impl Flavor {
@@ -42,7 +44,7 @@ impl Flavor {
             quote! { ::robodyn::nalgebra }
         };
         let (sin_cos, sqrt) = match (float32, no_std) {
-            (false, false) => (quote! { ::robodyn::math::sin_cos }, quote! { f64::sqrt }),
+            (false, false) => (quote! { sin_cos }, quote! { f64::sqrt }),
             (true, false) => (quote! { f32::sin_cos }, quote! { f32::sqrt }),
             (false, true) => (quote! { ::libm::sincos }, quote! { ::libm::sqrt }),
             (true, true) => (quote! { ::libm::sincosf }, quote! { ::libm::sqrtf }),
@@ -53,11 +55,22 @@ impl Flavor {
             quote! { sign }
         };
         let mul_add = match (float32, no_std) {
-            (false, false) => Some(quote! { ::robodyn::math::mul_add }),
-            (true, false) => Some(quote! { ::robodyn::math::mul_add_f32 }),
+            (false, false) => Some(quote! { mul_add }),
+            (true, false) => Some(quote! { mul_add_f32 }),
             (_, true) => None,
         };
-        let sin_cos_n = (!float32 && !no_std).then(|| quote! { ::robodyn::math::sin_cos_n });
+        let sin_cos_n = (!float32 && !no_std).then(|| quote! { sin_cos_n });
+        let prelude = match (float32, no_std) {
+            (false, false) => quote! {
+                #[allow(unused_imports)]
+                use ::robodyn::math::{mul_add, sin_cos, sin_cos_n};
+            },
+            (true, false) => quote! {
+                #[allow(unused_imports)]
+                use ::robodyn::math::mul_add_f32;
+            },
+            (_, true) => quote! {},
+        };
         Flavor {
             t,
             na,
@@ -66,6 +79,7 @@ impl Flavor {
             sign,
             sqrt,
             mul_add,
+            prelude,
         }
     }
 }
@@ -383,7 +397,17 @@ impl Lowerer<'_> {
         };
         for (neg, x, y) in prods {
             let y = self.expr(y, Prec::Sum);
-            acc = if neg {
+            let lead = match x.first() {
+                Some(Piece::Lit(v)) => Some(*v),
+                _ => None,
+            };
+            acc = if let (true, Some(v)) = (neg, lead) {
+                // a negative constant factor is written as a negative literal
+                let mut x = x;
+                x[0] = Piece::Lit(-v);
+                let x = self.pieces(&x, Prec::Sum);
+                quote! { #fma(#x, #y, #acc) }
+            } else if neg {
                 let x = self.pieces(&x, Prec::Unary);
                 quote! { #fma(-#x, #y, #acc) }
             } else {

@@ -395,6 +395,7 @@ pub fn module(d: &Derivation, opts: &EmitOptions) -> Result<String, syn::Error> 
             },
         )
     };
+    let prelude = &ctx.flavor.prelude;
     let tokens = quote! {
         #mod_doc
         pub mod #modname {
@@ -413,6 +414,7 @@ pub fn module(d: &Derivation, opts: &EmitOptions) -> Result<String, syn::Error> 
             #![allow(unused_variables)]
 
             use #na::{SMatrix, SVector};
+            #prelude
 
             /// Number of generalized coordinates.
             pub const NQ: usize = #nq;

@@ -50,6 +50,7 @@ pub fn module(d: &Derivation, r: &Reduction, opts: &EmitOptions) -> Result<Strin
         free.join(", ")
     );
     let doc = doc_attrs(&doc);
+    let prelude = &ctx.flavor.prelude;
     let tokens = quote! {
         #doc
         pub mod #modname {
@@ -64,6 +65,7 @@ pub fn module(d: &Derivation, r: &Reduction, opts: &EmitOptions) -> Result<Strin
             #![allow(unused_variables)]
 
             use ::robodyn::nalgebra::{SMatrix, SVector};
+            #prelude
 
             /// Number of free coordinates.
             pub const NA: usize = #na;
