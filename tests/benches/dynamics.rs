@@ -1,16 +1,21 @@
-//! Cost of the generated dynamics: `mass_matrix`, `inverse_dynamics`, `gravity`, `regressor` and
-//! `inertial_regressor` of `panda`, `ur5` and `planar_2r_elastic` at nominal parameters, cycling
-//! through a fixed set of 64 seeded random states (inputs behind `black_box`). Criterion reports
-//! the time per call.
+//! Cost of every generated function of `panda`, `ur5` and the seed's robots (`planar_2r_elastic`,
+//! `planar_4r`) at nominal parameters: `mass_matrix`, `inverse_dynamics`, `gravity`, `coriolis`,
+//! `coriolis_matrix`, `joint_forces`, `forward_dynamics`, `regressor`, `inertial_regressor`, and
+//! the pose, Jacobian and `J̇q̇` of the first named frame, cycling through a fixed set of 64 seeded
+//! random states (inputs behind `black_box`). Criterion reports the time per call.
+//!
+//! Run: `cargo bench -p robodyn-tests --bench dynamics` (add `RUSTFLAGS="-C target-cpu=native"`
+//! for FMA and wide vectors, as in `benches/pinocchio/run.sh`).
 
 // criterion_group! defines an undocumented public function
 #![allow(missing_docs)]
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
 use nalgebra::SVector;
+use robodyn::model::Kinematics;
 use robodyn_tests::oracle::load_robot;
 use robodyn_tests::sampling::{draw_state, nominal_parameters, rng};
-use robodyn_tests::{GeneratedModel, panda, planar_2r_elastic, ur5};
+use robodyn_tests::{GeneratedModel, panda, planar_2r_elastic, planar_4r, ur5};
 
 type States<const N: usize> = Vec<(SVector<f64, N>, SVector<f64, N>, SVector<f64, N>)>;
 
@@ -63,6 +68,60 @@ fn bench_model<R: GeneratedModel<N, P, PM>, const N: usize, const P: usize, cons
             r.inertial_regressor(black_box(q), black_box(qdd))
         })
     });
+    group.bench_function("coriolis", |b| {
+        b.iter(|| {
+            let (q, qd, _) = &s[next()];
+            r.coriolis(black_box(q), black_box(qd))
+        })
+    });
+    group.bench_function("coriolis_matrix", |b| {
+        b.iter(|| {
+            let (q, qd, _) = &s[next()];
+            r.coriolis_matrix(black_box(q), black_box(qd))
+        })
+    });
+    group.bench_function("joint_forces", |b| {
+        b.iter(|| {
+            let (q, qd, _) = &s[next()];
+            r.joint_forces(black_box(q), black_box(qd))
+        })
+    });
+    group.bench_function("forward_dynamics", |b| {
+        b.iter(|| {
+            let (q, qd, tau) = &s[next()];
+            r.forward_dynamics(black_box(q), black_box(qd), black_box(tau))
+        })
+    });
+    group.finish();
+}
+
+/// Pose, Jacobian and `J̇q̇` of `frame`.
+fn bench_frame<R, const N: usize, const P: usize, const PM: usize>(
+    c: &mut Criterion,
+    frame: <R as Kinematics<N>>::Frame,
+) where
+    R: GeneratedModel<N, P, PM> + Kinematics<N>,
+    <R as Kinematics<N>>::Frame: Copy,
+{
+    let (r, s) = states::<R, N, P, PM>();
+    let mut group = c.benchmark_group(format!("{}/frame", R::NAME));
+    let mut k = 0usize;
+    let mut next = move || {
+        k = (k + 1) & 63;
+        k
+    };
+    group.bench_function("pose", |b| {
+        b.iter(|| r.pose(frame, black_box(&s[next()].0)))
+    });
+    group.bench_function("jacobian", |b| {
+        b.iter(|| r.jacobian(frame, black_box(&s[next()].0)))
+    });
+    group.bench_function("jacobian_dot_qdot", |b| {
+        b.iter(|| {
+            let (q, qd, _) = &s[next()];
+            r.jacobian_dot_qdot(frame, black_box(q), black_box(qd))
+        })
+    });
     group.finish();
 }
 
@@ -75,6 +134,29 @@ fn dynamics(c: &mut Criterion) {
         { planar_2r_elastic::P },
         { planar_2r_elastic::P_INERTIAL },
     >(c);
+    bench_model::<
+        planar_4r::Planar4r,
+        { planar_4r::NQ },
+        { planar_4r::P },
+        { planar_4r::P_INERTIAL },
+    >(c);
+    bench_frame::<panda::Panda, { panda::NQ }, { panda::P }, { panda::P_INERTIAL }>(
+        c,
+        panda::Frame::ALL[0],
+    );
+    bench_frame::<ur5::Ur5, { ur5::NQ }, { ur5::P }, { ur5::P_INERTIAL }>(c, ur5::Frame::ALL[0]);
+    bench_frame::<
+        planar_2r_elastic::Planar2rElastic,
+        { planar_2r_elastic::NQ },
+        { planar_2r_elastic::P },
+        { planar_2r_elastic::P_INERTIAL },
+    >(c, planar_2r_elastic::Frame::ALL[0]);
+    bench_frame::<
+        planar_4r::Planar4r,
+        { planar_4r::NQ },
+        { planar_4r::P },
+        { planar_4r::P_INERTIAL },
+    >(c, planar_4r::Frame::ALL[0]);
 }
 
 criterion_group!(benches, dynamics);
