@@ -61,7 +61,7 @@ pub(crate) fn minimum_norm<T: TraceSink>(
     // The joint saturated by the last blocking step, in case that step was only round-off.
     let mut last_block: Option<usize> = None;
     for _ in 0..cap {
-        let (mut p, mut rank) = factor_free(d, w);
+        let (mut p, mut rank) = factor_free(d, w, false);
         let mut stationary = false;
         if rank < m {
             // A genuine blocking joint keeps the free Jacobian at full rank; losing rank means the
@@ -72,7 +72,7 @@ pub(crate) fn minimum_norm<T: TraceSink>(
                 });
             };
             w.state[k] = JointStatus::Free;
-            (p, rank) = factor_free(d, w);
+            (p, rank) = factor_free(d, w, false);
             if rank < m {
                 return Err(SnsError::NumericalBreakdown {
                     stage: "minimum-norm active set (free joints lost rank)",

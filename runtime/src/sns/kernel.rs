@@ -7,7 +7,7 @@
 
 use super::basic::basic;
 use super::error::SnsError;
-use super::linalg::{apply_q, norm2, qr_pivoted, solve_least_squares, solve_min_norm};
+use super::linalg::{apply_q, norm2, qr_pivoted, solve_least_squares, solve_min_norm_pair};
 use super::optimal::{Strategy, optimal};
 use super::problem::{Method, Options, check_bounds, check_finite, check_len};
 use super::scaled::scaled;
@@ -77,7 +77,12 @@ impl Data<'_> {
 
 /// Factors the transposed Jacobian of the free joints (`state == Free`), `J_Fᵀ Π = Q R`, into
 /// `w.qr` (leading dimension `n`). Returns `(number of free joints, numerical rank)`.
-pub(crate) fn factor_free(d: &Data, w: &mut WorkBufs) -> (usize, usize) {
+///
+/// With fewer free joints than task rows (`p < m`) the rank is below `m` whatever the entries, so
+/// unless `exact_rank` is set the factorization is skipped and `p` (an upper bound of the rank,
+/// itself `< m`) is returned; `w.qr` then holds no factorization. Callers that only test
+/// `rank < m` pass `exact_rank = false`; the trace, which reports the rank, passes `true`.
+pub(crate) fn factor_free(d: &Data, w: &mut WorkBufs, exact_rank: bool) -> (usize, usize) {
     let mut p = 0;
     for j in 0..d.n {
         if w.state[j] == JointStatus::Free {
@@ -87,6 +92,9 @@ pub(crate) fn factor_free(d: &Data, w: &mut WorkBufs) -> (usize, usize) {
     }
     if let Some(rank) = w.cached_factorization.take() {
         return (p, rank);
+    }
+    if p < d.m && !exact_rank {
+        return (p, p);
     }
     let ld = d.n;
     for i in 0..p {
@@ -123,13 +131,10 @@ pub(crate) fn parametrize(d: &Data, w: &mut WorkBufs, p: usize) {
             w.b[j] = v;
         }
     }
-    solve_min_norm(w.qr, d.n, p, d.m, w.tau, w.perm, d.cx, w.tmp);
+    solve_min_norm_pair(w.qr, d.n, p, d.m, w.tau, w.perm, d.cx, w.y2, w.tmp, w.step);
     for i in 0..p {
         w.a[w.free[i]] = w.tmp[i];
-    }
-    solve_min_norm(w.qr, d.n, p, d.m, w.tau, w.perm, w.y2, w.tmp);
-    for i in 0..p {
-        w.b[w.free[i]] = w.tmp[i];
+        w.b[w.free[i]] = w.step[i];
     }
 }
 

@@ -186,6 +186,61 @@ pub(crate) fn solve_min_norm(
     apply_q(a, ld, p, q, tau, &mut z[..p]);
 }
 
+/// [`solve_min_norm`] for two right-hand sides at once: `z1` solves `Aᵀ z1 = y1`, `z2` solves
+/// `Aᵀ z2 = y2`. Each reflector is applied to both vectors in one pass; every entry is computed by
+/// the same operations, in the same order, as two separate calls, so the results are identical.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn solve_min_norm_pair(
+    a: &[f64],
+    ld: usize,
+    p: usize,
+    q: usize,
+    tau: &[f64],
+    perm: &[usize],
+    y1: &[f64],
+    y2: &[f64],
+    z1: &mut [f64],
+    z2: &mut [f64],
+) {
+    for k in 0..q {
+        let (mut acc1, mut acc2) = (y1[perm[k]], y2[perm[k]]);
+        let column = &a[k * ld..k * ld + k + 1];
+        for ((aik, zi1), zi2) in column.iter().zip(&z1[..k]).zip(&z2[..k]) {
+            acc1 -= aik * zi1;
+            acc2 -= aik * zi2;
+        }
+        z1[k] = acc1 / column[k];
+        z2[k] = acc2 / column[k];
+    }
+    for zi in z1.iter_mut().take(p).skip(q) {
+        *zi = 0.0;
+    }
+    for zi in z2.iter_mut().take(p).skip(q) {
+        *zi = 0.0;
+    }
+    for k in (0..q).rev() {
+        let v = &a[k * ld + k + 1..k * ld + p];
+        let (Some((yk1, rest1)), Some((yk2, rest2))) =
+            (z1[k..p].split_first_mut(), z2[k..p].split_first_mut())
+        else {
+            return;
+        };
+        let (mut w1, mut w2) = (*yk1, *yk2);
+        for ((vi, yi1), yi2) in v.iter().zip(rest1.iter()).zip(rest2.iter()) {
+            w1 += vi * yi1;
+            w2 += vi * yi2;
+        }
+        w1 *= tau[k];
+        w2 *= tau[k];
+        *yk1 -= w1;
+        *yk2 -= w2;
+        for ((vi, yi1), yi2) in v.iter().zip(rest1.iter_mut()).zip(rest2.iter_mut()) {
+            *yi1 -= w1 * vi;
+            *yi2 -= w2 * vi;
+        }
+    }
+}
+
 /// Least-squares solution `x` (`q` entries) of the tall system `A x = z` (`p` equations) for the
 /// factorization of `A` with full column rank `q`; `z` is overwritten by `Qᵀ z`.
 ///
@@ -236,6 +291,31 @@ mod tests {
         let expected = [w[0], 2.0 * w[0] + w[1], w[1]];
         for (zi, ei) in z.iter().zip(expected) {
             assert!((zi - ei).abs() < 1e-14, "{zi} vs {ei}");
+        }
+    }
+
+    /// The paired solve against two single solves, bit for bit, on random tall factorizations.
+    #[test]
+    fn paired_min_norm_solve_equals_two_single_solves() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..3000 {
+            let q = rng.gen_range(1..=6);
+            let p = rng.gen_range(q..=q + 4);
+            let ld = p + rng.gen_range(0..3);
+            let mut a: Vec<f64> = (0..ld * q).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let (mut tau, mut perm) = (vec![0.0; q], vec![0; q]);
+            assert_eq!(qr_pivoted(&mut a, ld, p, q, &mut tau, &mut perm, 1e-12), q);
+            let y1: Vec<f64> = (0..q).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            let y2: Vec<f64> = (0..q).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            let (mut s1, mut s2) = (vec![0.0; p], vec![0.0; p]);
+            solve_min_norm(&a, ld, p, q, &tau, &perm, &y1, &mut s1);
+            solve_min_norm(&a, ld, p, q, &tau, &perm, &y2, &mut s2);
+            let (mut z1, mut z2) = (vec![7.0; p], vec![-7.0; p]);
+            solve_min_norm_pair(&a, ld, p, q, &tau, &perm, &y1, &y2, &mut z1, &mut z2);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&z1), bits(&s1));
+            assert_eq!(bits(&z2), bits(&s2));
         }
     }
 

@@ -22,7 +22,7 @@ pub(crate) fn scaled<T: TraceSink>(
     let n = d.n;
     w.state[..n].fill(JointStatus::Free);
     w.un[..n].fill(0.0);
-    let (p, rank) = factor_free(d, w);
+    let (p, rank) = factor_free(d, w, false);
     if rank < d.m {
         return Err(SnsError::NumericalBreakdown {
             stage: "scaled pseudoinverse",
