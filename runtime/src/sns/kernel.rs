@@ -7,7 +7,9 @@
 
 use super::basic::basic;
 use super::error::SnsError;
-use super::linalg::{apply_q, norm2, qr_pivoted, solve_least_squares, solve_min_norm_pair};
+use super::linalg::{
+    apply_q, norm2, qr_pivoted, safe_sum_of_squares, solve_least_squares, solve_min_norm_pair,
+};
 use super::optimal::{Strategy, optimal};
 use super::problem::{Method, Options, check_bounds, check_finite, check_len};
 use super::scaled::scaled;
@@ -229,6 +231,39 @@ fn compress(
     Ok(r)
 }
 
+/// Largest Euclidean row norm of the `m × n` column-major `jacobian`, equal bit for bit to the
+/// largest [`norm2`] of its gathered rows. The rows' sums of squares are accumulated in one pass
+/// down the columns, each in the order `norm2` sums it (`row_ss` needs `m` entries); only a row
+/// whose sum leaves the safe range is gathered into `row` (`n` entries) and handed to `norm2`.
+fn largest_row_norm(
+    jacobian: &[f64],
+    m: usize,
+    n: usize,
+    row_ss: &mut [f64],
+    row: &mut [f64],
+) -> f64 {
+    let row_ss = &mut row_ss[..m];
+    row_ss.fill(0.0);
+    for column in jacobian.chunks_exact(m).take(n) {
+        for (ss, x) in row_ss.iter_mut().zip(column) {
+            *ss += x * x;
+        }
+    }
+    let mut largest: f64 = 0.0;
+    for (k, &ss) in row_ss.iter().enumerate() {
+        let norm = if safe_sum_of_squares(ss) {
+            ss.sqrt()
+        } else {
+            for j in 0..n {
+                row[j] = jacobian[j * m + k];
+            }
+            norm2(&row[..n])
+        };
+        largest = largest.max(norm);
+    }
+    largest
+}
+
 /// Solves one task with `method`, writing `u` and each joint's status in the result.
 pub(crate) fn solve_task<T: TraceSink>(
     input: &TaskInput,
@@ -276,13 +311,7 @@ pub(crate) fn solve_task_with<T: TraceSink>(
     let mut prob = prob;
 
     // Scale of the rank decision: the largest row norm of J.
-    let mut row_norm: f64 = 0.0;
-    for k in 0..m {
-        for j in 0..n {
-            work.tmp[j] = input.jacobian[j * m + k];
-        }
-        row_norm = row_norm.max(norm2(&work.tmp[..n]));
-    }
+    let row_norm = largest_row_norm(input.jacobian, m, n, work.y1, work.tmp);
     let threshold = options.rank_tolerance * row_norm;
     let rows = compress(input, &mut prob, &mut work, threshold)?;
     let rank_threshold = if rows < m {
@@ -339,4 +368,41 @@ pub(crate) fn solve_task_with<T: TraceSink>(
         rank: rows,
         task_residual: norm2(&work.y1[..m]),
     })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The one-pass row norms against `norm2` of each gathered row, bit for bit, with entries of
+    /// ordinary size, tiny (1e-200, sums underflow) and huge (1e200, sums overflow) rows.
+    #[test]
+    fn largest_row_norm_equals_the_gathered_row_norms() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..3000 {
+            let m = rng.gen_range(1..=7);
+            let n = rng.gen_range(1..=9);
+            let row_scale: Vec<f64> = (0..m)
+                .map(|_| match rng.gen_range(0..4) {
+                    0 => 1e-200,
+                    1 => 1e200,
+                    2 => 0.0,
+                    _ => 1.0,
+                })
+                .collect();
+            let jac: Vec<f64> = (0..m * n)
+                .map(|i| row_scale[i % m] * rng.gen_range(-1.0..1.0))
+                .collect();
+            let expected = (0..m).fold(0.0_f64, |acc, k| {
+                let row: Vec<f64> = (0..n).map(|j| jac[j * m + k]).collect();
+                acc.max(norm2(&row))
+            });
+            let (mut ss, mut row) = (vec![0.0; m], vec![0.0; n]);
+            let got = largest_row_norm(&jac, m, n, &mut ss, &mut row);
+            assert_eq!(got.to_bits(), expected.to_bits(), "{got} vs {expected}");
+        }
+    }
 }

@@ -10,12 +10,19 @@
 //! `M⁺ y = Q₁ R₁⁻ᵀ Πᵀ y` (a forward substitution and the reflectors), which is backward stable; the
 //! rank decision is the pivoting threshold, a relative tolerance chosen by the caller.
 
+/// Whether a sum of squares `ss` is safely inside the normal range, so that `√ss` is the norm it
+/// stands for (no overflow, no loss to underflow).
+#[inline]
+pub(crate) fn safe_sum_of_squares(ss: f64) -> bool {
+    ss.is_finite() && ss > 1e-280
+}
+
 /// Euclidean norm. The plain sum of squares is used when it is safely inside the normal range;
 /// otherwise the entries are scaled first, so tiny (1e-200) or huge entries neither underflow nor
 /// overflow.
 pub(crate) fn norm2(v: &[f64]) -> f64 {
     let ss: f64 = v.iter().map(|x| x * x).sum();
-    if ss.is_finite() && ss > 1e-280 {
+    if safe_sum_of_squares(ss) {
         return ss.sqrt();
     }
     if ss == 0.0 && v.iter().all(|x| *x == 0.0) {
@@ -38,7 +45,7 @@ pub(crate) fn norm_inf(v: &[f64]) -> f64 {
 /// normal range (what [`norm2`] computes from the same entries), otherwise [`norm2`] of the entries.
 #[inline]
 fn column_norm(ss: f64, column: &[f64]) -> f64 {
-    if ss.is_finite() && ss > 1e-280 {
+    if safe_sum_of_squares(ss) {
         ss.sqrt()
     } else {
         norm2(column)
