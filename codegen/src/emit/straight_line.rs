@@ -376,6 +376,8 @@ impl StraightLine {
         // the shared pairs expose new common factors
         self.factor_sums();
         self.share_weights();
+        self.share_term_pairs();
+        self.share_factor_pairs();
         self.compact();
     }
 
