@@ -17,44 +17,15 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use robodyn::nalgebra::{DMatrix, DVector, SMatrix, SVector};
-use robodyn::sns::{Bounds, FixedSolver, Method, Options, Problem, TraceStep, solve};
+#[path = "support/cases.rs"]
+mod support;
+use robodyn::nalgebra::{SMatrix, SVector};
+use robodyn::sns::{FixedSolver, Method, Options, Problem, solve};
+use support::find;
 
 struct Case {
     name: &'static str,
     problem: Problem,
-}
-
-fn saturations(p: &Problem) -> (usize, f64) {
-    let sol = solve(p, Method::Basic, &Options::traced()).expect("benchmark problem solvable");
-    let steps = sol.trace.expect("trace").steps;
-    let count = steps
-        .iter()
-        .filter(|s| matches!(s, TraceStep::Saturate { .. }))
-        .count();
-    (count, sol.scale)
-}
-
-/// The first seeded problem (m × 7) whose basic SNS run matches `want(saturations, scale)`.
-fn find(m: usize, drift: bool, want: impl Fn(usize, f64) -> bool) -> Problem {
-    let mut rng = ChaCha8Rng::seed_from_u64(42 + m as u64 + drift as u64);
-    loop {
-        let j = DMatrix::from_fn(m, 7, |_, _| rng.gen_range(-1.0..1.0));
-        let hi: Vec<f64> = (0..7).map(|_| rng.gen_range(0.5..1.5)).collect();
-        let dir = DVector::from_fn(7, |_, _| rng.gen_range(-1.0..1.0));
-        let x = &j * dir * rng.gen_range(0.2..2.0);
-        let mut p = Problem::new(j.clone(), x, Bounds::symmetric(&hi).unwrap()).unwrap();
-        if drift {
-            let ud = DVector::from_fn(7, |i, _| rng.gen_range(-0.3..0.3) * hi[i]);
-            p = p.with_drift(-(&j * ud)).unwrap();
-        }
-        let (count, scale) = saturations(&p);
-        if want(count, scale) {
-            return p;
-        }
-    }
 }
 
 fn cases() -> Vec<Case> {

@@ -7,41 +7,14 @@
 //! Per-solve count: run under `valgrind --tool=callgrind` with `REPS` = 1 and 201 and divide the
 //! difference of the collected instructions by 200.
 #![allow(clippy::unwrap_used)] // a measurement harness on known-good data
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use robodyn::nalgebra::{DMatrix, DVector, SMatrix, SVector};
-use robodyn::sns::{Bounds, FixedSolver, Method, Options, Problem, TraceStep, solve};
+use robodyn::nalgebra::{SMatrix, SVector};
+use robodyn::sns::{FixedSolver, Method, Options, solve};
 use std::hint::black_box;
 
-fn saturations(p: &Problem) -> (usize, f64) {
-    let sol = solve(p, Method::Basic, &Options::traced()).unwrap();
-    let steps = sol.trace.unwrap().steps;
-    (
-        steps
-            .iter()
-            .filter(|s| matches!(s, TraceStep::Saturate { .. }))
-            .count(),
-        sol.scale,
-    )
-}
-fn find(m: usize, drift: bool, want: impl Fn(usize, f64) -> bool) -> Problem {
-    let mut rng = ChaCha8Rng::seed_from_u64(42 + m as u64 + drift as u64);
-    loop {
-        let j = DMatrix::from_fn(m, 7, |_, _| rng.gen_range(-1.0..1.0));
-        let hi: Vec<f64> = (0..7).map(|_| rng.gen_range(0.5..1.5)).collect();
-        let dir = DVector::from_fn(7, |_, _| rng.gen_range(-1.0..1.0));
-        let x = &j * dir * rng.gen_range(0.2..2.0);
-        let mut p = Problem::new(j.clone(), x, Bounds::symmetric(&hi).unwrap()).unwrap();
-        if drift {
-            let ud = DVector::from_fn(7, |i, _| rng.gen_range(-0.3..0.3) * hi[i]);
-            p = p.with_drift(-(&j * ud)).unwrap();
-        }
-        let (count, scale) = saturations(&p);
-        if want(count, scale) {
-            return p;
-        }
-    }
-}
+#[path = "../benches/support/cases.rs"]
+mod support;
+use support::find;
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let which = args[1].as_str(); // vel|acc
