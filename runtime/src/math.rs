@@ -49,19 +49,12 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() > 1e5 {
         return x.sin_cos();
     }
-    let k = (x * TWO_OVER_PI).round();
-    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
-    let (s, c) = kernel(r);
-    match (k as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    let (s, c) = sin_cos_lanes([x]);
+    (s[0], c[0])
 }
 
-/// `(sin xᵢ, cos xᵢ)` of several angles at once: the same reduction and polynomials as
-/// [`sin_cos`], written without branches per lane so that the compiler evaluates the angles
+/// `(sin xᵢ, cos xᵢ)` of several angles at once: the reduction and polynomials of [`sin_cos`],
+/// written without branches per lane so that the compiler evaluates the angles
 /// side by side in vector registers. If any angle is non-finite or larger than 1e5 in magnitude,
 /// every angle takes the scalar [`sin_cos`] path.
 #[inline(always)]
@@ -210,7 +203,7 @@ mod tests {
 
     #[test]
     fn batched_angles_agree_with_the_scalar_path() {
-        // the same kernels: equal except where x·2/π is a tie, which no sample here is
+        // against libm, and against one angle at a time (padding and grouping change nothing)
         let mut state: u64 = 0x0bad_cafe_f00d_1234;
         let mut next = || {
             state = state

@@ -363,26 +363,22 @@ impl Lowerer<'_> {
     /// first, then each product is added with one `mul_add(a, b, acc)`. `None` if no term is a
     /// product.
     fn fused_sum(&mut self, terms: &[Term], fma: &TokenStream) -> Option<TokenStream> {
-        let mut plain: Vec<(bool, TokenStream)> = Vec::new();
         let mut prods: Vec<(bool, Vec<Piece>, Slot)> = Vec::new();
-        let lone = terms
-            .iter()
-            .filter(|t| self.split_product(t).is_none())
-            .count()
-            == 1;
+        let mut rest: Vec<&Term> = Vec::new();
         for t in terms {
             match self.split_product(t) {
                 Some(p) => prods.push(p),
-                // a lone unit term is a whole argument: no parentheses
-                None if lone && t.coef.is_one() => {
-                    plain.push((false, self.expr(t.slot, Prec::Sum)))
-                }
-                None => plain.push(self.term(t.coef, t.slot)),
+                None => rest.push(t),
             }
         }
         if prods.is_empty() {
             return None;
         }
+        let plain: Vec<(bool, TokenStream)> = match rest.as_slice() {
+            // a lone unit term is a whole argument: no parentheses
+            [t] if t.coef.is_one() => vec![(false, self.expr(t.slot, Prec::Sum))],
+            _ => rest.iter().map(|t| self.term(t.coef, t.slot)).collect(),
+        };
         let mut acc = if plain.is_empty() {
             let (neg, x, y) = prods.remove(0);
             let x = self.pieces(&x, Prec::Product);

@@ -7,10 +7,10 @@
 //! `Σ cᵢ·xᵢ` and products as `c·Πxᵢ` over slots, and rewrites them, each step exact in real
 //! arithmetic:
 //!
-//! 1. terms of a sum with the same constant weight share one multiplication,
-//!    `0.4·x + 0.4·y → 0.4·(x + y)`;
-//! 2. single-use products in a sum that have a factor in common share it,
+//! 1. single-use products in a sum that have a factor in common share it,
 //!    `s·x·y + s·z → s·(x·y + z)` (greedily, the most frequent factor first);
+//! 2. terms of a sum with the same constant weight share one multiplication,
+//!    `0.4·x + 0.4·y → 0.4·(x + y)`;
 //! 3. a pair of terms that occurs in several sums is computed once (greedy pair extraction, the
 //!    most frequent pair first, up to a common sign);
 //! 4. the same for pairs of factors in products.
@@ -367,18 +367,15 @@ impl StraightLine {
     }
 
     /// Applies the rewrites of the module documentation, then drops dead operations.
+    /// Two rounds: the pairs shared in the first expose new common factors.
     pub fn optimize(&mut self) {
-        self.factor_sums();
-        self.share_weights();
-        self.share_term_pairs();
-        self.share_factor_pairs();
-        self.compact();
-        // the shared pairs expose new common factors
-        self.factor_sums();
-        self.share_weights();
-        self.share_term_pairs();
-        self.share_factor_pairs();
-        self.compact();
+        for _ in 0..2 {
+            self.factor_sums();
+            self.share_weights();
+            self.share_term_pairs();
+            self.share_factor_pairs();
+            self.compact();
+        }
     }
 
     fn live_adds(&self) -> Vec<Slot> {
@@ -391,7 +388,7 @@ impl StraightLine {
         adds
     }
 
-    /// Rewrite 1: `c·x + c·y → c·(x + y)` (and `c·x − c·y → c·(x − y)`).
+    /// Rewrite 2: `c·x + c·y → c·(x + y)` (and `c·x − c·y → c·(x − y)`).
     fn share_weights(&mut self) {
         for s in self.live_adds() {
             let Op::Add(terms) = self.ops[s].clone() else {
@@ -438,7 +435,7 @@ impl StraightLine {
         }
     }
 
-    /// Rewrite 2: single-use products in a sum share their most frequent common factor.
+    /// Rewrite 1: single-use products in a sum share their most frequent common factor.
     fn factor_sums(&mut self) {
         let order = self.order();
         let mut uses = self.uses(&order);
@@ -643,8 +640,7 @@ impl StraightLine {
         let mut map: HashMap<Slot, Slot> = HashMap::new();
         for s in order {
             let op = match &old.ops[s] {
-                Op::Num(n) => self.intern(Op::Num(*n)),
-                Op::Var(v) => self.intern(Op::Var(*v)),
+                Op::Num(_) | Op::Var(_) => self.intern(old.ops[s].clone()),
                 Op::Sin(x) => self.intern(Op::Sin(map[x])),
                 Op::Cos(x) => self.intern(Op::Cos(map[x])),
                 Op::Sqrt(x) => self.intern(Op::Sqrt(map[x])),

@@ -183,17 +183,12 @@ impl Std {
     /// angular acceleration `dw` and origin acceleration `acc` (Newton–Euler in standard parameters):
     /// `f = m acc + dw × h + w × (w × h)`, `n = I dw + w × (I w) + h × acc`.
     ///
-    /// `u` is [`spatial::u_matrix`] of `w`, `dw`: `dw × h + w × (w × h) = U h`.
-    pub fn wrench(
-        &self,
-        a: &mut Arena,
-        w: &Vec3,
-        dw: &Vec3,
-        u: &spatial::Mat3,
-        acc: &Vec3,
-    ) -> (Vec3, Vec3) {
+    /// `dw × h + w × (w × h) = U h` with `U` = [`spatial::u_matrix`]; the arena hands back the
+    /// same entries that the Newton–Euler forward pass built for the origin accelerations.
+    pub fn wrench(&self, a: &mut Arena, w: &Vec3, dw: &Vec3, acc: &Vec3) -> (Vec3, Vec3) {
         let ma = spatial::scale(a, self.m, acc);
-        let uh = spatial::mat_vec(a, u, &self.h);
+        let u = spatial::u_matrix(a, w, dw);
+        let uh = spatial::mat_vec(a, &u, &self.h);
         let f = spatial::add(a, &ma, &uh);
         let idw = self.inertia_times(a, dw);
         let iw = self.inertia_times(a, w);

@@ -72,7 +72,6 @@ pub fn inverse_dynamics(
     };
     let mut ws = Vec::with_capacity(n);
     let mut dws = Vec::with_capacity(n);
-    let mut us = Vec::with_capacity(n);
     let mut accs = Vec::with_capacity(n);
     let mut u = [[z; 3]; 3];
     for j in 0..n {
@@ -107,7 +106,6 @@ pub fn inverse_dynamics(
         u = spatial::u_matrix(a, &w_j, &dw_j);
         ws.push(w_j);
         dws.push(dw_j);
-        us.push(u);
         accs.push(acc_j);
         w = w_j;
         dw = dw_j;
@@ -117,7 +115,7 @@ pub fn inverse_dynamics(
     let mut f: Vec<Vec3> = Vec::with_capacity(n);
     let mut nn: Vec<Vec3> = Vec::with_capacity(n);
     for j in 0..n {
-        let (fj, nj) = d.bodies[j].wrench(a, &ws[j], &dws[j], &us[j], &accs[j]);
+        let (fj, nj) = d.bodies[j].wrench(a, &ws[j], &dws[j], &accs[j]);
         f.push(fj);
         nn.push(nj);
     }
