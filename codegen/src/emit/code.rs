@@ -163,17 +163,27 @@ pub fn lower(
         let mut args: Vec<Slot> = Vec::new();
         for &s in &order {
             if let Op::Sin(x) | Op::Cos(x) = prog.ops[s] {
-                if matches!(prog.ops[x], Op::Var(_)) && !args.contains(&x) {
+                let batched = matches!(prog.ops[x], Op::Var(_)) || angle_sum(&prog, x).is_some();
+                if batched && !args.contains(&x) {
                     args.push(x);
                 }
             }
         }
-        // in coordinate order (reads better; the slots of variables are distinct)
+        // single coordinates in coordinate order, then merged angles (reads better; the slots
+        // of distinct angles are distinct)
         args.sort_by_key(|&x| match prog.ops[x] {
-            Op::Var(v) => Some(v),
-            _ => None,
+            Op::Var(v) => (false, Some(v), None),
+            _ => (true, None, angle_sum(&prog, x)),
         });
         if args.len() >= 2 {
+            // a merged angle used elsewhere too gets its own name first
+            for &x in &args {
+                let (si, co) = pairs.get(&x).copied().unwrap_or((None, None));
+                let trig_uses = usize::from(si.is_some()) + usize::from(co.is_some());
+                if matches!(prog.ops[x], Op::Add(_)) && uses[x] > trig_uses {
+                    l.bind(x, flat);
+                }
+            }
             let mut pats = Vec::new();
             let mut vals = Vec::new();
             for &x in &args {
@@ -226,18 +236,7 @@ pub fn lower(
             }
             continue;
         }
-        let e = l.expr_node(s, Prec::Sum);
-        let k = l.counter;
-        l.counter += 1;
-        if flat {
-            let i = Literal::usize_unsuffixed(k);
-            l.stmts.push(quote! { x[#i] = #e; });
-            l.names.insert(s, quote! { x[#i] });
-        } else {
-            let name = Ident::new(&format!("x{k}"), Span::call_site());
-            l.stmts.push(quote! { let #name = #e; });
-            l.names.insert(s, quote! { #name });
-        }
+        l.bind(s, flat);
     }
     let outs = prog.outputs.iter().map(|&o| l.expr(o, Prec::Sum)).collect();
     let mut stmts = l.stmts;
@@ -249,6 +248,26 @@ pub fn lower(
     Lowered {
         stmts,
         outputs: outs,
+    }
+}
+
+/// The coordinates of an angle that is one coordinate `q_i` or a sum `q_i + q_j + …` of them
+/// (a merged angle of parallel axes), in increasing order; `None` for any other angle.
+fn angle_sum(prog: &StraightLine, x: Slot) -> Option<Vec<u32>> {
+    match &prog.ops[x] {
+        Op::Var(Var::Q(i)) => Some(vec![*i]),
+        Op::Add(terms) => {
+            let mut idx = Vec::with_capacity(terms.len());
+            for t in terms {
+                match prog.ops[t.slot] {
+                    Op::Var(Var::Q(i)) if t.coef == Number::one() => idx.push(i),
+                    _ => return None,
+                }
+            }
+            idx.sort_unstable();
+            Some(idx)
+        }
+        _ => None,
     }
 }
 
@@ -264,9 +283,34 @@ struct Lowerer<'a> {
 }
 
 impl Lowerer<'_> {
+    /// Binds slot `s` to the next intermediate (`let xK = …;` or `x[K] = …;` when `flat`).
+    fn bind(&mut self, s: Slot, flat: bool) {
+        let e = self.expr_node(s, Prec::Sum);
+        let k = self.counter;
+        self.counter += 1;
+        if flat {
+            let i = Literal::usize_unsuffixed(k);
+            self.stmts.push(quote! { x[#i] = #e; });
+            self.names.insert(s, quote! { x[#i] });
+        } else {
+            let name = Ident::new(&format!("x{k}"), Span::call_site());
+            self.stmts.push(quote! { let #name = #e; });
+            self.names.insert(s, quote! { #name });
+        }
+    }
+
+    /// `s2`/`c2` for `q[1]`, `s23`/`c23` for `q[1] + q[2]` (`s2_3` once a coordinate number has
+    /// two digits), `s_K`/`c_K` for any other angle.
     fn trig_names(&mut self, x: Slot) -> (Ident, Ident) {
-        if let Op::Var(Var::Q(i)) = self.prog.ops[x] {
-            let k = i + 1;
+        if let Some(idx) = angle_sum(self.prog, x) {
+            let wide = self
+                .prog
+                .ops
+                .iter()
+                .any(|op| matches!(op, Op::Var(Var::Q(i)) if *i >= 9));
+            let sep = if wide { "_" } else { "" };
+            let k: Vec<String> = idx.iter().map(|i| (i + 1).to_string()).collect();
+            let k = k.join(sep);
             return (
                 Ident::new(&format!("s{k}"), Span::call_site()),
                 Ident::new(&format!("c{k}"), Span::call_site()),

@@ -12,7 +12,7 @@
 use super::bodies::Dynamics;
 use super::chain::Chain;
 use super::spatial::{self, Transform, Vec3};
-use crate::expr::{Arena, Id};
+use crate::expr::{Arena, Id, Var};
 use crate::model::JointKind;
 
 /// Which terms to include.
@@ -57,6 +57,19 @@ pub fn inverse_dynamics(
     qdd: &[Id],
     terms: Terms,
 ) -> Vec<Id> {
+    recursion(a, chain, d, qd, qdd, terms, true)
+}
+
+/// The recursion, with or without the merged angles of parallel axes ([`ParallelRun`]).
+fn recursion(
+    a: &mut Arena,
+    chain: &Chain,
+    d: &Dynamics,
+    qd: &[Id],
+    qdd: &[Id],
+    terms: Terms,
+    merge_parallel: bool,
+) -> Vec<Id> {
     let n = chain.len();
     let z = a.zero();
     let mut tau = vec![z; d.nq];
@@ -74,6 +87,7 @@ pub fn inverse_dynamics(
     let mut dws = Vec::with_capacity(n);
     let mut accs = Vec::with_capacity(n);
     let mut u = [[z; 3]; 3];
+    let mut run: Option<ParallelRun> = None;
     for j in 0..n {
         let t = &steps[j];
         // origin acceleration of frame j expressed in the parent: acc + U p, where
@@ -83,7 +97,15 @@ pub fn inverse_dynamics(
         let w_in = spatial::mat_t_vec(a, &t.r, &w);
         let dw_in = spatial::mat_t_vec(a, &t.r, &dw);
         let mut acc_j = spatial::mat_t_vec(a, &t.r, &ap);
+        run = match merge_parallel {
+            true => ParallelRun::extend(a, chain, run.take(), j, &w, &dw),
+            false => None,
+        };
         let (w_j, dw_j) = match chain.kinds[j] {
+            JointKind::Revolute if run.as_ref().is_some_and(|r| r.joints.len() > 1) => {
+                let r = run.as_ref().map(|r| r.composite(a, qd, qdd));
+                r.unwrap_or((w_in, dw_in))
+            }
             JointKind::Revolute => {
                 let wz = spatial::scale(a, qd[j], &ez);
                 let w_j = spatial::add(a, &w_in, &wz);
@@ -164,6 +186,88 @@ pub fn inverse_dynamics(
     tau
 }
 
+/// A run of consecutive revolute joints with parallel axes (`C_j` a rotation about z, the
+/// composite `D` of those offsets kept aside), started at joint `k` whose parent's angular
+/// velocity `ω'` and acceleration `ω̇'`, in the joint frame of `k`, have at most one nonzero
+/// component in the xy plane (typically: the run follows a first, vertical joint).
+///
+/// Rotations about z commute, so body `j` of the run sees the parent's motion through one
+/// rotation by `Θ = q_k + … + q_j` (the trigonometric merging of `cos(q_k + q_j)`):
+/// `ω_j = Dᵀ R_z(Θ)ᵀ ω' + Q̇ e_z` and `ω̇_j = Dᵀ R_z(Θ)ᵀ ω̇' + Q̈ e_z + (Dᵀ R_z(Θ)ᵀ ω') × Q̇ e_z`,
+/// with `Q̇ = q̇_k + … + q̇_j` (induction on `j`: a z rotation keeps `e_z` and cross products).
+/// With a sparse `ω'` this costs two products per component instead of a dense rotation.
+struct ParallelRun {
+    joints: Vec<usize>,
+    offset: spatial::Mat3,
+    w0: Vec3,
+    dw0: Vec3,
+}
+
+impl ParallelRun {
+    /// The run that joint `j` belongs to, given the previous one and the parent's `ω`, `ω̇` (in
+    /// the parent's frame): continued when `C_j` is a rotation about z, else started afresh
+    /// (or none, when the parent's motion is not sparse enough to pay for the merged angle).
+    fn extend(
+        a: &mut Arena,
+        chain: &Chain,
+        prev: Option<ParallelRun>,
+        j: usize,
+        w: &Vec3,
+        dw: &Vec3,
+    ) -> Option<ParallelRun> {
+        if chain.kinds[j] != JointKind::Revolute {
+            return None;
+        }
+        let c = &chain.c[j].r;
+        if let Some(mut r) = prev {
+            let z = a.zero();
+            let one = a.one();
+            let about_z = c[2][2] == one && [c[0][2], c[1][2], c[2][0], c[2][1]] == [z; 4];
+            if about_z {
+                r.offset = spatial::mat_mul(a, &r.offset, c);
+                r.joints.push(j);
+                return Some(r);
+            }
+        }
+        let w0 = spatial::mat_t_vec(a, c, w);
+        let dw0 = spatial::mat_t_vec(a, c, dw);
+        let planar = |v: &Vec3| v[..2].iter().filter(|&&x| !a.is_zero(x)).count();
+        if planar(&w0) > 1 || planar(&dw0) > 1 {
+            return None;
+        }
+        Some(ParallelRun {
+            joints: vec![j],
+            offset: spatial::identity(a),
+            w0,
+            dw0,
+        })
+    }
+
+    /// `ω_j` and `ω̇_j` of the run's last joint.
+    fn composite(&self, a: &mut Arena, qd: &[Id], qdd: &[Id]) -> (Vec3, Vec3) {
+        let angles: Vec<Id> = self
+            .joints
+            .iter()
+            .map(|&i| a.var(Var::Q(i as u32)))
+            .collect();
+        let theta = a.add(angles);
+        let (c, s) = (a.cos(theta), a.sin(theta));
+        let rz = spatial::rot_z(a, c, s);
+        let r = spatial::mat_mul(a, &rz, &self.offset);
+        let w_in = spatial::mat_t_vec(a, &r, &self.w0);
+        let dw_in = spatial::mat_t_vec(a, &r, &self.dw0);
+        let qd_sum = a.add(self.joints.iter().map(|&i| qd[i]).collect::<Vec<_>>());
+        let qdd_sum = a.add(self.joints.iter().map(|&i| qdd[i]).collect::<Vec<_>>());
+        let ez = spatial::ez(a);
+        let wz = spatial::scale(a, qd_sum, &ez);
+        let az = spatial::scale(a, qdd_sum, &ez);
+        let cor = spatial::cross(a, &w_in, &wz);
+        let w = spatial::add(a, &w_in, &wz);
+        let dw = spatial::add(a, &dw_in, &az);
+        (w, spatial::add(a, &dw, &cor))
+    }
+}
+
 /// Elastic and friction generalized forces, added to `tau`.
 pub fn extra_forces(a: &mut Arena, d: &Dynamics, qd: &[Id], terms: Terms, tau: &mut [Id]) {
     let n = d.bodies.len();
@@ -188,6 +292,75 @@ pub fn extra_forces(a: &mut Arena, d: &Dynamics, qd: &[Id], terms: Terms, tau: &
                 let sg = a.sign(qd[c]);
                 let v = a.mul2(fc, sg);
                 tau[c] = a.add2(tau[c], v);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::emit::stats;
+    use crate::expr::{Node, eval::Program};
+    use crate::mechanics::bodies;
+    use crate::model::resolve::load;
+    use crate::regressor::base::SplitMix;
+
+    /// The merged angles give the same τ as the plain recursion, with fewer operations, for
+    /// the PUMA 560 (joints 2 ∥ 3 after a vertical joint 1) and the UR5 (2 ∥ 3 ∥ 4).
+    #[test]
+    fn merged_parallel_axes_agree_with_the_plain_recursion() {
+        for (file, merged_angles) in [("puma560.toml", 1), ("ur5.toml", 2)] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../models")
+                .join(file);
+            let robot = load(&path).expect("model loads");
+            let mut a = Arena::new();
+            let chain = Chain::new(&mut a, &robot);
+            let d = bodies::physical(&mut a, &robot, &chain);
+            let n = chain.len();
+            let qd: Vec<Id> = (0..n).map(|i| a.var(Var::Qd(i as u32))).collect();
+            let qdd: Vec<Id> = (0..n).map(|i| a.var(Var::Qdd(i as u32))).collect();
+            let merged = recursion(&mut a, &chain, &d, &qd, &qdd, Terms::ALL, true);
+            let plain = recursion(&mut a, &chain, &d, &qd, &qdd, Terms::ALL, false);
+            let sums = a
+                .reachable(&merged)
+                .into_iter()
+                .filter(
+                    |&id| matches!(a.node(id), Node::Cos(x) if matches!(a.node(*x), Node::Add(_))),
+                )
+                .count();
+            assert_eq!(sums, merged_angles, "{file}: merged angles");
+            let (m, p) = (stats::count(&a, &merged), stats::count(&a, &plain));
+            assert!(
+                m.add < p.add && m.mul + m.add < p.mul + p.add,
+                "{file}: {m:?} against {p:?}"
+            );
+            let prog = Program::new(&a, &[merged, plain].concat());
+            let mut rng = SplitMix(7);
+            for _ in 0..50 {
+                let params: Vec<f64> = robot
+                    .symbols
+                    .iter()
+                    .map(|_| rng.uniform(0.5, 1.5))
+                    .collect();
+                let x: Vec<f64> = (0..3 * n).map(|_| rng.uniform(-3.0, 3.0)).collect();
+                let v = prog.eval(&|var| match var {
+                    Var::Param(i) => params[i as usize],
+                    Var::Q(i) => x[i as usize],
+                    Var::Qd(i) => x[n + i as usize],
+                    Var::Qdd(i) => x[2 * n + i as usize],
+                    _ => 0.0,
+                });
+                let scale = v.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+                for i in 0..n {
+                    assert!(
+                        (v[i] - v[n + i]).abs() <= 1e-12 * scale,
+                        "{file}: τ{i} {} vs {}",
+                        v[i],
+                        v[n + i]
+                    );
+                }
             }
         }
     }
