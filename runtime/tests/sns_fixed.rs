@@ -7,8 +7,8 @@ mod common;
 use common::{Kind, random_problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use robodyn::nalgebra::{DVector, SMatrix, SVector};
-use robodyn::sns::{Bounds, FixedSolver, Method, Options, Problem, solve};
+use robodyn::nalgebra::{SMatrix, SVector};
+use robodyn::sns::{FixedSolver, Method, Options, solve};
 
 fn compare<const M: usize, const N: usize>(rng: &mut ChaCha8Rng, cases: usize) -> usize {
     let mut solver = FixedSolver::<M, N>::new(Options::default());
@@ -16,15 +16,7 @@ fn compare<const M: usize, const N: usize>(rng: &mut ChaCha8Rng, cases: usize) -
     for case in 0..cases {
         let kind = [Kind::Plain, Kind::FeasibleDrift, Kind::Shifted][case % 3];
         let p = random_problem(rng, M, N, kind);
-        let bounds = Bounds::new(
-            DVector::from_vec(p.lo.clone()),
-            DVector::from_vec(p.hi.clone()),
-        )
-        .unwrap();
-        let mut problem = Problem::new(p.j.clone(), p.x.clone(), bounds).unwrap();
-        if let Some(d) = &p.d {
-            problem = problem.with_drift(d.clone()).unwrap();
-        }
+        let problem = p.problem();
         let j = SMatrix::<f64, M, N>::from_iterator(p.j.iter().copied());
         let x = SVector::<f64, M>::from_iterator(p.x.iter().copied());
         let d =

@@ -14,25 +14,12 @@ use common::{
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use robodyn::nalgebra::{DMatrix, DVector};
-use robodyn::sns::{Bounds, Method, Options, Problem, SnsError, Solution, solve};
+use robodyn::sns::{Method, Options, SnsError, Solution, solve};
 
 const TASK_TOL: f64 = 1e-10;
 const SCALE_TOL: f64 = 1e-10;
 const NORM_TOL: f64 = 1e-9;
 const KKT_TOL: f64 = 1e-8;
-
-fn to_problem(p: &RandomProblem) -> Problem {
-    let bounds = Bounds::new(
-        DVector::from_vec(p.lo.clone()),
-        DVector::from_vec(p.hi.clone()),
-    )
-    .unwrap();
-    let problem = Problem::new(p.j.clone(), p.x.clone(), bounds).unwrap();
-    match &p.d {
-        Some(d) => problem.with_drift(d.clone()).unwrap(),
-        None => problem,
-    }
-}
 
 /// Bounds hold exactly, the task equation holds, s ∈ [0, 1].
 fn check_solution(p: &RandomProblem, sol: &Solution, what: &str) {
@@ -109,7 +96,7 @@ fn task_residual(p: &RandomProblem, sol: &Solution) -> f64 {
 
 fn run_problem(p: &RandomProblem, stats: &mut Stats) {
     let n = p.lo.len();
-    let problem = to_problem(p);
+    let problem = p.problem();
     let opts = Options::default();
     let reference = reference_max_scale(&p.j, &p.x, &p.drift(), &p.lo, &p.hi);
     stats.problems += 1;
@@ -374,7 +361,7 @@ fn one_row_tasks_match_a_closed_form_maximum() {
         } else {
             1.0
         };
-        let sol = solve(&to_problem(&p), Method::Optimal, &Options::default()).unwrap();
+        let sol = solve(&p.problem(), Method::Optimal, &Options::default()).unwrap();
         assert!(
             (sol.scale - expected).abs() < 1e-12,
             "{} vs {}",

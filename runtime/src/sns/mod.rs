@@ -19,6 +19,10 @@
 //! allocation-free fixed-size solver for real-time loops ([`fixed`]), and a readable trace of
 //! every step ([`trace`]).
 //!
+//! [`solve`] keeps its working memory in a per-thread buffer that grows to the largest problem
+//! the thread has solved, so repeated solves allocate only their result (`u` and the saturation
+//! list).
+//!
 //! ```
 //! use robodyn::nalgebra::{DMatrix, DVector};
 //! use robodyn::sns::{Bounds, Method, Problem, solve, Options};
@@ -63,8 +67,12 @@ pub use problem::{Bounds, Method, Options, Problem};
 pub use solution::{AT_BOUND_TOLERANCE, Bound, JointStatus, Saturation, Solution};
 pub use trace::{Trace, TraceStep};
 
+use core::cell::RefCell;
 use kernel::{TaskInput, solve_task};
 use scratch::HeapArenas;
+
+/// Joint counts up to which the dynamic path keeps the joint states on the stack.
+const INLINE_JOINTS: usize = 16;
 use solution::JointStatus as Status;
 
 /// Solves a single-task problem with `method`.
@@ -93,30 +101,55 @@ pub(crate) fn solve_input(
     method: Method,
     options: &Options,
 ) -> Result<Solution, SnsError> {
-    let n = input.n;
-    let mut arenas = HeapArenas::new(input.m, n);
-    let mut u = vec![0.0; n];
-    let mut status = vec![Status::Free; n];
-    let (outcome, steps) = if options.trace {
-        let mut steps = Vec::new();
-        let out = solve_task(
+    // working memory: the thread's arenas, reused from solve to solve (the kernel carves its
+    // buffers afresh and never reads what a previous solve left); fresh ones if they are in use
+    THREAD_ARENAS.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut arenas) => {
+            arenas.fit(input.m, input.n);
+            solve_with(input, method, options, arenas.arenas())
+        }
+        Err(_) => solve_with(
             input,
             method,
             options,
-            arenas.arenas(),
-            &mut u,
-            &mut status,
-            &mut steps,
-        )?;
+            HeapArenas::new(input.m, input.n).arenas(),
+        ),
+    })
+}
+
+std::thread_local! {
+    /// The dynamic path's working memory, one set per thread, grown to the largest problem seen.
+    static THREAD_ARENAS: RefCell<HeapArenas> = RefCell::new(HeapArenas::default());
+}
+
+fn solve_with(
+    input: &TaskInput,
+    method: Method,
+    options: &Options,
+    arenas: scratch::Arenas<'_>,
+) -> Result<Solution, SnsError> {
+    let n = input.n;
+    let mut u = vec![0.0; n];
+    let mut status_inline = [Status::Free; INLINE_JOINTS];
+    let mut status_heap;
+    let status: &mut [Status] = if n <= INLINE_JOINTS {
+        &mut status_inline[..n]
+    } else {
+        status_heap = vec![Status::Free; n];
+        &mut status_heap
+    };
+    let (outcome, steps) = if options.trace {
+        let mut steps = Vec::new();
+        let out = solve_task(input, method, options, arenas, &mut u, status, &mut steps)?;
         (out, Some(steps))
     } else {
         let out = solve_task(
             input,
             method,
             options,
-            arenas.arenas(),
+            arenas,
             &mut u,
-            &mut status,
+            status,
             &mut trace::NoTrace,
         )?;
         (out, None)

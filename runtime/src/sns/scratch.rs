@@ -1,6 +1,6 @@
 //! Working memory of the SNS kernel, carved out of three caller-provided arenas (`f64`, `usize`,
-//! joint status), so that the same code runs on heap vectors (dynamic path) and on fixed arrays
-//! (allocation-free path).
+//! joint status), so that the same code runs on heap vectors (dynamic path, one set per thread
+//! reused from solve to solve) and on fixed arrays (allocation-free path).
 
 use super::error::SnsError;
 use super::solution::JointStatus;
@@ -31,6 +31,23 @@ impl HeapArenas {
             small: vec![0.0; small],
             i: vec![0; i],
             s: vec![JointStatus::Free; s],
+        }
+    }
+
+    /// Grows the arenas (never shrinks them) to fit `m` rows and `n` joints.
+    pub(crate) fn fit(&mut self, m: usize, n: usize) {
+        let (big, small, i, s) = arena_lengths(m, n);
+        if self.big.len() < big {
+            self.big.resize(big, 0.0);
+        }
+        if self.small.len() < small {
+            self.small.resize(small, 0.0);
+        }
+        if self.i.len() < i {
+            self.i.resize(i, 0);
+        }
+        if self.s.len() < s {
+            self.s.resize(s, JointStatus::Free);
         }
     }
 

@@ -7,6 +7,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use robodyn::nalgebra::{DMatrix, DVector};
+use robodyn::sns::{Bounds, Problem};
 
 pub enum Lp {
     Optimal { x: Vec<f64>, value: f64 },
@@ -339,6 +340,20 @@ pub struct RandomProblem {
 }
 
 impl RandomProblem {
+    /// The problem as the library's [`Problem`].
+    pub fn problem(&self) -> Problem {
+        let bounds = Bounds::new(
+            DVector::from_vec(self.lo.clone()),
+            DVector::from_vec(self.hi.clone()),
+        )
+        .unwrap();
+        let problem = Problem::new(self.j.clone(), self.x.clone(), bounds).unwrap();
+        match &self.d {
+            Some(d) => problem.with_drift(d.clone()).unwrap(),
+            None => problem,
+        }
+    }
+
     pub fn drift(&self) -> DVector<f64> {
         self.d
             .clone()
