@@ -204,7 +204,10 @@ pub fn lower(
                     None => quote! { _ },
                 };
                 pats.push(quote! { (#sp, #cp) });
-                vals.push(l.expr(x, Prec::Sum));
+                let v = l.expr(x, Prec::Sum);
+                // a merged angle used only here is spelled out in the call, once
+                l.names.entry(x).or_insert_with(|| v.clone());
+                vals.push(v);
             }
             l.stmts
                 .push(quote! { let [#(#pats),*] = #batch([#(#vals),*]); });
@@ -252,17 +255,18 @@ pub fn lower(
 }
 
 /// The coordinates of an angle that is one coordinate `q_i` or a sum `q_i + q_j + …` of them
-/// (a merged angle of parallel axes), in increasing order; `None` for any other angle.
+/// (a merged angle of parallel axes, possibly written with a shared partial sum), in increasing
+/// order; `None` for any other angle.
 fn angle_sum(prog: &StraightLine, x: Slot) -> Option<Vec<u32>> {
     match &prog.ops[x] {
         Op::Var(Var::Q(i)) => Some(vec![*i]),
         Op::Add(terms) => {
             let mut idx = Vec::with_capacity(terms.len());
             for t in terms {
-                match prog.ops[t.slot] {
-                    Op::Var(Var::Q(i)) if t.coef == Number::one() => idx.push(i),
-                    _ => return None,
+                if t.coef != Number::one() {
+                    return None;
                 }
+                idx.extend(angle_sum(prog, t.slot)?);
             }
             idx.sort_unstable();
             Some(idx)

@@ -166,20 +166,141 @@ impl Chain {
         }
     }
 
+    /// True when joint `j` turns about an axis parallel to joint `j−1`'s: both revolute and `C_j`
+    /// a rotation about z (`R_z(δ)`, exactly).
+    pub fn parallel_to_previous(&self, a: &mut Arena, j: usize) -> bool {
+        if j == 0
+            || self.kinds[j] != JointKind::Revolute
+            || self.kinds[j - 1] != JointKind::Revolute
+        {
+            return false;
+        }
+        let c = &self.c[j].r;
+        let (z, one) = (a.zero(), a.one());
+        c[2][2] == one && [c[0][2], c[1][2], c[2][0], c[2][1]] == [z; 4]
+    }
+
+    /// The rotation across a run of parallel joints `k, …, j` (each after the first
+    /// [`parallel_to_previous`](Self::parallel_to_previous)), from the joint frame of `k` to body
+    /// `j`: `R_z(q_k) R_z(δ_{k+1}) R_z(q_{k+1}) ⋯ = R_z(q_k + … + q_j) · D`, since rotations about
+    /// one axis commute (`D = R_z(δ_{k+1}) ⋯ R_z(δ_j)`, passed as `offset`). One sine and cosine
+    /// of the merged angle replace the products of the joints' own.
+    pub fn merged_rotation(&self, a: &mut Arena, joints: &[usize], offset: &Mat3) -> Mat3 {
+        let angles: Vec<Id> = joints.iter().map(|&i| a.var(Var::Q(i as u32))).collect();
+        let theta = a.add(angles);
+        let (c, s) = (a.cos(theta), a.sin(theta));
+        let rz = spatial::rot_z(a, c, s);
+        spatial::mat_mul(a, &rz, offset)
+    }
+
     /// Poses of all body frames in the base frame.
+    ///
+    /// Along a run of parallel joints the orientation is the rotation before the run times one
+    /// [`merged_rotation`](Self::merged_rotation), when the former is sparser in its first two
+    /// columns (those a rotation about z mixes) than the previous body's orientation: typically
+    /// right after a first, vertical joint.
     pub fn body_poses(&self, a: &mut Arena) -> Vec<Transform> {
         let mut out: Vec<Transform> = Vec::with_capacity(self.len());
         let mut t = Transform::identity(a);
+        // the run of parallel joints ending at the current body: orientation before its first
+        // joint, its joints, the product of the offsets `C_j` after the first
+        let mut run: Option<(Mat3, Vec<usize>, Mat3)> = None;
         for j in 0..self.len() {
             let s = self.step(a, j);
-            t = t.then(a, &s);
+            let mut next = t.then(a, &s);
+            run = match run.take() {
+                Some((pre, mut joints, offset)) if self.parallel_to_previous(a, j) => {
+                    joints.push(j);
+                    let offset = spatial::mat_mul(a, &offset, &self.c[j].r);
+                    Some((pre, joints, offset))
+                }
+                _ if self.kinds[j] == JointKind::Revolute => {
+                    let pre = spatial::mat_mul(a, &t.r, &self.c[j].r);
+                    Some((pre, vec![j], spatial::identity(a)))
+                }
+                _ => None,
+            };
+            if let Some((pre, joints, offset)) = &run {
+                if joints.len() > 1 && mixed_entries(a, pre) < mixed_entries(a, &t.r) {
+                    let rz = self.merged_rotation(a, joints, offset);
+                    next.r = spatial::mat_mul(a, pre, &rz);
+                }
+            }
+            t = next;
             out.push(t);
         }
         out
     }
 }
 
+/// Nonzero entries of the first two columns of `r` (those that a rotation about z mixes).
+fn mixed_entries(a: &Arena, r: &Mat3) -> usize {
+    r.iter()
+        .flat_map(|row| &row[..2])
+        .filter(|&&x| !a.is_zero(x))
+        .count()
+}
+
 /// `R_z(q)`-style unit vector helper: the z axis of a transform, in parent coordinates.
 pub fn z_axis(t: &Transform) -> Vec3 {
     [t.r[0][2], t.r[1][2], t.r[2][2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::emit::stats;
+    use crate::expr::eval::Program;
+    use crate::mechanics::test_support::{merged_angles, model};
+    use crate::regressor::base::SplitMix;
+
+    /// Body orientations through merged angles equal the plain products of the joint steps, and
+    /// cost fewer operations, for the PUMA 560 (2 ∥ 3) and the UR5 (2 ∥ 3 ∥ 4).
+    #[test]
+    fn merged_rotations_equal_the_chained_products() {
+        for (file, expected) in [("puma560.toml", 1), ("ur5.toml", 2)] {
+            let (_, mut a, chain) = model(file);
+            let merged = chain.body_poses(&mut a);
+            let mut plain = Vec::new();
+            let mut t = Transform::identity(&mut a);
+            for j in 0..chain.len() {
+                let s = chain.step(&mut a, j);
+                t = t.then(&mut a, &s);
+                plain.push(t);
+            }
+            let flat = |poses: &[Transform]| -> Vec<Id> {
+                poses
+                    .iter()
+                    .flat_map(|t| t.r.concat().into_iter().chain(t.p))
+                    .collect()
+            };
+            let (merged, plain) = (flat(&merged), flat(&plain));
+            assert_eq!(
+                merged_angles(&a, &merged),
+                expected,
+                "{file}: merged angles"
+            );
+            let (m, p) = (stats::count(&a, &merged), stats::count(&a, &plain));
+            assert!(
+                m.mul < p.mul && m.add < p.add,
+                "{file}: {m:?} against {p:?}"
+            );
+            let prog = Program::new(&a, &[merged.clone(), plain].concat());
+            let mut rng = SplitMix(11);
+            for _ in 0..50 {
+                let q: Vec<f64> = (0..chain.len()).map(|_| rng.uniform(-3.0, 3.0)).collect();
+                let v = prog.eval(&|var| match var {
+                    Var::Q(i) => q[i as usize],
+                    _ => 0.0,
+                });
+                let (x, y) = v.split_at(merged.len());
+                for (i, (x, y)) in x.iter().zip(y).enumerate() {
+                    assert!(
+                        (x - y).abs() <= 1e-13 * (1.0 + y.abs()),
+                        "{file}: entry {i}: {x} vs {y}"
+                    );
+                }
+            }
+        }
+    }
 }

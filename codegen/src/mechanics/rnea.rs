@@ -12,7 +12,7 @@
 use super::bodies::Dynamics;
 use super::chain::Chain;
 use super::spatial::{self, Transform, Vec3};
-use crate::expr::{Arena, Id, Var};
+use crate::expr::{Arena, Id};
 use crate::model::JointKind;
 
 /// Which terms to include.
@@ -103,7 +103,7 @@ fn recursion(
         };
         let (w_j, dw_j) = match chain.kinds[j] {
             JointKind::Revolute if run.as_ref().is_some_and(|r| r.joints.len() > 1) => {
-                let r = run.as_ref().map(|r| r.composite(a, qd, qdd));
+                let r = run.as_ref().map(|r| r.composite(a, chain, qd, qdd));
                 r.unwrap_or((w_in, dw_in))
             }
             JointKind::Revolute => {
@@ -220,10 +220,7 @@ impl ParallelRun {
         }
         let c = &chain.c[j].r;
         if let Some(mut r) = prev {
-            let z = a.zero();
-            let one = a.one();
-            let about_z = c[2][2] == one && [c[0][2], c[1][2], c[2][0], c[2][1]] == [z; 4];
-            if about_z {
+            if chain.parallel_to_previous(a, j) {
                 r.offset = spatial::mat_mul(a, &r.offset, c);
                 r.joints.push(j);
                 return Some(r);
@@ -244,16 +241,8 @@ impl ParallelRun {
     }
 
     /// `ω_j` and `ω̇_j` of the run's last joint.
-    fn composite(&self, a: &mut Arena, qd: &[Id], qdd: &[Id]) -> (Vec3, Vec3) {
-        let angles: Vec<Id> = self
-            .joints
-            .iter()
-            .map(|&i| a.var(Var::Q(i as u32)))
-            .collect();
-        let theta = a.add(angles);
-        let (c, s) = (a.cos(theta), a.sin(theta));
-        let rz = spatial::rot_z(a, c, s);
-        let r = spatial::mat_mul(a, &rz, &self.offset);
+    fn composite(&self, a: &mut Arena, chain: &Chain, qd: &[Id], qdd: &[Id]) -> (Vec3, Vec3) {
+        let r = chain.merged_rotation(a, &self.joints, &self.offset);
         let w_in = spatial::mat_t_vec(a, &r, &self.w0);
         let dw_in = spatial::mat_t_vec(a, &r, &self.dw0);
         let qd_sum = a.add(self.joints.iter().map(|&i| qd[i]).collect::<Vec<_>>());
@@ -301,36 +290,29 @@ pub fn extra_forces(a: &mut Arena, d: &Dynamics, qd: &[Id], terms: Terms, tau: &
 mod tests {
     use super::*;
     use crate::emit::stats;
-    use crate::expr::{Node, eval::Program};
+    use crate::expr::{Var, eval::Program};
     use crate::mechanics::bodies;
-    use crate::model::resolve::load;
+    use crate::mechanics::test_support::{merged_angles, model};
     use crate::regressor::base::SplitMix;
 
-    /// The merged angles give the same τ as the plain recursion, with fewer operations, for
+    /// The merged angles give the same τ as the plain recursion, with fewer additions and fewer
+    /// operations in all, for
     /// the PUMA 560 (joints 2 ∥ 3 after a vertical joint 1) and the UR5 (2 ∥ 3 ∥ 4).
     #[test]
     fn merged_parallel_axes_agree_with_the_plain_recursion() {
-        for (file, merged_angles) in [("puma560.toml", 1), ("ur5.toml", 2)] {
-            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("../models")
-                .join(file);
-            let robot = load(&path).expect("model loads");
-            let mut a = Arena::new();
-            let chain = Chain::new(&mut a, &robot);
+        for (file, expected) in [("puma560.toml", 1), ("ur5.toml", 2)] {
+            let (robot, mut a, chain) = model(file);
             let d = bodies::physical(&mut a, &robot, &chain);
             let n = chain.len();
             let qd: Vec<Id> = (0..n).map(|i| a.var(Var::Qd(i as u32))).collect();
             let qdd: Vec<Id> = (0..n).map(|i| a.var(Var::Qdd(i as u32))).collect();
             let merged = recursion(&mut a, &chain, &d, &qd, &qdd, Terms::ALL, true);
             let plain = recursion(&mut a, &chain, &d, &qd, &qdd, Terms::ALL, false);
-            let sums = a
-                .reachable(&merged)
-                .into_iter()
-                .filter(
-                    |&id| matches!(a.node(id), Node::Cos(x) if matches!(a.node(*x), Node::Add(_))),
-                )
-                .count();
-            assert_eq!(sums, merged_angles, "{file}: merged angles");
+            assert_eq!(
+                merged_angles(&a, &merged),
+                expected,
+                "{file}: merged angles"
+            );
             let (m, p) = (stats::count(&a, &merged), stats::count(&a, &plain));
             assert!(
                 m.add < p.add && m.mul + m.add < p.mul + p.add,
