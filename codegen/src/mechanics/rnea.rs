@@ -97,16 +97,18 @@ fn recursion(
         let w_in = spatial::mat_t_vec(a, &t.r, &w);
         let dw_in = spatial::mat_t_vec(a, &t.r, &dw);
         let mut acc_j = spatial::mat_t_vec(a, &t.r, &ap);
-        run = match merge_parallel {
-            true => ParallelRun::extend(a, chain, run.take(), j, &w, &dw),
-            false => None,
+        run = if merge_parallel {
+            ParallelRun::extend(a, chain, run.take(), j, &w, &dw)
+        } else {
+            None
         };
-        let (w_j, dw_j) = match chain.kinds[j] {
-            JointKind::Revolute if run.as_ref().is_some_and(|r| r.joints.len() > 1) => {
-                let r = run.as_ref().map(|r| r.composite(a, chain, qd, qdd));
-                r.unwrap_or((w_in, dw_in))
-            }
-            JointKind::Revolute => {
+        let merged = match &run {
+            Some(r) if r.joints.len() > 1 => Some(r.composite(a, chain, qd, qdd)),
+            _ => None,
+        };
+        let (w_j, dw_j) = match (chain.kinds[j], merged) {
+            (JointKind::Revolute, Some(motion)) => motion,
+            (JointKind::Revolute, None) => {
                 let wz = spatial::scale(a, qd[j], &ez);
                 let w_j = spatial::add(a, &w_in, &wz);
                 let az = spatial::scale(a, qdd[j], &ez);
@@ -114,7 +116,7 @@ fn recursion(
                 let dw_j = spatial::add(a, &dw_in, &az);
                 (w_j, spatial::add(a, &dw_j, &cor))
             }
-            JointKind::Prismatic => {
+            (JointKind::Prismatic, _) => {
                 let vz = spatial::scale(a, qd[j], &ez);
                 let az = spatial::scale(a, qdd[j], &ez);
                 let cor = spatial::cross(a, &w_in, &vz);
@@ -296,8 +298,8 @@ mod tests {
     use crate::regressor::base::SplitMix;
 
     /// The merged angles give the same τ as the plain recursion, with fewer additions and fewer
-    /// operations in all, for
-    /// the PUMA 560 (joints 2 ∥ 3 after a vertical joint 1) and the UR5 (2 ∥ 3 ∥ 4).
+    /// operations in all, for the PUMA 560 (joints 2 ∥ 3 after a vertical joint 1) and the UR5
+    /// (2 ∥ 3 ∥ 4).
     #[test]
     fn merged_parallel_axes_agree_with_the_plain_recursion() {
         for (file, expected) in [("puma560.toml", 1), ("ur5.toml", 2)] {
