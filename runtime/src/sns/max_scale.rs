@@ -101,35 +101,40 @@ impl Lp<'_, '_> {
         dj
     }
 
+    /// Bland's entering variable for the cost `cost(variable)`: the first non-basic variable, among
+    /// the `width` kept up to date, with a favourable reduced cost, and its direction (`±1`); `None`
+    /// at an optimum. (Past the drive-out the artificials are fixed at zero, so skipping their
+    /// columns changes nothing.)
+    fn entering(&self, cost: &impl Fn(usize) -> f64) -> Option<(usize, f64)> {
+        for j in 0..self.width {
+            if self.bufs.vstat[j] == JointStatus::Free {
+                continue;
+            }
+            // A non-basic variable moves away from the bound it sits at, or either way from
+            // inside its bounds; a fixed one never moves.
+            let (v, lo, hi) = (self.bufs.val[j], self.bufs.vlo[j], self.bufs.vhi[j]);
+            let (up, down) = (v < hi, v > lo);
+            if !up && !down {
+                continue;
+            }
+            let dj = self.reduced_cost(cost, j);
+            if up && dj < -EPS_COST {
+                return Some((j, 1.0));
+            }
+            if down && dj > EPS_COST {
+                return Some((j, -1.0));
+            }
+        }
+        None
+    }
+
     /// Runs the simplex for the cost `cost(variable)`; returns the number of iterations and whether
     /// any step had a positive length (changed a value).
     fn run(&mut self, cost: impl Fn(usize) -> f64, cap: usize) -> Result<(usize, bool), SnsError> {
         let (m, l) = (self.m, self.l);
         let mut moved = false;
         for iteration in 0..cap {
-            let mut entering = None;
-            for j in 0..l {
-                if self.bufs.vstat[j] == JointStatus::Free {
-                    continue;
-                }
-                // A non-basic variable moves away from the bound it sits at, or either way from
-                // inside its bounds; a fixed one never moves.
-                let (v, lo, hi) = (self.bufs.val[j], self.bufs.vlo[j], self.bufs.vhi[j]);
-                let (up, down) = (v < hi, v > lo);
-                if !up && !down {
-                    continue;
-                }
-                let dj = self.reduced_cost(&cost, j);
-                if up && dj < -EPS_COST {
-                    entering = Some((j, 1.0));
-                    break;
-                }
-                if down && dj > EPS_COST {
-                    entering = Some((j, -1.0));
-                    break;
-                }
-            }
-            let Some((j, dir)) = entering else {
+            let Some((j, dir)) = self.entering(&cost) else {
                 return Ok((iteration, moved));
             };
             let mut theta = if dir > 0.0 {
@@ -207,15 +212,13 @@ impl Lp<'_, '_> {
     }
 }
 
-/// Sets up the tableau with the artificial basis. Cold (`warm == None`): every joint at the bound
-/// nearest zero, `s = 0`. Warm (`Some(s0)`): the joints saturated in `state` at their bounds, the
-/// others at their values in `u` (snapped to a bound within the round-off slack), `s = s0`.
-/// Returns the total (scaled) infeasibility, the sum of the artificials.
-fn setup(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], warm: Option<f64>) -> f64 {
-    let (m, n) = (d.m, d.n);
-    let l = n + 1 + m;
-    let si = n;
-    for j in 0..n {
+/// Column scales, scaled bounds and starting values of the structural variables (joints, then
+/// `s`). Cold (`warm == None`): every joint at the bound nearest zero, `s = 0`. Warm (`Some(s0)`):
+/// the joints saturated in `state` at their bounds, the others at their values in `u` (snapped to a
+/// bound within the round-off slack), `s = s0`. Every structural variable starts non-basic.
+fn start_point(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], warm: Option<f64>) {
+    let si = d.n;
+    for j in 0..d.n {
         let wj = d.lo[j].abs().max(d.hi[j].abs());
         let wj = if wj > 0.0 { wj } else { 1.0 };
         bufs.colscale[j] = wj;
@@ -248,12 +251,16 @@ fn setup(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], warm: Op
     bufs.vhi[si] = 1.0;
     bufs.vstat[si] = JointStatus::AtLower;
     bufs.val[si] = warm.map_or(0.0, |s0| s0.clamp(0.0, 1.0));
-    for k in 0..m {
-        let a = n + 1 + k;
-        bufs.vlo[a] = 0.0;
-        bufs.vhi[a] = f64::INFINITY;
-        bufs.val[a] = 0.0;
-    }
+}
+
+/// Writes the structural part of every tableau row: `[J diag(colscale) | −task]`, divided by the
+/// row's largest coefficient and multiplied by the sign of the row's residual
+/// `−drift − J u − (warm: −task s)` at the start point, so that the residuals are `≥ 0`; stores
+/// the residuals' magnitudes in `beta` and returns their sum (the total scaled infeasibility).
+fn scaled_rows(d: &Data, bufs: &mut LpBufs, warm: bool) -> f64 {
+    let (m, n) = (d.m, d.n);
+    let l = n + 1 + m;
+    let si = n;
     let mut infeasibility = 0.0;
     for k in 0..m {
         let mut scale = d.cx[k].abs();
@@ -261,7 +268,7 @@ fn setup(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], warm: Op
             scale = scale.max((d.jac(k, j) * bufs.colscale[j]).abs());
         }
         let scale = if scale > 0.0 { scale } else { 1.0 };
-        let row = &mut bufs.tab[k * l..(k + 1) * l];
+        let row = &mut bufs.tab[k * l..k * l + n + 1];
         for j in 0..n {
             row[j] = d.jac(k, j) * bufs.colscale[j] / scale;
         }
@@ -270,49 +277,176 @@ fn setup(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], warm: Op
         for j in 0..n {
             residual -= row[j] * bufs.val[j];
         }
-        if warm.is_some() {
+        if warm {
             residual -= row[si] * bufs.val[si];
         }
         let sign = if residual >= 0.0 { 1.0 } else { -1.0 };
-        for v in row.iter_mut().take(n + 1) {
+        for v in row.iter_mut() {
             *v *= sign;
-        }
-        for i in 0..m {
-            row[n + 1 + i] = if i == k { 1.0 } else { 0.0 };
         }
         bufs.beta[k] = residual.abs();
         infeasibility += bufs.beta[k];
-        bufs.basis[k] = n + 1 + k;
-        bufs.vstat[n + 1 + k] = JointStatus::Free;
     }
     infeasibility
 }
 
-/// Computes the maximum admissible scale.
-///
-/// `warm`: `Some(s0)` when `u` holds a feasible point at scale `s0` whose saturated joints (at their
-/// bounds) are marked in `w.state` (basic SNS's best point); `None` for a cold start. A warm point
-/// that turns out infeasible beyond round-off falls back to the cold start.
-///
-/// On success `u` holds a vertex solution at that scale (left untouched when
-/// [`MaxScale::unchanged`]), `w.state` a saturation set whose free joints have full row rank, and
-/// `w.un` the saturated values.
-pub(crate) fn max_scale<T: TraceSink>(
-    d: &Data,
-    w: &mut WorkBufs,
-    bufs: &mut LpBufs,
-    u: &mut [f64],
-    warm: Option<f64>,
-    trace: &mut T,
-) -> Result<MaxScale, SnsError> {
+/// Sets up the tableau with the artificial basis (one artificial per row, equal to the row's
+/// residual) from the start point of [`start_point`]. Returns the total (scaled) infeasibility,
+/// the sum of the artificials.
+fn setup(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], warm: Option<f64>) -> f64 {
+    let (m, n) = (d.m, d.n);
+    let l = n + 1 + m;
+    start_point(d, state, bufs, u, warm);
+    let infeasibility = scaled_rows(d, bufs, warm.is_some());
+    for k in 0..m {
+        let a = n + 1 + k;
+        bufs.vlo[a] = 0.0;
+        bufs.vhi[a] = f64::INFINITY;
+        bufs.val[a] = 0.0;
+        let row = &mut bufs.tab[k * l + n + 1..(k + 1) * l];
+        for (i, v) in row.iter_mut().enumerate() {
+            *v = if i == k { 1.0 } else { 0.0 };
+        }
+        bufs.basis[k] = a;
+        bufs.vstat[a] = JointStatus::Free;
+    }
+    infeasibility
+}
+
+/// What [`direct_basis`] made of the warm point.
+enum Direct {
+    /// The warm point's interior variables form the basis: `basis`, `beta` and `vstat` are set and
+    /// the last tableau row (the row of `s`, which is basic there) holds row `s` of `B⁻¹ A`. The
+    /// other rows hold the upper-triangular rows of the elimination (not yet `B⁻¹ A`): only the
+    /// row of `s` is read until [`Lp::complete_tableau`] runs, since the phase-2 cost is zero on
+    /// every other variable.
+    Vertex,
+    /// The warm point is infeasible beyond round-off: cold start.
+    Infeasible,
+    /// No direct basis (not exactly `m` interior variables, `s` not among them, or a pivot at most
+    /// [`EPS_INTERIOR_PIVOT`]): the artificial basis and its drive-out decide.
+    Unsuitable,
+}
+
+/// Warm start without artificials: when the warm point has exactly `m` variables strictly inside
+/// their bounds, `s` among them, these are the basis `B` the artificial drive-out would aim for,
+/// and the point is its vertex (every other variable is at a bound). Instead of `m` pivots over
+/// the full tableau, one Gaussian elimination of the scaled rows with row pivoting, over the basic
+/// columns in index order (`s`, the largest index, last), leaves row `s` of `B⁻¹ A` as its last row
+/// divided by the last pivot: `L⁻¹ P B` is upper triangular with `s`'s column last, so the last
+/// component of `B⁻¹ a_j` is the last entry of `L⁻¹ P a_j` over that pivot. Row scales and signs
+/// drop out of `B⁻¹ A`. The feasibility test is the one of [`setup`], on the same numbers.
+fn direct_basis(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], s0: f64) -> Direct {
     let (m, n) = (d.m, d.n);
     let l = n + 1 + m;
     let si = n;
-    let cap = 20 * (l + m) + 50;
-    let warm = warm.filter(|_| setup(d, w.state, bufs, u, warm) <= EPS_FEASIBLE);
+    let width = si + 1;
+    start_point(d, state, bufs, u, Some(s0));
+    if scaled_rows(d, bufs, true) > EPS_FEASIBLE {
+        return Direct::Infeasible;
+    }
+    let mut count = 0;
+    for j in 0..=si {
+        let v = bufs.val[j];
+        if v > bufs.vlo[j] && v < bufs.vhi[j] {
+            if count == m {
+                return Direct::Unsuitable;
+            }
+            bufs.basis[count] = j;
+            count += 1;
+        }
+    }
+    if count < m || bufs.basis[m - 1] != si {
+        return Direct::Unsuitable;
+    }
+    let tab = &mut bufs.tab[..m * l];
+    for k in 0..m {
+        let c = bufs.basis[k];
+        let (mut r, mut best) = (k, 0.0);
+        for i in k..m {
+            let t = tab[i * l + c].abs();
+            if t > best {
+                (r, best) = (i, t);
+            }
+        }
+        if best <= EPS_INTERIOR_PIVOT {
+            return Direct::Unsuitable;
+        }
+        if r != k {
+            for j in 0..width {
+                tab.swap(k * l + j, r * l + j);
+            }
+        }
+        let (head, tail) = tab.split_at_mut((k + 1) * l);
+        let pivot_row = &head[k * l..k * l + width];
+        let piv = pivot_row[c];
+        for row in tail.chunks_exact_mut(l) {
+            let f = row[c] / piv;
+            if f != 0.0 {
+                for (x, v) in row[..width].iter_mut().zip(pivot_row) {
+                    *x -= f * v;
+                }
+            }
+            row[c] = 0.0;
+        }
+    }
+    let s_row = &mut tab[(m - 1) * l..(m - 1) * l + width];
+    let piv = s_row[si];
+    for v in s_row.iter_mut() {
+        *v /= piv;
+    }
+    for k in 0..m {
+        let j = bufs.basis[k];
+        bufs.beta[k] = bufs.val[j];
+        bufs.vstat[j] = JointStatus::Free;
+    }
+    Direct::Vertex
+}
+
+impl Lp<'_, '_> {
+    /// After [`direct_basis`]: back substitution of the upper-triangular rows (last to first),
+    /// each minus its entries in the later basic columns times those (final) rows, then divided by
+    /// its pivot, so that every row is its row of `B⁻¹ A` (basic columns exactly unit vectors).
+    fn complete_tableau(&mut self) {
+        let (m, l, width) = (self.m, self.l, self.width);
+        let basis = &*self.bufs.basis;
+        let tab = &mut self.bufs.tab[..m * l];
+        for k in (0..m - 1).rev() {
+            let (head, tail) = tab.split_at_mut((k + 1) * l);
+            let row = &mut head[k * l..k * l + width];
+            for (q, later) in tail.chunks_exact(l).enumerate() {
+                let f = row[basis[k + 1 + q]];
+                if f != 0.0 {
+                    for (x, v) in row.iter_mut().zip(&later[..width]) {
+                        *x -= f * v;
+                    }
+                }
+            }
+            let piv = row[basis[k]];
+            for v in row.iter_mut() {
+                *v /= piv;
+            }
+        }
+    }
+}
+
+/// Phase 1 (cold start) and the drive-out of the artificials, from the artificial basis of
+/// [`setup`]. Returns the pivots used and whether the warm point was used.
+fn artificial_start(
+    d: &Data,
+    state: &[JointStatus],
+    bufs: &mut LpBufs,
+    u: &[f64],
+    warm: Option<f64>,
+    cap: usize,
+) -> Result<(usize, bool), SnsError> {
+    let (m, n) = (d.m, d.n);
+    let l = n + 1 + m;
+    let si = n;
+    let warm = warm.filter(|_| setup(d, state, bufs, u, warm) <= EPS_FEASIBLE);
     let mut pivots = 0;
     if warm.is_none() {
-        setup(d, w.state, bufs, u, None);
+        setup(d, state, bufs, u, None);
         let mut lp = Lp {
             m,
             l,
@@ -375,9 +509,71 @@ pub(crate) fn max_scale<T: TraceSink>(
     for k in 0..m {
         lp.bufs.vhi[n + 1 + k] = 0.0;
     }
+    Ok((pivots, warm.is_some()))
+}
+
+/// Computes the maximum admissible scale.
+///
+/// `warm`: `Some(s0)` when `u` holds a feasible point at scale `s0` whose saturated joints (at their
+/// bounds) are marked in `w.state` (basic SNS's best point); `None` for a cold start. A warm point
+/// that turns out infeasible beyond round-off falls back to the cold start. `direct`: start a warm
+/// simplex from the warm point's own basis ([`direct_basis`]) where it has one, rather than from
+/// artificials driven out one pivot at a time (the same basis, to round-off, at a fraction of the
+/// work).
+///
+/// On success `u` holds a vertex solution at that scale (left untouched when
+/// [`MaxScale::unchanged`]), `w.state` a saturation set whose free joints have full row rank, and
+/// `w.un` the saturated values.
+pub(crate) fn max_scale<T: TraceSink>(
+    d: &Data,
+    w: &mut WorkBufs,
+    bufs: &mut LpBufs,
+    u: &mut [f64],
+    warm: Option<f64>,
+    direct: bool,
+    trace: &mut T,
+) -> Result<MaxScale, SnsError> {
+    let (m, n) = (d.m, d.n);
+    let l = n + 1 + m;
+    let si = n;
+    let cap = 20 * (l + m) + 50;
     let phase2_cost = |v| if v == si { -1.0 } else { 0.0 };
-    let (phase2, moved) = lp.run(phase2_cost, cap)?;
-    pivots += phase2;
+    let mut warm = warm;
+    let mut direct_vertex = false;
+    if let (Some(s0), true) = (warm, direct) {
+        match direct_basis(d, w.state, bufs, u, s0) {
+            Direct::Vertex => direct_vertex = true,
+            Direct::Infeasible => warm = None,
+            Direct::Unsuitable => {}
+        }
+    }
+    let mut pivots;
+    if direct_vertex {
+        // The m basic variables entered at once (reported as the m pivots of the drive-out).
+        pivots = m;
+    } else {
+        let (used, warm_used) = artificial_start(d, w.state, bufs, u, warm, cap)?;
+        pivots = used;
+        if !warm_used {
+            warm = None;
+        }
+    }
+    let mut lp = Lp {
+        m,
+        l,
+        width: si + 1,
+        bufs,
+    };
+    let moved = if direct_vertex && lp.entering(&phase2_cost).is_none() {
+        false
+    } else {
+        if direct_vertex {
+            lp.complete_tableau();
+        }
+        let (phase2, moved) = lp.run(phase2_cost, cap)?;
+        pivots += phase2;
+        moved
+    };
 
     // Uniqueness certificate: every non-basic, movable variable strictly non-improving.
     let mut unique = true;

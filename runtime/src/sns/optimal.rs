@@ -32,6 +32,9 @@ pub(crate) struct Strategy {
     pub(crate) warm_start: bool,
     /// Use the simplex's certificate that the point at the maximum scale is unique.
     pub(crate) unique_shortcut: bool,
+    /// On a warm start, build the simplex basis directly from the warm point's interior variables
+    /// (one elimination) instead of driving artificials out one pivot at a time.
+    pub(crate) direct_basis: bool,
 }
 
 impl Strategy {
@@ -39,12 +42,21 @@ impl Strategy {
     pub(crate) const FAST: Self = Self {
         warm_start: true,
         unique_shortcut: true,
+        direct_basis: true,
+    };
+    /// All shortcuts, but the warm simplex starts from artificials driven out one pivot at a time
+    /// (the reference of [`Strategy::direct_basis`]).
+    #[cfg(test)]
+    pub(crate) const DRIVE_OUT: Self = Self {
+        direct_basis: false,
+        ..Self::FAST
     };
     /// No shortcut: cold simplex, then the full minimum-norm stage.
     #[cfg(test)]
     pub(crate) const PLAIN: Self = Self {
         warm_start: false,
         unique_shortcut: false,
+        direct_basis: false,
     };
 }
 
@@ -71,7 +83,7 @@ pub(crate) fn optimal<T: TraceSink>(
         }
         basic_result => {
             let warm = basic_result.ok().filter(|_| strategy.warm_start);
-            let found = max_scale(d, w, lp, u, warm, trace)?;
+            let found = max_scale(d, w, lp, u, warm, strategy.direct_basis, trace)?;
             let unique = found.unique && strategy.unique_shortcut;
             if unique && found.unchanged {
                 // Basic SNS's point is the only feasible point at the maximum scale.
@@ -151,13 +163,14 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let strategies = [
             Strategy::FAST,
+            Strategy::DRIVE_OUT,
             Strategy {
-                warm_start: true,
                 unique_shortcut: false,
+                ..Strategy::FAST
             },
             Strategy {
                 warm_start: false,
-                unique_shortcut: true,
+                ..Strategy::FAST
             },
         ];
         let (mut scaled, mut skipped, mut first_candidate) = (0, 0, 0);
