@@ -45,6 +45,28 @@ const EPS_UNIQUE: f64 = 1e-4;
 /// than with the largest entry overall.
 const EPS_INTERIOR_PIVOT: f64 = 1e-6;
 
+/// Test-only tally of the direct warm starts of this thread: `(bases built, of which completed to a
+/// full tableau for phase-2 pivots)`, so that tests can check that they exercise both.
+#[cfg(test)]
+pub(crate) mod direct_tally {
+    use core::cell::Cell;
+
+    std::thread_local! {
+        static TALLY: Cell<(usize, usize)> = const { Cell::new((0, 0)) };
+    }
+
+    pub(crate) fn add(completed: bool) {
+        TALLY.with(|t| {
+            let (a, b) = t.get();
+            t.set((a + 1, b + usize::from(completed)));
+        });
+    }
+
+    pub(crate) fn get() -> (usize, usize) {
+        TALLY.with(Cell::get)
+    }
+}
+
 /// The result of [`max_scale`].
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct MaxScale {
@@ -564,7 +586,12 @@ pub(crate) fn max_scale<T: TraceSink>(
         width: si + 1,
         bufs,
     };
-    let moved = if direct_vertex && lp.entering(&phase2_cost).is_none() {
+    let priced_out = direct_vertex && lp.entering(&phase2_cost).is_none();
+    #[cfg(test)]
+    if direct_vertex {
+        direct_tally::add(!priced_out);
+    }
+    let moved = if priced_out {
         false
     } else {
         if direct_vertex {

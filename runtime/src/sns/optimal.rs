@@ -102,6 +102,7 @@ pub(crate) fn optimal<T: TraceSink>(
 mod tests {
     use super::*;
     use crate::sns::kernel::{TaskInput, solve_task_with};
+    use crate::sns::max_scale::direct_tally;
     use crate::sns::problem::{Method, Options};
     use crate::sns::scratch::HeapArenas;
     use rand::{Rng, SeedableRng};
@@ -113,25 +114,67 @@ mod tests {
         steps: Vec<TraceStep>,
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn run(
+    /// A random problem with a reachable task, column-major `m × n` Jacobian.
+    struct Random {
         m: usize,
         n: usize,
-        jac: &[f64],
-        x: &[f64],
-        drift: Option<&[f64]>,
-        lo: &[f64],
-        hi: &[f64],
-        strategy: Strategy,
-    ) -> Result<Outcome, SnsError> {
+        jac: Vec<f64>,
+        x: Vec<f64>,
+        drift: Option<Vec<f64>>,
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+    }
+
+    /// `m ∈ 1..=6`, `n ∈ m..=m + spare`; bounds mostly around zero, a fifth of them one-sided (which
+    /// can make the drift unreachable: infeasible problems); task `gain · J dir`, and half the time
+    /// a drift `−J u_d` with `u_d` in ±0.4 of the upper bounds.
+    fn random_problem(rng: &mut ChaCha8Rng, spare: usize) -> Random {
+        let m = rng.gen_range(1..=6);
+        let n = rng.gen_range(m..=m + spare);
+        let jac: Vec<f64> = (0..m * n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let hi: Vec<f64> = (0..n).map(|_| rng.gen_range(0.2..1.5)).collect();
+        let lo: Vec<f64> = hi
+            .iter()
+            .map(|h| {
+                if rng.gen_bool(0.2) {
+                    rng.gen_range(-0.2..0.5) * h
+                } else {
+                    -rng.gen_range(0.2..1.5)
+                }
+            })
+            .collect();
+        let dir: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let gain = rng.gen_range(0.5..4.0);
+        let x: Vec<f64> = (0..m)
+            .map(|k| gain * (0..n).map(|j| jac[j * m + k] * dir[j]).sum::<f64>())
+            .collect();
+        let drift: Option<Vec<f64>> = rng.gen_bool(0.5).then(|| {
+            let ud: Vec<f64> = hi.iter().map(|h| rng.gen_range(-0.4..0.4) * h).collect();
+            (0..m)
+                .map(|k| -(0..n).map(|j| jac[j * m + k] * ud[j]).sum::<f64>())
+                .collect()
+        });
+        Random {
+            m,
+            n,
+            jac,
+            x,
+            drift,
+            lo,
+            hi,
+        }
+    }
+
+    fn run(p: &Random, strategy: Strategy) -> Result<Outcome, SnsError> {
+        let (m, n) = (p.m, p.n);
         let input = TaskInput {
             m,
             n,
-            jacobian: jac,
-            task: x,
-            drift,
-            lower: lo,
-            upper: hi,
+            jacobian: &p.jac,
+            task: &p.x,
+            drift: p.drift.as_deref(),
+            lower: &p.lo,
+            upper: &p.hi,
             allow_wide: false,
         };
         let mut arenas = HeapArenas::new(m, n);
@@ -155,9 +198,38 @@ mod tests {
         })
     }
 
+    /// The same scale to 1e-12 and the same joint command to 1e-10, or the same error.
+    fn assert_same(
+        strategy: Strategy,
+        reference: &Result<Outcome, SnsError>,
+        got: &Result<Outcome, SnsError>,
+    ) {
+        match (reference, got) {
+            (Ok(a), Ok(b)) => {
+                assert!(
+                    (a.scale - b.scale).abs() <= 1e-12,
+                    "{strategy:?}: scale {} vs reference {}",
+                    b.scale,
+                    a.scale
+                );
+                let diff =
+                    a.u.iter()
+                        .zip(&b.u)
+                        .fold(0.0_f64, |acc, (p, q)| acc.max((p - q).abs()));
+                assert!(diff <= 1e-10, "{strategy:?}: u differs by {diff}");
+            }
+            (Err(a), Err(b)) => assert_eq!(a, b, "{strategy:?}"),
+            _ => panic!(
+                "{strategy:?}: reference {:?} vs {:?}",
+                reference.as_ref().map(|o| o.scale),
+                got.as_ref().map(|o| o.scale)
+            ),
+        }
+    }
+
     /// Warm start and uniqueness shortcuts against the plain cold simplex and full minimum-norm
     /// stage, on random problems that scale the task (the path the shortcuts change): the same
-    /// scale to 1e-12 and the same joint command to 1e-10, each shortcut alone and both together.
+    /// scale to 1e-12 and the same joint command to 1e-10, each shortcut alone and all together.
     #[test]
     fn shortcuts_match_the_plain_optimal_method() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
@@ -175,63 +247,17 @@ mod tests {
         ];
         let (mut scaled, mut skipped, mut first_candidate) = (0, 0, 0);
         for _ in 0..4000 {
-            let m = rng.gen_range(1..=6);
-            let n = rng.gen_range(m..=m + 4);
-            let jac: Vec<f64> = (0..m * n).map(|_| rng.gen_range(-1.0..1.0)).collect();
-            let hi: Vec<f64> = (0..n).map(|_| rng.gen_range(0.2..1.5)).collect();
-            let lo: Vec<f64> = hi
-                .iter()
-                .map(|h| {
-                    if rng.gen_bool(0.2) {
-                        rng.gen_range(-0.2..0.5) * h
-                    } else {
-                        -rng.gen_range(0.2..1.5)
-                    }
-                })
-                .collect();
-            let dir: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
-            let gain = rng.gen_range(0.5..4.0);
-            let x: Vec<f64> = (0..m)
-                .map(|k| gain * (0..n).map(|j| jac[j * m + k] * dir[j]).sum::<f64>())
-                .collect();
-            let drift: Option<Vec<f64>> = rng.gen_bool(0.5).then(|| {
-                let ud: Vec<f64> = hi.iter().map(|h| rng.gen_range(-0.4..0.4) * h).collect();
-                (0..m)
-                    .map(|k| -(0..n).map(|j| jac[j * m + k] * ud[j]).sum::<f64>())
-                    .collect()
-            });
-            let drift = drift.as_deref();
-            let plain = run(m, n, &jac, &x, drift, &lo, &hi, Strategy::PLAIN);
+            let p = random_problem(&mut rng, 4);
+            let plain = run(&p, Strategy::PLAIN);
             for strategy in strategies {
-                let got = run(m, n, &jac, &x, drift, &lo, &hi, strategy);
-                match (&plain, &got) {
-                    (Ok(a), Ok(b)) => {
-                        assert!(
-                            (a.scale - b.scale).abs() <= 1e-12,
-                            "{strategy:?}: scale {} vs plain {}",
-                            b.scale,
-                            a.scale
-                        );
-                        let diff =
-                            a.u.iter()
-                                .zip(&b.u)
-                                .fold(0.0_f64, |acc, (p, q)| acc.max((p - q).abs()));
-                        assert!(diff <= 1e-10, "{strategy:?}: u differs by {diff}");
-                    }
-                    (Err(a), Err(b)) => assert_eq!(a, b, "{strategy:?}"),
-                    _ => panic!(
-                        "{strategy:?}: plain {:?} vs shortcut {:?}",
-                        plain.as_ref().map(|o| o.scale),
-                        got.as_ref().map(|o| o.scale)
-                    ),
-                }
+                assert_same(strategy, &plain, &run(&p, strategy));
             }
             if let Ok(a) = &plain {
                 if a.scale < 1.0 {
                     scaled += 1;
                 }
             }
-            if let Ok(fast) = run(m, n, &jac, &x, drift, &lo, &hi, Strategy::FAST) {
+            if let Ok(fast) = run(&p, Strategy::FAST) {
                 let has = |f: fn(&TraceStep) -> bool| fast.steps.iter().any(f);
                 if has(|s| matches!(s, TraceStep::UniqueAtMaxScale)) {
                     skipped += 1;
@@ -252,5 +278,30 @@ mod tests {
             first_candidate > 30,
             "stopped at the first candidate only {first_candidate} times"
         );
+    }
+
+    /// The direct warm basis against the artificial drive-out it replaces (every other shortcut on
+    /// in both), on random problems with at most two spare joints, so that basic SNS's best point
+    /// often has exactly `m` interior variables: the same scale to 1e-12, the same joint command to
+    /// 1e-10, the same errors (infeasibility verdicts included). The direct basis must have been
+    /// built thousands of times, and completed for phase-2 pivots many times.
+    #[test]
+    fn direct_warm_basis_matches_the_drive_out() {
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let (built0, completed0) = direct_tally::get();
+        let mut infeasible = 0;
+        for _ in 0..6000 {
+            let p = random_problem(&mut rng, 2);
+            let reference = run(&p, Strategy::DRIVE_OUT);
+            assert_same(Strategy::FAST, &reference, &run(&p, Strategy::FAST));
+            if matches!(reference, Err(SnsError::Infeasible)) {
+                infeasible += 1;
+            }
+        }
+        let (built, completed) = direct_tally::get();
+        let (built, completed) = (built - built0, completed - completed0);
+        assert!(built > 2000, "direct basis built only {built} times");
+        assert!(completed > 100, "completed only {completed} times");
+        assert!(infeasible > 100, "only {infeasible} infeasible problems");
     }
 }
