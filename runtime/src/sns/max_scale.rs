@@ -11,8 +11,11 @@
 //! needed. Its saturated joints start non-basic at their bounds, the other joints and `s` non-basic
 //! at their values inside the bounds (a non-basic variable may sit strictly between its bounds and
 //! then moves either way), and the artificials, all at round-off level, are pivoted out at once,
-//! preferring such interior variables. Phase 2 then starts from `s₀`; when basic SNS already found
-//! the maximum it only prices. Every variable that leaves the interior stays at a bound or in the
+//! preferring such interior variables. When exactly `m` variables are interior, `s` among them
+//! (the usual case), that basis is built directly instead, by one elimination that yields the row
+//! of `s` of the tableau (all that pricing needs), completed to the full tableau only if phase 2
+//! has to pivot. Phase 2 then starts from `s₀`; when basic SNS already found the maximum it only
+//! prices. Every variable that leaves the interior stays at a bound or in the
 //! basis, so Bland's rule still terminates. Columns are
 //! scaled by the joint bound magnitudes and rows by their largest coefficient, so the fixed
 //! tolerances below act relatively: pivots `|t| > 1e-9`, reduced costs `1e-10`, phase-1 residual
@@ -276,35 +279,51 @@ fn start_point(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], wa
 }
 
 /// Writes the structural part of every tableau row: `[J diag(colscale) | −task]`, divided by the
-/// row's largest coefficient and multiplied by the sign of the row's residual
-/// `−drift − J u − (warm: −task s)` at the start point, so that the residuals are `≥ 0`; stores
-/// the residuals' magnitudes in `beta` and returns their sum (the total scaled infeasibility).
-fn scaled_rows(d: &Data, bufs: &mut LpBufs, warm: bool) -> f64 {
+/// row's largest coefficient (and, when `signed`, multiplied by the sign of the row's residual, so
+/// that the residuals are `≥ 0`), where the residual at the start point is
+/// `−drift − J u − (warm: −task s)`; stores the residuals' magnitudes in `beta` and returns their
+/// sum (the total scaled infeasibility). The sign flip is exact, so leaving it out (`signed =
+/// false`, for [`direct_basis`], which needs no artificials) changes no entry's magnitude.
+fn scaled_rows(d: &Data, bufs: &mut LpBufs, warm: bool, signed: bool) -> f64 {
     let (m, n) = (d.m, d.n);
     let l = n + 1 + m;
     let si = n;
+    // Column by column (the Jacobian is column-major), with the row maxima gathered in `beta`.
+    for (b, x) in bufs.beta[..m].iter_mut().zip(d.cx) {
+        *b = x.abs();
+    }
+    for (j, (col, &wj)) in d.c[..m * n]
+        .chunks_exact(m)
+        .zip(&*bufs.colscale)
+        .enumerate()
+    {
+        for (k, (&c, b)) in col.iter().zip(bufs.beta.iter_mut()).enumerate() {
+            let t = c * wj;
+            bufs.tab[k * l + j] = t;
+            *b = b.max(t.abs());
+        }
+    }
     let mut infeasibility = 0.0;
     for k in 0..m {
-        let mut scale = d.cx[k].abs();
-        for j in 0..n {
-            scale = scale.max((d.jac(k, j) * bufs.colscale[j]).abs());
-        }
+        let scale = bufs.beta[k];
         let scale = if scale > 0.0 { scale } else { 1.0 };
         let row = &mut bufs.tab[k * l..k * l + n + 1];
-        for j in 0..n {
-            row[j] = d.jac(k, j) * bufs.colscale[j] / scale;
+        for v in row[..n].iter_mut() {
+            *v /= scale;
         }
         row[si] = -d.cx[k] / scale;
         let mut residual = -d.cd[k] / scale;
-        for j in 0..n {
-            residual -= row[j] * bufs.val[j];
+        for (r, v) in row[..n].iter().zip(&*bufs.val) {
+            residual -= r * v;
         }
         if warm {
             residual -= row[si] * bufs.val[si];
         }
-        let sign = if residual >= 0.0 { 1.0 } else { -1.0 };
-        for v in row.iter_mut() {
-            *v *= sign;
+        // Flip unless `residual ≥ 0` (a NaN residual, from an overflowed row, flips too).
+        if signed && residual.partial_cmp(&0.0).is_none_or(|o| o.is_lt()) {
+            for v in row.iter_mut() {
+                *v = -*v;
+            }
         }
         bufs.beta[k] = residual.abs();
         infeasibility += bufs.beta[k];
@@ -319,7 +338,7 @@ fn setup(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], warm: Op
     let (m, n) = (d.m, d.n);
     let l = n + 1 + m;
     start_point(d, state, bufs, u, warm);
-    let infeasibility = scaled_rows(d, bufs, warm.is_some());
+    let infeasibility = scaled_rows(d, bufs, warm.is_some(), true);
     for k in 0..m {
         let a = n + 1 + k;
         bufs.vlo[a] = 0.0;
@@ -364,7 +383,7 @@ fn direct_basis(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], s
     let si = n;
     let width = si + 1;
     start_point(d, state, bufs, u, Some(s0));
-    if scaled_rows(d, bufs, true) > EPS_FEASIBLE {
+    if scaled_rows(d, bufs, true, false) > EPS_FEASIBLE {
         return Direct::Infeasible;
     }
     let mut count = 0;
@@ -395,9 +414,8 @@ fn direct_basis(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], s
             return Direct::Unsuitable;
         }
         if r != k {
-            for j in 0..width {
-                tab.swap(k * l + j, r * l + j);
-            }
+            let (upper, lower) = tab.split_at_mut(r * l);
+            upper[k * l..k * l + width].swap_with_slice(&mut lower[..width]);
         }
         let (head, tail) = tab.split_at_mut((k + 1) * l);
         let pivot_row = &head[k * l..k * l + width];
