@@ -383,9 +383,8 @@ fn direct_basis(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], s
     let si = n;
     let width = si + 1;
     start_point(d, state, bufs, u, Some(s0));
-    if scaled_rows(d, bufs, true, false) > EPS_FEASIBLE {
-        return Direct::Infeasible;
-    }
+    // the interior variables first: when they cannot form the basis, the rows are left for
+    // [`setup`] to build (with their signs), and its feasibility test decides as this one would
     let mut count = 0;
     for j in 0..=si {
         let v = bufs.val[j];
@@ -399,6 +398,9 @@ fn direct_basis(d: &Data, state: &[JointStatus], bufs: &mut LpBufs, u: &[f64], s
     }
     if count < m || bufs.basis[m - 1] != si {
         return Direct::Unsuitable;
+    }
+    if scaled_rows(d, bufs, true, false) > EPS_FEASIBLE {
+        return Direct::Infeasible;
     }
     let tab = &mut bufs.tab[..m * l];
     for k in 0..m {
