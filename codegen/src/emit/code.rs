@@ -135,6 +135,15 @@ pub fn lower(
         stmts: Vec::new(),
         counter: 0,
         flavor,
+        angle_sep: if prog
+            .ops
+            .iter()
+            .any(|op| matches!(op, Op::Var(Var::Q(i)) if *i >= 9))
+        {
+            "_"
+        } else {
+            ""
+        },
     };
     let bound = |s: Slot| match &prog.ops[s] {
         Op::Num(_) | Op::Var(_) => false,
@@ -284,6 +293,9 @@ struct Lowerer<'a> {
     stmts: Vec<TokenStream>,
     counter: usize,
     flavor: &'a Flavor,
+    /// Separator of coordinate numbers in the names of merged angles: `s23`, or `s2_3` once a
+    /// coordinate number of the function has two digits.
+    angle_sep: &'static str,
 }
 
 impl Lowerer<'_> {
@@ -307,14 +319,8 @@ impl Lowerer<'_> {
     /// two digits), `s_K`/`c_K` for any other angle.
     fn trig_names(&mut self, x: Slot) -> (Ident, Ident) {
         if let Some(idx) = angle_sum(self.prog, x) {
-            let wide = self
-                .prog
-                .ops
-                .iter()
-                .any(|op| matches!(op, Op::Var(Var::Q(i)) if *i >= 9));
-            let sep = if wide { "_" } else { "" };
             let k: Vec<String> = idx.iter().map(|i| (i + 1).to_string()).collect();
-            let k = k.join(sep);
+            let k = k.join(self.angle_sep);
             return (
                 Ident::new(&format!("s{k}"), Span::call_site()),
                 Ident::new(&format!("c{k}"), Span::call_site()),

@@ -23,6 +23,10 @@ pub struct Chain {
     pub post: Vec<Transform>,
     /// `cos q_j`, `sin q_j` of revolute joints (shared by all derivations).
     pub trig: Vec<Option<(Id, Id)>>,
+    /// Whether runs of parallel joints are merged
+    /// ([`parallel_to_previous`](Self::parallel_to_previous)); on by default, off for the plain
+    /// joint-by-joint products the tests compare against.
+    pub merge_parallel: bool,
 }
 
 fn trig_of(a: &mut Arena, s: &Scalar) -> (Id, Id) {
@@ -129,6 +133,7 @@ impl Chain {
             c,
             post,
             trig,
+            merge_parallel: true,
         }
     }
 
@@ -166,10 +171,11 @@ impl Chain {
         }
     }
 
-    /// True when joint `j` turns about an axis parallel to joint `j−1`'s: both revolute and `C_j`
-    /// a rotation about z (`R_z(δ)`, exactly).
+    /// True when joint `j` turns about an axis parallel to joint `j−1`'s (both revolute and `C_j`
+    /// a rotation about z, `R_z(δ)` exactly) and the chain merges such runs.
     pub fn parallel_to_previous(&self, a: &mut Arena, j: usize) -> bool {
-        if j == 0
+        if !self.merge_parallel
+            || j == 0
             || self.kinds[j] != JointKind::Revolute
             || self.kinds[j - 1] != JointKind::Revolute
         {
@@ -248,59 +254,26 @@ pub fn z_axis(t: &Transform) -> Vec3 {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
-    use crate::emit::stats;
-    use crate::expr::eval::Program;
-    use crate::mechanics::test_support::{merged_angles, model};
-    use crate::regressor::base::SplitMix;
+    use crate::mechanics::test_support::check_merge;
 
-    /// Body orientations through merged angles equal the plain products of the joint steps, and
-    /// cost fewer operations, for the PUMA 560 (2 ∥ 3) and the UR5 (2 ∥ 3 ∥ 4).
+    /// Body poses through merged angles equal the plain products of the joint steps, and cost
+    /// fewer multiplications and fewer additions, for the PUMA 560 (2 ∥ 3) and the UR5 (2 ∥ 3 ∥ 4).
     #[test]
     fn merged_rotations_equal_the_chained_products() {
         for (file, expected) in [("puma560.toml", 1), ("ur5.toml", 2)] {
-            let (_, mut a, chain) = model(file);
-            let merged = chain.body_poses(&mut a);
-            let mut plain = Vec::new();
-            let mut t = Transform::identity(&mut a);
-            for j in 0..chain.len() {
-                let s = chain.step(&mut a, j);
-                t = t.then(&mut a, &s);
-                plain.push(t);
-            }
-            let flat = |poses: &[Transform]| -> Vec<Id> {
-                poses
-                    .iter()
-                    .flat_map(|t| t.r.concat().into_iter().chain(t.p))
-                    .collect()
-            };
-            let (merged, plain) = (flat(&merged), flat(&plain));
-            assert_eq!(
-                merged_angles(&a, &merged),
+            check_merge(
+                file,
                 expected,
-                "{file}: merged angles"
+                1e-13,
+                |m, p| m.mul < p.mul && m.add < p.add,
+                |a, _, chain| {
+                    let poses = chain.body_poses(a);
+                    poses
+                        .iter()
+                        .flat_map(|t| t.r.concat().into_iter().chain(t.p))
+                        .collect()
+                },
             );
-            let (m, p) = (stats::count(&a, &merged), stats::count(&a, &plain));
-            assert!(
-                m.mul < p.mul && m.add < p.add,
-                "{file}: {m:?} against {p:?}"
-            );
-            let prog = Program::new(&a, &[merged.clone(), plain].concat());
-            let mut rng = SplitMix(11);
-            for _ in 0..50 {
-                let q: Vec<f64> = (0..chain.len()).map(|_| rng.uniform(-3.0, 3.0)).collect();
-                let v = prog.eval(&|var| match var {
-                    Var::Q(i) => q[i as usize],
-                    _ => 0.0,
-                });
-                let (x, y) = v.split_at(merged.len());
-                for (i, (x, y)) in x.iter().zip(y).enumerate() {
-                    assert!(
-                        (x - y).abs() <= 1e-13 * (1.0 + y.abs()),
-                        "{file}: entry {i}: {x} vs {y}"
-                    );
-                }
-            }
         }
     }
 }

@@ -57,19 +57,6 @@ pub fn inverse_dynamics(
     qdd: &[Id],
     terms: Terms,
 ) -> Vec<Id> {
-    recursion(a, chain, d, qd, qdd, terms, true)
-}
-
-/// The recursion, with or without the merged angles of parallel axes ([`ParallelRun`]).
-fn recursion(
-    a: &mut Arena,
-    chain: &Chain,
-    d: &Dynamics,
-    qd: &[Id],
-    qdd: &[Id],
-    terms: Terms,
-    merge_parallel: bool,
-) -> Vec<Id> {
     let n = chain.len();
     let z = a.zero();
     let mut tau = vec![z; d.nq];
@@ -97,11 +84,7 @@ fn recursion(
         let w_in = spatial::mat_t_vec(a, &t.r, &w);
         let dw_in = spatial::mat_t_vec(a, &t.r, &dw);
         let mut acc_j = spatial::mat_t_vec(a, &t.r, &ap);
-        run = if merge_parallel {
-            ParallelRun::extend(a, chain, run.take(), j, &w, &dw)
-        } else {
-            None
-        };
+        run = ParallelRun::extend(a, chain, run.take(), j, &w, &dw);
         let merged = match &run {
             Some(r) if r.joints.len() > 1 => Some(r.composite(a, chain, qd, qdd)),
             _ => None,
@@ -291,11 +274,9 @@ pub fn extra_forces(a: &mut Arena, d: &Dynamics, qd: &[Id], terms: Terms, tau: &
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::emit::stats;
-    use crate::expr::{Var, eval::Program};
+    use crate::expr::Var;
     use crate::mechanics::bodies;
-    use crate::mechanics::test_support::{merged_angles, model};
-    use crate::regressor::base::SplitMix;
+    use crate::mechanics::test_support::check_merge;
 
     /// The merged angles give the same τ as the plain recursion, with fewer additions and fewer
     /// operations in all, for the PUMA 560 (joints 2 ∥ 3 after a vertical joint 1) and the UR5
@@ -303,49 +284,19 @@ mod tests {
     #[test]
     fn merged_parallel_axes_agree_with_the_plain_recursion() {
         for (file, expected) in [("puma560.toml", 1), ("ur5.toml", 2)] {
-            let (robot, mut a, chain) = model(file);
-            let d = bodies::physical(&mut a, &robot, &chain);
-            let n = chain.len();
-            let qd: Vec<Id> = (0..n).map(|i| a.var(Var::Qd(i as u32))).collect();
-            let qdd: Vec<Id> = (0..n).map(|i| a.var(Var::Qdd(i as u32))).collect();
-            let merged = recursion(&mut a, &chain, &d, &qd, &qdd, Terms::ALL, true);
-            let plain = recursion(&mut a, &chain, &d, &qd, &qdd, Terms::ALL, false);
-            assert_eq!(
-                merged_angles(&a, &merged),
+            check_merge(
+                file,
                 expected,
-                "{file}: merged angles"
+                1e-12,
+                |m, p| m.add < p.add && m.mul + m.add < p.mul + p.add,
+                |a, robot, chain| {
+                    let d = bodies::physical(a, robot, chain);
+                    let n = chain.len();
+                    let qd: Vec<Id> = (0..n).map(|i| a.var(Var::Qd(i as u32))).collect();
+                    let qdd: Vec<Id> = (0..n).map(|i| a.var(Var::Qdd(i as u32))).collect();
+                    inverse_dynamics(a, chain, &d, &qd, &qdd, Terms::ALL)
+                },
             );
-            let (m, p) = (stats::count(&a, &merged), stats::count(&a, &plain));
-            assert!(
-                m.add < p.add && m.mul + m.add < p.mul + p.add,
-                "{file}: {m:?} against {p:?}"
-            );
-            let prog = Program::new(&a, &[merged, plain].concat());
-            let mut rng = SplitMix(7);
-            for _ in 0..50 {
-                let params: Vec<f64> = robot
-                    .symbols
-                    .iter()
-                    .map(|_| rng.uniform(0.5, 1.5))
-                    .collect();
-                let x: Vec<f64> = (0..3 * n).map(|_| rng.uniform(-3.0, 3.0)).collect();
-                let v = prog.eval(&|var| match var {
-                    Var::Param(i) => params[i as usize],
-                    Var::Q(i) => x[i as usize],
-                    Var::Qd(i) => x[n + i as usize],
-                    Var::Qdd(i) => x[2 * n + i as usize],
-                    _ => 0.0,
-                });
-                let scale = v.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
-                for i in 0..n {
-                    assert!(
-                        (v[i] - v[n + i]).abs() <= 1e-12 * scale,
-                        "{file}: τ{i} {} vs {}",
-                        v[i],
-                        v[n + i]
-                    );
-                }
-            }
         }
     }
 }
