@@ -58,6 +58,15 @@ ROBOTS = [
         locks={},
         seed=2002,
     ),
+    # Generic geometry: the official URDF writes pi/2 as 1.5708, so nothing folds exactly.
+    dict(
+        key="xarm7",
+        urdf="tests/fixtures/urdf/xarm7.urdf",
+        base="link_base",
+        tip="link7",
+        locks={},
+        seed=2003,
+    ),
 ]
 
 # (Pinocchio timing key, robodyn timing key, label, target ratio)

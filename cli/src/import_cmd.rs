@@ -24,6 +24,10 @@ pub struct ImportArgs {
     /// Make each link's mass, centre of mass and inertia symbolic parameters.
     #[arg(long)]
     pub symbolic_inertia: bool,
+    /// Use angles within 1e-3 rad of a multiple of pi/4 (1.5708 for pi/2) as that exact multiple
+    /// (writes `snap_angles = true` in the model; each snapped angle is reported).
+    #[arg(long)]
+    pub snap_angles: bool,
     /// Model name (default: the URDF robot name as an identifier).
     #[arg(long)]
     pub name: Option<String>,
@@ -65,6 +69,9 @@ fn command_line(args: &ImportArgs) -> String {
     if args.symbolic_inertia {
         parts.push("--symbolic-inertia".to_string());
     }
+    if args.snap_angles {
+        parts.push("--snap-angles".to_string());
+    }
     if let Some(name) = &args.name {
         parts.push(format!("--name {name}"));
     }
@@ -79,6 +86,7 @@ pub fn run(args: &ImportArgs) -> Result<(), String> {
     let options = ImportOptions {
         symbolic_inertia: args.symbolic_inertia,
         name: args.name.clone(),
+        snap_angles: args.snap_angles,
         ..ImportOptions::default()
     };
     let model = urdf::import(
@@ -95,6 +103,23 @@ pub fn run(args: &ImportArgs) -> Result<(), String> {
         &command_line(args),
     )
     .map_err(|e| e.to_string())?;
+    // angles near a multiple of pi/4: reported (and, with --snap-angles, what was snapped)
+    let label = args.urdf.display().to_string();
+    if let Ok(robot) = robodyn_codegen::model::parse_str(&text, &label, "imported") {
+        for n in robodyn_codegen::model::angles::near_special(&robot) {
+            eprintln!(
+                "warning: {label}: {}: kept as written; `--snap-angles` uses the exact value",
+                n.describe()
+            );
+        }
+        for n in &robot.snapped {
+            eprintln!(
+                "warning: {label}: {}: snapped to {} (--snap-angles)",
+                n.describe(),
+                n.exact_text()
+            );
+        }
+    }
     match &args.output {
         Some(path) => {
             std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))

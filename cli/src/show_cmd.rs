@@ -363,31 +363,22 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
         line(&mut out, String::new());
         line(
             &mut out,
+            "operation counts: generated code, and the numeric recursion it replaces on the same model (generic numbers)".into(),
+        );
+        line(
+            &mut out,
             format!(
-                "{:<22} {:>8} {:>8} {:>8}",
-                "function", "mul", "add", "sin/cos"
+                "{:<28} {:>8} {:>8} {:>8}   {:>10} {:>10}",
+                "function", "mul", "add", "sin/cos", "rec. mul", "rec. add"
             ),
         );
-        let fns: [(&str, Vec<Id>); 7] = [
-            ("mass_matrix", upper(&d.mass_matrix)),
-            ("inverse_dynamics", d.inverse_dynamics.clone()),
-            ("gravity", d.gravity.clone()),
-            ("coriolis", d.coriolis.clone()),
-            ("coriolis_matrix", d.coriolis_matrix.concat()),
-            ("inertial_regressor", d.inertial_regressor.concat()),
-            ("regressor", d.regressor.concat()),
-        ];
-        let mut fns: Vec<(String, Vec<Id>)> =
-            fns.into_iter().map(|(n, o)| (n.to_string(), o)).collect();
-        for f in &d.frames {
-            fns.push((format!("{}_jacobian", f.name), f.jacobian.concat()));
-            fns.push((format!("{}_jacobian_dot_qdot", f.name), f.jdot_qd.clone()));
-        }
-        for (name, outs) in fns {
-            let c = stats::count(&d.arena, &outs);
+        for (name, c, rc) in robodyn_codegen::mechanics::reference::side_by_side(&d) {
             line(
                 &mut out,
-                format!("{name:<22} {:>8} {:>8} {:>8}", c.mul, c.add, c.trig),
+                format!(
+                    "{name:<28} {:>8} {:>8} {:>8}   {:>10} {:>10}",
+                    c.mul, c.add, c.trig, rc.mul, rc.add
+                ),
             );
         }
     }
@@ -472,13 +463,4 @@ fn show_reduced(mut d: Derivation, style: Style, fix: &[String]) -> Result<(), S
     }
     crate::model_arg::emit(&out)?;
     Ok(())
-}
-
-/// The upper triangle of a symmetric matrix (what generated code computes).
-fn upper(m: &[Vec<Id>]) -> Vec<Id> {
-    let mut v = Vec::new();
-    for (i, row) in m.iter().enumerate() {
-        v.extend_from_slice(&row[i..]);
-    }
-    v
 }

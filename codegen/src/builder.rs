@@ -370,6 +370,20 @@ pub fn generate_robot(robot: &Robot, opts: &EmitOptions) -> Result<String, Error
 /// Warnings about a derivation that a user should see (nearly dependent parameters).
 pub fn warnings(d: &Derivation) -> Vec<String> {
     let mut out = Vec::new();
+    let name = &d.robot.name;
+    for n in crate::model::angles::near_special(&d.robot) {
+        out.push(format!(
+            "model `{name}`: {}: honoured as written (nothing folds, the generated code is slower); set `snap_angles = true` in [model] (or import with `robodyn import --snap-angles`) to use the exact value",
+            n.describe()
+        ));
+    }
+    for n in &d.robot.snapped {
+        out.push(format!(
+            "model `{name}`: {}: snapped to {} (snap_angles = true)",
+            n.describe(),
+            n.exact_text()
+        ));
+    }
     for (label, set) in [("inertial", &d.inertial), ("dynamic", &d.dynamic)] {
         for &(k, res) in &set.basis.near {
             out.push(format!(

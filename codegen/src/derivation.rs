@@ -8,9 +8,15 @@
 //! 5. `M`, `C`, `c`, `g`, `τ`, `Y_M`, `Y` expressed with those coefficients;
 //! 6. kinematics of the named frames.
 //!
+//! Each generated function is built in the recursive formulation (the recursions keep every
+//! per-body quantity as a shared temporary, [`Chain::shared`], so the cost is bounded by the
+//! numeric recursion's on any geometry) and, within a budget, in the expanded one (every quantity
+//! substituted into the next step, which collapses on sparse geometry); the cheaper is emitted.
+//!
 //! Coefficients whose closed form is a constant are folded into the expressions; the others stay
 //! as `Var::Coef(k)` (k = grouped-parameter index) and become fields of the generated robot.
 
+use crate::emit::stats;
 use crate::expr::transform::{Differentiator, Substitution};
 use crate::expr::{Arena, Id, Number, Var, eval::Program};
 use crate::mechanics::chain::Chain;
@@ -193,113 +199,84 @@ impl Derivation {
         let dynamic = merge_values(&mut a, robot, &forms, dynamic).map_err(err)?;
         let inertial = merge_values(&mut a, robot, &forms, inertial).map_err(err)?;
 
-        // substitute: coefficients outside a set -> 0, merged ones -> their combination of kept
-        // ones, constant coefficients -> their value (when `fold`)
-        let restrict_with =
-            |a: &mut Arena, set: &CoefficientSet, exprs: &[Id], fold: bool| -> Vec<Id> {
-                let consts: Vec<Option<Number>> = set
-                    .values
-                    .iter()
-                    .map(|&v| if fold { a.as_num(v) } else { None })
-                    .collect();
-                let map = |a: &mut Arena, v: Var| -> Option<Id> {
-                    let Var::Coef(c) = v else { return None };
-                    let kept = |a: &mut Arena, k: usize| -> Id {
-                        match set.position(k).and_then(|p| consts[p]) {
-                            Some(n) => a.num(n),
-                            None => a.var(Var::Coef(k as u32)),
-                        }
-                    };
-                    match set.position(c as usize) {
-                        Some(_) => Some(kept(a, c as usize)),
-                        None => match set.merged.iter().find(|(d, _)| *d == c as usize) {
-                            Some((_, combo)) => {
-                                let terms: Vec<Id> = combo
-                                    .iter()
-                                    .map(|&(k, g)| {
-                                        let x = kept(a, k);
-                                        a.scale(g, x)
-                                    })
-                                    .collect();
-                                Some(a.add(terms))
-                            }
-                            None => Some(a.zero()),
-                        },
+        let sets = Sets {
+            inertial: &inertial,
+            dynamic: &dynamic,
+            grouped: &grouped,
+            nq,
+        };
+        let plain = Chain {
+            shared: false,
+            ..chain.clone()
+        };
+        let (mass_matrix, gravity, coriolis, coriolis_matrix) = {
+            let m = cheaper(&mut a, &chain, &plain, |a, ch| {
+                let m = crba::mass_matrix(a, ch, sym);
+                sets.restrict(a, Coefs::Inertial, &m.concat(), true)
+            });
+            let g = cheaper(&mut a, &chain, &plain, |a, ch| {
+                let zeros = vec![a.zero(); nq];
+                let g = rnea::inverse_dynamics(a, ch, sym, &zeros, &zeros, Terms::RIGID);
+                sets.restrict(a, Coefs::Dynamic, &g, true)
+            });
+            let c = cheaper(&mut a, &chain, &plain, |a, ch| {
+                let zeros = vec![a.zero(); nq];
+                let c = rnea::inverse_dynamics(a, ch, sym, &qd, &zeros, Terms::INERTIAL);
+                sets.restrict(a, Coefs::Dynamic, &c, true)
+            });
+            // C(q, q̇) = ½ ∂c/∂q̇: c is a quadratic form in q̇ whose coefficients are the
+            // Christoffel symbols of M (c_i = Σ Γ_ijk q̇_j q̇_k, Γ symmetric in j, k), so its
+            // velocity Jacobian is 2 Σ_k Γ_ijk q̇_k = 2 C_ij. Differentiating the recursion's
+            // program costs O(n²), against O(n³) for the symbols themselves.
+            let velocity_jacobian = |a: &mut Arena, ch: &Chain| {
+                let zeros = vec![a.zero(); nq];
+                let c = rnea::inverse_dynamics(a, ch, sym, &qd, &zeros, Terms::INERTIAL);
+                // ½ c: c is linear in the coefficients, so the ½ goes into them
+                let half = Number::ratio(1, 2);
+                let c = sets.restrict_scaled(a, Coefs::Inertial, &c, true, half);
+                let mut cm = vec![a.zero(); nq * nq];
+                for j in 0..nq {
+                    let mut d = Differentiator::new(Var::Qd(j as u32));
+                    for i in 0..nq {
+                        cm[i * nq + j] = d.diff(a, c[i]);
                     }
-                };
-                let mut s = Substitution::new(&map);
-                exprs.iter().map(|&e| s.apply(a, e)).collect()
+                }
+                cm
             };
-        let restrict =
-            |a: &mut Arena, set: &CoefficientSet, exprs: &[Id]| restrict_with(a, set, exprs, true);
-        let m_flat: Vec<Id> = m_sym.concat();
-        let m_r = restrict(&mut a, &inertial, &m_flat);
-        let mass_matrix: Vec<Vec<Id>> = m_r.chunks(nq).map(|c| c.to_vec()).collect();
-        let inverse_dynamics = restrict(&mut a, &dynamic, &tau_sym);
+            // or from the Christoffel symbols of M, cheaper when the expansion collapses
+            let christoffel = |a: &mut Arena| christoffel(a, &rows(&m, nq), &qd);
+            let cm = cheapest(
+                &mut a,
+                |a| velocity_jacobian(a, &chain),
+                &[&|a| velocity_jacobian(a, &plain), &christoffel],
+            );
+            (rows(&m, nq), g, c, rows(&cm, nq))
+        };
+        let inverse_dynamics = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let tau = rnea::inverse_dynamics(a, ch, sym, &qd, &qdd, Terms::ALL);
+            sets.restrict(a, Coefs::Dynamic, &tau, true)
+        });
         let zeros: Vec<Id> = vec![a.zero(); nq];
-        let g_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &zeros, &zeros, Terms::RIGID);
-        let gravity = restrict(&mut a, &dynamic, &g_sym);
-        let c_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &qd, &zeros, Terms::INERTIAL);
-        let coriolis = restrict(&mut a, &dynamic, &c_sym);
         let mut jf = zeros.clone();
         rnea::extra_forces(&mut a, sym, &qd, Terms::ALL, &mut jf);
-        let joint_forces = restrict(&mut a, &dynamic, &jf);
+        let joint_forces = sets.restrict(&mut a, Coefs::Dynamic, &jf, true);
 
-        // regressors: the columns of the kept parameters
-        // (derivatives of τ with the set's substitutions, constants not folded)
-        let tau_set = restrict_with(&mut a, &dynamic, &tau_sym, false);
-        let mut y_cols: Vec<Vec<Id>> = Vec::with_capacity(dynamic.len());
-        for &c in &dynamic.grouped {
-            let mut d = Differentiator::new(Var::Coef(c as u32));
-            y_cols.push(tau_set.iter().map(|&t| d.diff(&mut a, t)).collect());
-        }
-        let regressor: Vec<Vec<Id>> = (0..nq)
-            .map(|r| y_cols.iter().map(|col| col[r]).collect())
-            .collect();
-        // Y_M: derivatives of the Newton–Euler recursion at q̇ = 0 without gravity (= M q̈)
-        let tau_m_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &zeros, &qdd, Terms::INERTIAL);
-        let tau_m_sym = restrict_with(&mut a, &inertial, &tau_m_sym, false);
-        let mut ym_cols: Vec<Vec<Id>> = Vec::with_capacity(inertial.len());
-        for &c in &inertial.grouped {
-            let mut d = Differentiator::new(Var::Coef(c as u32));
-            ym_cols.push(tau_m_sym.iter().map(|&t| d.diff(&mut a, t)).collect());
-        }
-        let inertial_regressor: Vec<Vec<Id>> = (0..nq)
-            .map(|r| ym_cols.iter().map(|col| col[r]).collect())
-            .collect();
+        // regressors: the columns of the kept parameters (derivatives of τ with the set's
+        // substitutions, constants not folded); Y_M from the recursion at q̇ = 0 without gravity
+        // (= M q̈)
+        let regressor = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let tau = rnea::inverse_dynamics(a, ch, sym, &qd, &qdd, Terms::ALL);
+            sets.columns(a, Coefs::Dynamic, &tau)
+        });
+        let inertial_regressor = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let zeros = vec![a.zero(); nq];
+            let tau = rnea::inverse_dynamics(a, ch, sym, &zeros, &qdd, Terms::INERTIAL);
+            sets.columns(a, Coefs::Inertial, &tau)
+        });
+        let regressor = rows(&regressor, dynamic.len());
+        let inertial_regressor = rows(&inertial_regressor, inertial.len());
 
-        // C(q, q̇) from Christoffel symbols of M
-        let dm: Vec<Vec<Vec<Id>>> = (0..nq)
-            .map(|kk| {
-                let mut d = Differentiator::new(Var::Q(kk as u32));
-                mass_matrix
-                    .iter()
-                    .map(|row| row.iter().map(|&e| d.diff(&mut a, e)).collect())
-                    .collect()
-            })
-            .collect();
-        let half = a.num(Number::ratio(1, 2));
-        let coriolis_matrix: Vec<Vec<Id>> = (0..nq)
-            .map(|i| {
-                (0..nq)
-                    .map(|j| {
-                        let terms: Vec<Id> = (0..nq)
-                            .map(|kk| {
-                                let t1 = dm[kk][i][j];
-                                let t2 = dm[j][i][kk];
-                                let t3 = dm[i][j][kk];
-                                let s = a.add2(t1, t2);
-                                let g = a.sub(s, t3);
-                                a.mul([half, g, qd[kk]])
-                            })
-                            .collect();
-                        a.add(terms)
-                    })
-                    .collect()
-            })
-            .collect();
-
-        let frames = kinematics::frames(&mut a, robot, &chain);
+        let frames = frames(&mut a, robot, &chain, &plain);
         Ok(Derivation {
             robot: robot.clone(),
             arena: a,
@@ -335,6 +312,240 @@ impl Derivation {
             _ => f64::NAN,
         })
     }
+}
+
+/// Which coefficient set an expression is written with.
+#[derive(Debug, Clone, Copy)]
+enum Coefs {
+    Inertial,
+    Dynamic,
+}
+
+/// The coefficient sets that the generated functions are written with.
+struct Sets<'s> {
+    inertial: &'s CoefficientSet,
+    dynamic: &'s CoefficientSet,
+    grouped: &'s Grouped,
+    nq: usize,
+}
+
+impl Sets<'_> {
+    fn get(&self, which: Coefs) -> &CoefficientSet {
+        match which {
+            Coefs::Inertial => self.inertial,
+            Coefs::Dynamic => self.dynamic,
+        }
+    }
+
+    /// `exprs` in the grouped parameters, rewritten with the coefficients of one set:
+    /// coefficients outside the set → 0, merged ones → their combination of kept ones, and
+    /// (with `fold`) coefficients whose closed form is a constant → that constant.
+    fn restrict(&self, a: &mut Arena, which: Coefs, exprs: &[Id], fold: bool) -> Vec<Id> {
+        self.restrict_scaled(a, which, exprs, fold, Number::one())
+    }
+
+    /// [`restrict`](Self::restrict) of `exprs` linear in the coefficients, each coefficient
+    /// scaled by `scale` (free for folded constants: `½ c` without a multiplication).
+    fn restrict_scaled(
+        &self,
+        a: &mut Arena,
+        which: Coefs,
+        exprs: &[Id],
+        fold: bool,
+        scale: Number,
+    ) -> Vec<Id> {
+        let set = self.get(which);
+        let consts: Vec<Option<Number>> = set
+            .values
+            .iter()
+            .map(|&v| if fold { a.as_num(v) } else { None })
+            .collect();
+        let map = |a: &mut Arena, v: Var| -> Option<Id> {
+            let Var::Coef(c) = v else { return None };
+            let kept = |a: &mut Arena, k: usize| -> Id {
+                match set.position(k).and_then(|p| consts[p]) {
+                    Some(n) => a.num(n.mul(scale)),
+                    None => {
+                        let c = a.var(Var::Coef(k as u32));
+                        a.scale(scale, c)
+                    }
+                }
+            };
+            match set.position(c as usize) {
+                Some(_) => Some(kept(a, c as usize)),
+                None => match set.merged.iter().find(|(d, _)| *d == c as usize) {
+                    Some((_, combo)) => {
+                        let terms: Vec<Id> = combo
+                            .iter()
+                            .map(|&(k, g)| {
+                                let x = kept(a, k);
+                                a.scale(g, x)
+                            })
+                            .collect();
+                        Some(a.add(terms))
+                    }
+                    None => Some(a.zero()),
+                },
+            }
+        };
+        let mut s = Substitution::new(&map);
+        exprs.iter().map(|&e| s.apply(a, e)).collect()
+    }
+
+    /// The regressor of `tau` (grouped parameters) for one set, row-major `nq × p`: the
+    /// derivatives of the restricted `tau` with respect to each kept coefficient.
+    fn columns(&self, a: &mut Arena, which: Coefs, tau: &[Id]) -> Vec<Id> {
+        let tau = self.restrict(a, which, tau, false);
+        let set = self.get(which);
+        let mut out = vec![a.zero(); self.nq * set.len()];
+        for (col, &c) in set.grouped.iter().enumerate() {
+            debug_assert!(c < self.grouped.names.len());
+            let mut d = Differentiator::new(Var::Coef(c as u32));
+            for (r, &t) in tau.iter().enumerate() {
+                out[r * set.len() + col] = d.diff(a, t);
+            }
+        }
+        out
+    }
+}
+
+/// `C(q, q̇)` (row-major) from the Christoffel symbols of the first kind of `m`:
+/// `C_ij = ½ Σ_k (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k`.
+fn christoffel(a: &mut Arena, m: &[Vec<Id>], qd: &[Id]) -> Vec<Id> {
+    let nq = m.len();
+    let dm: Vec<Vec<Vec<Id>>> = (0..nq)
+        .map(|k| {
+            let mut d = Differentiator::new(Var::Q(k as u32));
+            m.iter()
+                .map(|row| row.iter().map(|&e| d.diff(a, e)).collect())
+                .collect()
+        })
+        .collect();
+    let half = a.num(Number::ratio(1, 2));
+    let mut out = Vec::with_capacity(nq * nq);
+    for i in 0..nq {
+        for j in 0..nq {
+            let terms: Vec<Id> = (0..nq)
+                .map(|k| {
+                    let s = a.add2(dm[k][i][j], dm[j][i][k]);
+                    let g = a.sub(s, dm[i][j][k]);
+                    a.mul([half, g, qd[k]])
+                })
+                .collect();
+            out.push(a.add(terms));
+        }
+    }
+    out
+}
+
+/// Splits a row-major flat matrix into rows of `cols`.
+fn rows(flat: &[Id], cols: usize) -> Vec<Vec<Id>> {
+    if cols == 0 {
+        return vec![Vec::new(); flat.len()];
+    }
+    flat.chunks(cols).map(|c| c.to_vec()).collect()
+}
+
+/// How much a function costs to evaluate, for choosing between formulations: operations, with
+/// a sine/cosine pair as ten.
+fn cost(a: &Arena, outputs: &[Id]) -> usize {
+    let c = stats::count(a, outputs);
+    c.mul + c.add + 10 * c.trig + 4 * c.sqrt
+}
+
+/// Of two formulations of the same outputs, the one that costs less (the first on a tie).
+fn choose(a: &mut Arena, rec: Vec<Id>, exp: Vec<Id>) -> Vec<Id> {
+    cheapest(a, |_| rec, &[&|_| exp.clone()])
+}
+
+/// Runs `first`, then each of `others` within a budget of twice the arena
+/// [weight](Arena::weight) that `first` added, plus a margin; the results of those that stayed
+/// within it follow the first's. Expanded formulations grow as a high power of the chain's
+/// length on generic geometry: they are abandoned early, so generation time follows the
+/// recursive form's.
+fn candidates<T>(
+    a: &mut Arena,
+    first: impl FnOnce(&mut Arena) -> T,
+    others: &[&dyn Fn(&mut Arena) -> T],
+) -> Vec<T> {
+    let start = a.weight();
+    let mut out = vec![first(a)];
+    let budget = 2 * (a.weight() - start) + 2_000;
+    for build in others {
+        let limit = a.weight() + budget;
+        a.set_limit(Some(limit));
+        let r = build(a);
+        if !a.set_limit(None) {
+            out.push(r);
+        }
+    }
+    out
+}
+
+/// A way to build a function's outputs in an arena.
+type Build<'b> = &'b dyn Fn(&mut Arena) -> Vec<Id>;
+
+/// The cheapest of several formulations of the same outputs (see [`candidates`]); the first
+/// on a tie.
+fn cheapest(
+    a: &mut Arena,
+    first: impl FnOnce(&mut Arena) -> Vec<Id>,
+    others: &[Build<'_>],
+) -> Vec<Id> {
+    let all = candidates(a, first, others);
+    let mut best: Option<(usize, Vec<Id>)> = None;
+    for c in all {
+        if best.as_ref().is_some_and(|(_, b)| *b == c) {
+            continue;
+        }
+        let k = cost(a, &c);
+        if best.as_ref().is_none_or(|(bk, _)| k < *bk) {
+            best = Some((k, c));
+        }
+    }
+    best.map(|(_, c)| c).unwrap_or_default()
+}
+
+/// The outputs of one generated function under the recursive formulation (`shared`: per-body
+/// quantities kept as shared temporaries) or the expanded one (`plain`), whichever costs less.
+fn cheaper(
+    a: &mut Arena,
+    shared: &Chain,
+    plain: &Chain,
+    build: impl Fn(&mut Arena, &Chain) -> Vec<Id>,
+) -> Vec<Id> {
+    cheapest(a, |a| build(a, shared), &[&|a| build(a, plain)])
+}
+
+/// Kinematics of the named frames, each function (pose, Jacobian, `J̇q̇`) in its cheaper
+/// formulation (see [`candidates`]).
+fn frames(a: &mut Arena, robot: &Robot, shared: &Chain, plain: &Chain) -> Vec<FrameKinematics> {
+    let mut all = candidates(
+        a,
+        |a| kinematics::frames(a, robot, shared),
+        &[&|a| kinematics::frames(a, robot, plain)],
+    );
+    let rec = all.remove(0);
+    let Some(exp) = all.pop() else { return rec };
+    let nq = robot.dof();
+    let pose = |f: &FrameKinematics| -> Vec<Id> {
+        f.rotation.concat().into_iter().chain(f.position).collect()
+    };
+    rec.into_iter()
+        .zip(exp)
+        .map(|(r, e)| {
+            let p = choose(a, pose(&r), pose(&e));
+            let jac = choose(a, r.jacobian.concat(), e.jacobian.concat());
+            let jdot = choose(a, r.jdot_qd.clone(), e.jdot_qd.clone());
+            FrameKinematics {
+                rotation: [[p[0], p[1], p[2]], [p[3], p[4], p[5]], [p[6], p[7], p[8]]],
+                position: [p[9], p[10], p[11]],
+                jacobian: rows(&jac, nq),
+                jdot_qd: jdot,
+                ..r
+            }
+        })
+        .collect()
 }
 
 /// Removes the coefficients of `set` whose values depend linearly on kept ones.

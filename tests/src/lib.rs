@@ -14,6 +14,7 @@ pub mod compare;
 pub mod finite_difference;
 pub mod known;
 pub mod oracle;
+pub mod random_chain;
 pub mod rank;
 pub mod registry;
 pub mod sampling;

@@ -551,7 +551,7 @@ impl Lowerer<'_> {
 
     /// `c · Π f` without its sign: `(negative?, tokens)`; unnamed reciprocals become divisions.
     fn product(&mut self, c: Number, f: &[Slot]) -> (bool, TokenStream) {
-        let neg = c.is_negative();
+        let mut neg = c.is_negative();
         let c = if neg { c.neg() } else { c };
         let mut num: Vec<TokenStream> = Vec::new();
         let mut den: Vec<TokenStream> = Vec::new();
@@ -559,8 +559,19 @@ impl Lowerer<'_> {
             num.push(float_lit(c.to_f64()));
         }
         for &x in f {
-            match self.prog.ops[x] {
-                Op::Recip(y) if !self.names.contains_key(&x) => den.push(self.expr(y, Prec::Unary)),
+            match &self.prog.ops[x] {
+                Op::Recip(y) if !self.names.contains_key(&x) => {
+                    let y = *y;
+                    den.push(self.expr(y, Prec::Unary))
+                }
+                // an inlined product is written in line, its sign given to the whole product
+                // (never `--a * b`)
+                Op::Mul(k, g) if !self.names.contains_key(&x) => {
+                    let (k, g) = (*k, g.clone());
+                    let (n2, ts) = self.product(k, &g);
+                    neg ^= n2;
+                    num.push(ts);
+                }
                 _ => num.push(self.expr(x, Prec::Product)),
             }
         }

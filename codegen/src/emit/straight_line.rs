@@ -126,6 +126,7 @@ impl StraightLine {
             Node::Sqrt(x) => self.intern(Op::Sqrt(slot[x])),
             Node::Recip(x) => self.intern(Op::Recip(slot[x])),
             Node::Sign(x) => self.intern(Op::Sign(slot[x])),
+            Node::Share(x) => slot[x],
             Node::Add(ts) => {
                 let terms: Vec<Term> = ts.iter().map(|&t| self.term_of(arena, t, slot)).collect();
                 self.add(terms)

@@ -61,6 +61,11 @@ pub enum Node {
     Recip(Id),
     /// Sign with `sign(0) = 0`.
     Sign(Id),
+    /// A shared temporary: equal in value to its child, but an atom for the smart constructors
+    /// (never flattened into a sum or product, never distributed over), so that a quantity of a
+    /// recursion (a body's velocity, a composite inertia, a force) is computed once and read by
+    /// every later step, as the numeric recursion does. See [`Arena::share`].
+    Share(Id),
 }
 
 impl Node {
@@ -69,9 +74,12 @@ impl Node {
         match self {
             Node::Num(_) | Node::Var(_) => &[],
             Node::Add(c) | Node::Mul(c) => c,
-            Node::Sin(x) | Node::Cos(x) | Node::Sqrt(x) | Node::Recip(x) | Node::Sign(x) => {
-                std::slice::from_ref(x)
-            }
+            Node::Sin(x)
+            | Node::Cos(x)
+            | Node::Sqrt(x)
+            | Node::Recip(x)
+            | Node::Sign(x)
+            | Node::Share(x) => std::slice::from_ref(x),
         }
     }
 }
@@ -81,6 +89,11 @@ impl Node {
 pub struct Arena {
     nodes: Vec<Node>,
     index: HashMap<Node, Id>,
+    /// A node budget (see [`Arena::set_limit`]) and the zero returned once it is exceeded.
+    limit: Option<(usize, Id)>,
+    exceeded: bool,
+    /// Σ of the nodes' child counts: what evaluating every node once would cost, about.
+    weight: usize,
 }
 
 impl Arena {
@@ -104,10 +117,32 @@ impl Arena {
     pub fn lookup(&self, node: &Node) -> Option<Id> {
         self.index.get(node).copied()
     }
+    /// The total number of child links of all nodes (an operation count of the whole arena).
+    pub fn weight(&self) -> usize {
+        self.weight
+    }
+
+    /// Sets (`Some(w)`: a [`weight`](Self::weight) of at most `w`) or clears (`None`) a budget,
+    /// and tells whether the previous budget was exceeded. Past the budget every new node is the
+    /// constant zero: whatever is being built is meaningless and must be discarded, but the work
+    /// stops growing. Used to abandon a formulation that blows up.
+    pub fn set_limit(&mut self, limit: Option<usize>) -> bool {
+        let zero = self.int(0);
+        self.limit = limit.map(|n| (n, zero));
+        std::mem::replace(&mut self.exceeded, false)
+    }
+
     fn intern(&mut self, node: Node) -> Id {
         if let Some(&id) = self.index.get(&node) {
             return id;
         }
+        if let Some((n, zero)) = self.limit {
+            if self.weight >= n {
+                self.exceeded = true;
+                return zero;
+            }
+        }
+        self.weight += node.children().len();
         let id = Id(self.nodes.len() as u32);
         self.nodes.push(node.clone());
         self.index.insert(node, id);
@@ -384,6 +419,37 @@ impl Arena {
             });
         }
         self.intern(Node::Sign(x))
+    }
+
+    /// `x` as a shared temporary ([`Node::Share`]) when later steps could otherwise expand it:
+    /// a sum, or a product with more than three factors or with a factor that is not an atom.
+    /// Constants, variables, functions of one argument and small products of atoms are returned
+    /// as they are: they cost at most two multiplications to recompute, and exposing them lets
+    /// the geometry's zeros, signs and Pythagorean identities fold across steps.
+    pub fn share(&mut self, x: Id) -> Id {
+        let keep = match self.node(x) {
+            Node::Add(_) => false,
+            Node::Mul(f) => {
+                let f = match self.as_num(f[0]) {
+                    Some(_) => &f[1..],
+                    None => &f[..],
+                };
+                f.len() <= 3 && f.iter().all(|&y| self.is_atom(y))
+            }
+            _ => true,
+        };
+        if keep { x } else { self.intern(Node::Share(x)) }
+    }
+
+    /// True for leaves, shared temporaries and one-argument functions of those.
+    fn is_atom(&self, x: Id) -> bool {
+        match self.node(x) {
+            Node::Num(_) | Node::Var(_) | Node::Share(_) => true,
+            Node::Sin(y) | Node::Cos(y) | Node::Sqrt(y) | Node::Recip(y) | Node::Sign(y) => {
+                matches!(self.node(*y), Node::Var(_) | Node::Share(_) | Node::Num(_))
+            }
+            _ => false,
+        }
     }
 
     /// Ids of every node reachable from `roots`, in topological (creation) order.

@@ -22,6 +22,7 @@ enum Op {
     Sqrt(usize),
     Recip(usize),
     Sign(usize),
+    Copy(usize),
 }
 
 impl Program {
@@ -43,6 +44,7 @@ impl Program {
                 Node::Sqrt(x) => Op::Sqrt(s(x)),
                 Node::Recip(x) => Op::Recip(s(x)),
                 Node::Sign(x) => Op::Sign(s(x)),
+                Node::Share(x) => Op::Copy(s(x)),
             });
         }
         let outputs = roots.iter().map(|r| slot[r.index()]).collect();
@@ -69,6 +71,7 @@ impl Program {
                 Op::Cos(x) => v[*x].cos(),
                 Op::Sqrt(x) => v[*x].sqrt(),
                 Op::Recip(x) => 1.0 / v[*x],
+                Op::Copy(x) => v[*x],
                 Op::Sign(x) => {
                     let a = v[*x];
                     if a > 0.0 {

@@ -136,6 +136,7 @@ fn expand_rec(
             }
             acc
         }
+        Node::Share(y) => expand_rec(arena, y, budget, memo)?,
         _ => Poly::atom(x),
     };
     memo.insert(x, p.clone());

@@ -54,6 +54,7 @@ impl Printer<'_> {
                     s
                 }
             }
+            Node::Share(x) => self.expr(*x, prec),
             Node::Sin(x) => self.func("sin", *x),
             Node::Cos(x) => self.func("cos", *x),
             Node::Sqrt(x) => match self.style {

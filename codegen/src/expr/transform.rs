@@ -97,6 +97,10 @@ impl Differentiator {
                 }
             }
             Node::Sign(_) => a.zero(),
+            Node::Share(u) => {
+                let du = self.diff(a, u);
+                a.share(du)
+            }
         };
         self.memo.insert(x, d);
         d
@@ -156,6 +160,10 @@ impl<'f> Substitution<'f> {
             Node::Sign(u) => {
                 let u = self.apply(a, u);
                 a.sign(u)
+            }
+            Node::Share(u) => {
+                let u = self.apply(a, u);
+                a.share(u)
             }
         };
         self.memo.insert(x, r);

@@ -27,6 +27,11 @@ pub struct Chain {
     /// ([`parallel_to_previous`](Self::parallel_to_previous)); on by default, off for the plain
     /// joint-by-joint products the tests compare against.
     pub merge_parallel: bool,
+    /// Whether the recursions keep their per-body quantities as shared temporaries
+    /// ([`Arena::share`]): the recursive formulation, whose cost is bounded by the numeric
+    /// recursion's on any geometry. Off, every quantity is expanded into the next step (cheaper
+    /// when the geometry's zeros and ±1 make the expansions collapse, ruinous when they do not).
+    pub shared: bool,
 }
 
 fn trig_of(a: &mut Arena, s: &Scalar) -> (Id, Id) {
@@ -134,6 +139,27 @@ impl Chain {
             post,
             trig,
             merge_parallel: true,
+            shared: true,
+        }
+    }
+
+    /// A per-body quantity as the recursion keeps it: shared when [`shared`](Self::shared).
+    pub fn keep(&self, a: &mut Arena, x: Id) -> Id {
+        if self.shared { a.share(x) } else { x }
+    }
+    /// [`keep`](Self::keep) of each component.
+    pub fn keep3(&self, a: &mut Arena, v: &Vec3) -> Vec3 {
+        [self.keep(a, v[0]), self.keep(a, v[1]), self.keep(a, v[2])]
+    }
+    /// [`keep`](Self::keep) of each entry of a transform.
+    pub fn keep_transform(&self, a: &mut Arena, t: &Transform) -> Transform {
+        Transform {
+            r: [
+                self.keep3(a, &t.r[0]),
+                self.keep3(a, &t.r[1]),
+                self.keep3(a, &t.r[2]),
+            ],
+            p: self.keep3(a, &t.p),
         }
     }
 
@@ -232,7 +258,7 @@ impl Chain {
                     next.r = spatial::mat_mul(a, pre, &rz);
                 }
             }
-            t = next;
+            t = self.keep_transform(a, &next);
             out.push(t);
         }
         out

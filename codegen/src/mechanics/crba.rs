@@ -32,7 +32,8 @@ pub fn mass_matrix(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Vec<Vec<Id>> {
             }
             _ => comp[j].moved(a, &steps[j]),
         };
-        comp[j - 1] = comp[j - 1].plus(a, &moved);
+        let sum = comp[j - 1].plus(a, &moved);
+        comp[j - 1] = Std::from_array(sum.to_array().map(|x| chain.keep(a, x)));
     }
     let add = |a: &mut Arena, m: &mut Vec<Vec<Id>>, i: usize, j: usize, v: Id| {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
@@ -109,8 +110,9 @@ fn propagate(
         let rf = spatial::mat_vec(a, &t.r, &f);
         let rn = spatial::mat_vec(a, &t.r, &n);
         let pf = spatial::cross(a, &t.p, &rf);
-        n = spatial::add(a, &rn, &pf);
-        f = rf;
+        let ns = spatial::add(a, &rn, &pf);
+        n = chain.keep3(a, &ns);
+        f = chain.keep3(a, &rf);
         let v = project(chain.kinds[k - 1], &f, &n);
         sink(a, k - 1, v);
     }

@@ -103,6 +103,9 @@ pub fn frames(a: &mut Arena, robot: &Robot, ch: &Chain) -> Vec<FrameKinematics> 
                             acc = spatial::add(a, &acc, &cor2);
                         }
                     }
+                    w = ch.keep3(a, &w);
+                    al = ch.keep3(a, &al);
+                    acc = ch.keep3(a, &acc);
                     prev = bodies[i].p;
                 }
                 let r = spatial::sub(a, &t.p, &prev);

@@ -1,13 +1,14 @@
 //! Mechanics, symbolically: the chain in body frames ([`chain`]), 3-D algebra ([`spatial`]),
 //! standard inertial parameters ([`inertia`]), the dynamic description of links and rotors
 //! ([`bodies`]), the inertia matrix ([`crba`]), inverse dynamics ([`rnea`]) and kinematics
-//! ([`kinematics`]).
+//! ([`kinematics`]), and what the numeric recursions cost on a model ([`reference`]).
 
 pub mod bodies;
 pub mod chain;
 pub mod crba;
 pub mod inertia;
 pub mod kinematics;
+pub mod reference;
 pub mod rnea;
 pub mod spatial;
 

@@ -110,7 +110,14 @@ pub fn inverse_dynamics(
                 (w_in, dw_in)
             }
         };
-        u = spatial::u_matrix(a, &w_j, &dw_j);
+        let (w_j, dw_j) = (chain.keep3(a, &w_j), chain.keep3(a, &dw_j));
+        let acc_j = chain.keep3(a, &acc_j);
+        let um = spatial::u_matrix(a, &w_j, &dw_j);
+        u = [
+            chain.keep3(a, &um[0]),
+            chain.keep3(a, &um[1]),
+            chain.keep3(a, &um[2]),
+        ];
         ws.push(w_j);
         dws.push(dw_j);
         accs.push(acc_j);
@@ -123,8 +130,8 @@ pub fn inverse_dynamics(
     let mut nn: Vec<Vec3> = Vec::with_capacity(n);
     for j in 0..n {
         let (fj, nj) = d.bodies[j].wrench(a, &ws[j], &dws[j], &accs[j]);
-        f.push(fj);
-        nn.push(nj);
+        f.push(chain.keep3(a, &fj));
+        nn.push(chain.keep3(a, &nj));
     }
     // rotors: own equation and couple on the carrier
     for j in 0..n {
@@ -163,8 +170,10 @@ pub fn inverse_dynamics(
             let rn = spatial::mat_vec(a, &t.r, &nn[j]);
             let pf = spatial::cross(a, &t.p, &rf);
             let np = spatial::add(a, &rn, &pf);
-            f[j - 1] = spatial::add(a, &f[j - 1], &rf);
-            nn[j - 1] = spatial::add(a, &nn[j - 1], &np);
+            let fs = spatial::add(a, &f[j - 1], &rf);
+            let ns = spatial::add(a, &nn[j - 1], &np);
+            f[j - 1] = chain.keep3(a, &fs);
+            nn[j - 1] = chain.keep3(a, &ns);
         }
     }
     extra_forces(a, d, qd, terms, &mut tau);

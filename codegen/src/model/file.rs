@@ -63,6 +63,11 @@ pub struct ModelSection {
     /// (the usual simplifying assumption for high reduction ratios). Default false.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub simplified_rotors: Option<bool>,
+    /// Replace every numeric angle within 1e-3 rad of a multiple of π/4 (a URDF's 1.5708) by
+    /// that exact multiple; each replacement is reported. Default false: angles are honoured as
+    /// written, and the near-special ones reported.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snap_angles: Option<bool>,
 }
 
 /// A parameter: a number (numeric constant, folded into generated code), a string (a derived

@@ -1,6 +1,7 @@
 //! Model files: the raw schema ([`file`]), diagnostics, scalar expressions, and the typed,
 //! validated [`Robot`] they resolve to ([`resolve`]).
 
+pub mod angles;
 pub mod diagnostics;
 pub mod file;
 pub mod resolve;

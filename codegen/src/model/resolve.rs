@@ -235,7 +235,7 @@ impl Resolver<'_> {
             });
         }
 
-        Robot {
+        let mut robot = Robot {
             name,
             path: path.to_string(),
             description: raw.model.description.clone(),
@@ -245,7 +245,12 @@ impl Resolver<'_> {
             simplified_rotors: raw.model.simplified_rotors.unwrap_or(false),
             joints,
             frames,
+            snapped: Vec::new(),
+        };
+        if raw.model.snap_angles == Some(true) {
+            robot.snapped = super::angles::snap(&mut robot);
         }
+        robot
     }
 
     /// The `[parameters]` table: symbols and numbers first, then derived expressions (which may

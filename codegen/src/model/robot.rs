@@ -163,6 +163,8 @@ pub struct Robot {
     pub joints: Vec<Joint>,
     /// Named frames.
     pub frames: Vec<Frame>,
+    /// Angles replaced by exact multiples of π/4 (`[model] snap_angles = true`).
+    pub snapped: Vec<super::angles::NearAngle>,
 }
 
 impl Robot {

@@ -80,6 +80,9 @@ pub struct ImportOptions {
     pub name: Option<String>,
     /// Gravity in the base frame [m/s²]; default `[0, 0, -9.81]`.
     pub gravity: [f64; 3],
+    /// Write `snap_angles = true` into the model: angles near a multiple of π/4 (the URDF's
+    /// 1.5708) are then used as that exact multiple (see [`crate::model::angles`]).
+    pub snap_angles: bool,
 }
 
 impl Default for ImportOptions {
@@ -88,6 +91,7 @@ impl Default for ImportOptions {
             symbolic_inertia: false,
             name: None,
             gravity: [0.0, 0.0, -9.81],
+            snap_angles: false,
         }
     }
 }
@@ -343,6 +347,7 @@ fn build_model(
             source: Some(source),
             gravity: Some(vec3(&options.gravity)),
             simplified_rotors: None,
+            snap_angles: options.snap_angles.then_some(true),
         },
         parameters: params.map(|p| p.map).unwrap_or_default(),
         joints,
