@@ -146,7 +146,16 @@ impl Derivation {
             source,
         };
         let order: Vec<usize> = (0..k).collect();
-        let n_states = 12 + 4 * nq;
+        // random states per stack: 12 + 4 nq; beyond 8 coordinates only as many as give four
+        // rows per grouped parameter (the stack of M has nq(nq+1)/2 rows per state)
+        let n_states = |rows: usize| -> usize {
+            let all = 12 + 4 * nq;
+            if nq <= 8 {
+                all
+            } else {
+                all.min((4 * k).div_ceil(rows).max(12))
+            }
+        };
         let tau_prog = Program::new(&a, &tau_cols.concat());
         let m_prog = Program::new(&a, &m_cols.concat());
         let stacks = |prog: &Program, rows: usize, seed: u64| -> base::Stack {
@@ -158,7 +167,7 @@ impl Derivation {
                 .collect();
             let mut out = Vec::new();
             let mut scratch = Vec::new();
-            for _ in 0..n_states {
+            for _ in 0..n_states(rows) {
                 let q: Vec<f64> = (0..nq).map(|_| rng.uniform(-3.1, 3.1)).collect();
                 let v: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
                 let w: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();

@@ -7,7 +7,7 @@ use super::straight_line::{Op, Slot, StraightLine, Term};
 use crate::expr::{Arena, Id, Number, Var};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::quote;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// How generated code spells its scalar type and elementary functions (std/no_std, f64/f32).
 #[derive(Debug, Clone)]
@@ -131,7 +131,7 @@ pub fn lower(
         prog: &prog,
         ready,
         leaf,
-        names: HashMap::new(),
+        names: HashMap::default(),
         stmts: Vec::new(),
         counter: 0,
         flavor,
@@ -159,7 +159,7 @@ pub fn lower(
         .count();
     let flat = binds > FLAT_THRESHOLD;
     // sin/cos pairs of the same argument
-    let mut pairs: HashMap<Slot, (Option<Slot>, Option<Slot>)> = HashMap::new();
+    let mut pairs: HashMap<Slot, (Option<Slot>, Option<Slot>)> = HashMap::default();
     for &s in &order {
         match prog.ops[s] {
             Op::Sin(x) => pairs.entry(x).or_default().0 = Some(s),

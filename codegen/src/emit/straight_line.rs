@@ -21,8 +21,9 @@
 use super::stats::OpCount;
 use crate::expr::number::NumberKey;
 use crate::expr::{Arena, Id, Node, Number, Var};
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::cmp::Reverse;
-use std::collections::{BTreeMap, BinaryHeap, HashMap, HashSet};
+use std::collections::{BTreeMap, BinaryHeap};
 use std::hash::Hash;
 
 /// Index of an operation in a [`StraightLine`].
@@ -107,7 +108,7 @@ impl StraightLine {
             }
             stack.extend_from_slice(arena.node(id).children());
         }
-        let mut slot: HashMap<Id, Slot> = HashMap::new();
+        let mut slot: HashMap<Id, Slot> = HashMap::default();
         for (k, _) in needed.iter().enumerate().filter(|(_, n)| **n) {
             let id = Id(k as u32);
             let s = p.convert(arena, id, &slot);
@@ -312,7 +313,7 @@ impl StraightLine {
     /// The operation counts of evaluating the outputs once.
     pub fn count(&self) -> OpCount {
         let mut c = OpCount::default();
-        let mut trig: HashSet<Slot> = HashSet::new();
+        let mut trig: HashSet<Slot> = HashSet::default();
         for s in self.order() {
             match &self.ops[s] {
                 Op::Add(t) => {
@@ -561,7 +562,7 @@ impl StraightLine {
             };
             ((a.slot, ca.key(), b.slot, cb.key()), flip)
         };
-        let mut made: HashMap<TermPair, Slot> = HashMap::new();
+        let mut made: HashMap<TermPair, Slot> = HashMap::default();
         let mut make = |p: &mut StraightLine, k: &TermPair, a: &Term, b: &Term, flip: bool| {
             let slot = *made.entry(*k).or_insert_with(|| {
                 let sign = |t: &Term| if flip { t.coef.neg() } else { t.coef };
@@ -615,7 +616,7 @@ impl StraightLine {
             .collect();
         let key = |a: &Slot, b: &Slot| ((*a).min(*b), (*a).max(*b));
         let key = |a: &Slot, b: &Slot| (key(a, b), false);
-        let mut made: HashMap<(Slot, Slot), Slot> = HashMap::new();
+        let mut made: HashMap<(Slot, Slot), Slot> = HashMap::default();
         let mut make = |p: &mut StraightLine, k: &(Slot, Slot), _: &Slot, _: &Slot, _: bool| {
             *made
                 .entry(*k)
@@ -638,7 +639,7 @@ impl StraightLine {
     fn compact(&mut self) {
         let order = self.order();
         let old = std::mem::take(self);
-        let mut map: HashMap<Slot, Slot> = HashMap::new();
+        let mut map: HashMap<Slot, Slot> = HashMap::default();
         for s in order {
             let op = match &old.ops[s] {
                 Op::Num(_) | Op::Var(_) => self.intern(old.ops[s].clone()),
@@ -701,8 +702,8 @@ fn extract_pairs<E, K>(
     E: Clone,
     K: Copy + Ord + Hash,
 {
-    let mut counts: HashMap<K, usize> = HashMap::new();
-    let mut holders: HashMap<K, Vec<usize>> = HashMap::new();
+    let mut counts: HashMap<K, usize> = HashMap::default();
+    let mut holders: HashMap<K, Vec<usize>> = HashMap::default();
     let mut heap: BinaryHeap<(usize, Reverse<K>)> = BinaryHeap::new();
     // each key of a bag with how many disjoint pairs of the bag have it (`x·x·y·y` holds `x·y`
     // twice)

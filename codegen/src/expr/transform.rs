@@ -3,7 +3,7 @@
 
 use super::arena::{Arena, Id, Node, Var};
 use super::number::Number;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// Memoized differentiation with respect to one variable.
 pub struct Differentiator {
@@ -16,7 +16,7 @@ impl Differentiator {
     pub fn new(var: Var) -> Self {
         Differentiator {
             var,
-            memo: HashMap::new(),
+            memo: HashMap::default(),
         }
     }
 
@@ -118,7 +118,7 @@ impl<'f> Substitution<'f> {
     pub fn new(map: &'f dyn Fn(&mut Arena, Var) -> Option<Id>) -> Self {
         Substitution {
             map,
-            memo: HashMap::new(),
+            memo: HashMap::default(),
         }
     }
 
