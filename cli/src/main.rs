@@ -4,13 +4,17 @@
 //! request; the message says what and where), 2 for command-line usage errors.
 
 mod eval_cmd;
+mod evaluated_model;
+mod excite_cmd;
 mod generate_cmd;
+mod identify_cmd;
 mod import_cmd;
 mod interaction_cmd;
 mod model_arg;
 mod reduce_cmd;
 mod show_cmd;
 mod sns_cmd;
+mod svg_plot;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -45,6 +49,12 @@ enum Command {
     /// SNS redundancy resolution of one task under joint bounds (JSON, or --explain for the
     /// steps); J from --jacobian or from a MODEL's frame.
     Sns(sns_cmd::SnsArgs),
+    /// Identify the minimal dynamic coefficients from a logged motion (CSV): estimates, standard
+    /// deviations, condition number, residuals; JSON, a table and an optional plot.
+    Identify(identify_cmd::IdentifyArgs),
+    /// Write a periodic excitation trajectory (Fourier series, at rest at both ends) optimized
+    /// for identification within the model's limits, as CSV.
+    Excite(excite_cmd::ExciteArgs),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +67,8 @@ fn main() -> ExitCode {
         Some(Command::Import(args)) => import_cmd::run(args),
         Some(Command::Interaction(args)) => interaction_cmd::run(args),
         Some(Command::Reduce(args)) => reduce_cmd::run(args),
+        Some(Command::Identify(args)) => identify_cmd::run(args),
+        Some(Command::Excite(args)) => excite_cmd::run(args),
         Some(Command::Sns(args)) => sns_cmd::run(args)
             .map_err(|e| e.message)
             .and_then(|text| model_arg::emit(&format!("{text}\n"))),

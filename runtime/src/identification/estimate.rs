@@ -9,7 +9,9 @@
 //! - Columns are scaled to unit norm (a rotation-invariant operation, `R D⁻¹`); the condition
 //!   number reported is that of the column-scaled, unweighted `W`.
 //! - Weighted least squares takes `σ_j² = RSS_j / (N − p/n)` from the ordinary fit's residuals
-//!   of coordinate `j` (`N` samples; the `p` degrees of freedom spread over the `n` coordinates).
+//!   of coordinate `j` (`N` samples; the `p` degrees of freedom spread over the `n` coordinates),
+//!   then twice more from the weighted fit's residuals (the ordinary fit spreads the noise of
+//!   the noisiest coordinates into the others' residuals).
 //! - Covariance: `(Wᵀ Σ⁻¹ W)⁻¹` (WLS) or `σ² (Wᵀ W)⁻¹` with `σ² = RSS / (nN − p)` (OLS).
 //! - A scaled singular value below `rank_tolerance · σ_max` is a rank deficiency: the error names
 //!   the coefficients of the singular vector and the coordinates whose motion changes their
@@ -20,6 +22,9 @@ use super::columns::{Extra, Observation};
 use super::error::{IdentificationError, Unexcited};
 use super::preprocess::Samples;
 use nalgebra::{DMatrix, DVector};
+
+/// Weighted fits: the weights come from the OLS residuals, then from each weighted fit's.
+const WLS_ITERATIONS: usize = 3;
 
 /// Ordinary or weighted least squares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -298,14 +303,6 @@ pub fn identify(
 ) -> Result<Fit, IdentificationError> {
     let obs = Observation::new(model, extra);
     let (n, p) = (obs.n(), obs.p());
-    let len = samples.len();
-    if len * n <= p {
-        return Err(IdentificationError::TooFewSamples {
-            found: len,
-            needed: p / n.max(1) + 1,
-            why: format!("for {p} coefficients and {n} coordinates"),
-        });
-    }
     if let Some(r) = samples.q.first() {
         if r.len() != n {
             return Err(IdentificationError::Dimension {
@@ -315,21 +312,22 @@ pub fn identify(
             });
         }
     }
+    let mut o = observations(&obs, samples)?;
+    let len = o.t.len();
+    if len * n <= p {
+        return Err(IdentificationError::TooFewSamples {
+            found: len,
+            needed: p / n.max(1) + 1,
+            why: format!("for {p} coefficients and {n} coordinates"),
+        });
+    }
     let mut factors: Vec<Factor> = (0..n).map(|_| Factor::new(p)).collect();
-    let mut rows = vec![0.0; n * p];
-    let mut scratch = Vec::new();
     for i in 0..len {
-        obs.rows(
-            &samples.q[i],
-            &samples.qd[i],
-            &samples.qdd[i],
-            &mut rows,
-            &mut scratch,
-        );
         for (j, f) in factors.iter_mut().enumerate() {
-            let b = samples.tau[i][j];
+            let b = o.tau[i][j];
             f.measured += b * b;
-            f.add(&mut rows[j * p..(j + 1) * p], b);
+            let start = (i * n + j) * p;
+            f.add(&mut o.rows[start..start + p], b);
         }
     }
     let ones = vec![1.0; n];
@@ -345,18 +343,25 @@ pub fn identify(
         }
         Method::Wls => {
             let dof = len as f64 - p as f64 / n as f64;
-            let mut sigma: Vec<f64> = rss.iter().map(|r| (r / dof).sqrt()).collect();
             let scale = factors
                 .iter()
                 .map(|f| (f.measured / len as f64).sqrt())
                 .fold(0.0, f64::max);
             let floor = (1e-12 * scale).max(f64::MIN_POSITIVE);
-            for s in &mut sigma {
-                *s = s.max(floor);
+            let sigma_of = |rss: &[f64]| -> Vec<f64> {
+                rss.iter().map(|r| (r / dof).sqrt().max(floor)).collect()
+            };
+            // σ_j from the OLS residuals, then re-estimated from the weighted fit's residuals:
+            // the OLS fit spreads the noise of the noisiest coordinates into the others'
+            // residuals, which would overstate their σ_j
+            let weights = |s: &[f64]| s.iter().map(|s| 1.0 / s).collect::<Vec<_>>();
+            let mut sigma = sigma_of(&rss);
+            let mut sol = solve(&combine(&factors, &weights(&sigma), p));
+            for _ in 1..WLS_ITERATIONS {
+                sigma = sigma_of(&factors.iter().map(|f| f.rss(&sol.0)).collect::<Vec<_>>());
+                sol = solve(&combine(&factors, &weights(&sigma), p));
             }
-            let w: Vec<f64> = sigma.iter().map(|s| 1.0 / s).collect();
-            let wls = combine(&factors, &w, p);
-            let (a, rs, d) = solve(&wls);
+            let (a, rs, d) = sol;
             (a, covariance(&rs, &d), sigma)
         }
     };
@@ -407,31 +412,123 @@ fn covariance(rs: &DMatrix<f64>, d: &DVector<f64>) -> DMatrix<f64> {
     DMatrix::from_fn(p, p, |i, k| c[(i, k)] / (d[i] * d[k]))
 }
 
-/// Predicted forces of `fit` at each sample, `[sample][coordinate]`.
+/// The rows and forces that enter a fit: per kept sample, `n × p` observation rows (row-major)
+/// and `n` forces, after the parallel filtering and decimation that the samples ask for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observations {
+    /// Time of each kept sample.
+    pub t: Vec<f64>,
+    /// Rows, `[(sample · n + coordinate) · p + column]`.
+    pub rows: Vec<f64>,
+    /// Forces, `[sample][coordinate]`.
+    pub tau: Vec<Vec<f64>>,
+}
+
+/// Evaluates the observation rows of every sample, then filters and decimates them with the
+/// torques when [`Samples::parallel`] says so.
+pub fn observations(
+    obs: &Observation,
+    samples: &Samples,
+) -> Result<Observations, IdentificationError> {
+    let (n, p) = (obs.n(), obs.p());
+    let len = samples.len();
+    let mut rows = vec![0.0; len * n * p];
+    let mut scratch = Vec::new();
+    for i in 0..len {
+        let block = &mut rows[i * n * p..(i + 1) * n * p];
+        obs.rows(
+            &samples.q[i],
+            &samples.qd[i],
+            &samples.qdd[i],
+            block,
+            &mut scratch,
+        );
+    }
+    let Some(par) = &samples.parallel else {
+        return Ok(Observations {
+            t: samples.t.clone(),
+            rows,
+            tau: samples.tau.clone(),
+        });
+    };
+    let np = n * p;
+    let mut series = vec![0.0; len];
+    for c in 0..np {
+        for (i, v) in series.iter_mut().enumerate() {
+            *v = rows[i * np + c];
+        }
+        if series.iter().all(|v| *v == series[0]) {
+            continue; // constant (often zero) columns pass unchanged
+        }
+        for (i, v) in par.filter.filtfilt(&series)?.into_iter().enumerate() {
+            rows[i * np + c] = v;
+        }
+    }
+    let mut tau = samples.tau.clone();
+    for j in 0..n {
+        let col: Vec<f64> = samples.tau.iter().map(|r| r[j]).collect();
+        for (r, v) in tau.iter_mut().zip(par.filter.filtfilt(&col)?) {
+            r[j] = v;
+        }
+    }
+    let keep: Vec<usize> = (0..len).step_by(par.factor.max(1)).collect();
+    let mut kept = Vec::with_capacity(keep.len() * np);
+    for &i in &keep {
+        kept.extend_from_slice(&rows[i * np..(i + 1) * np]);
+    }
+    Ok(Observations {
+        t: keep.iter().map(|&i| samples.t[i]).collect(),
+        rows: kept,
+        tau: keep.iter().map(|&i| tau[i].clone()).collect(),
+    })
+}
+
+/// Measured and predicted forces of a fit on some samples (after the same filtering and
+/// decimation as in the fit).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    /// Time of each kept sample.
+    pub t: Vec<f64>,
+    /// Measured forces, `[sample][coordinate]`.
+    pub measured: Vec<Vec<f64>>,
+    /// Predicted forces `Y a`.
+    pub predicted: Vec<Vec<f64>>,
+}
+
+/// Predicted against measured forces of `fit` on `samples`.
 pub fn predict(
     model: &dyn RegressorModel,
     extra: &Extra,
     fit: &Fit,
     samples: &Samples,
-) -> Result<Vec<Vec<f64>>, IdentificationError> {
+) -> Result<Prediction, IdentificationError> {
     let obs = Observation::new(model, extra);
     if obs.names != fit.names || obs.coordinates != fit.coordinates {
         return Err(IdentificationError::Mismatch(
             "the model and extra columns differ from the fit's".into(),
         ));
     }
-    let mut scratch = Default::default();
-    Ok((0..samples.len())
+    let (n, p) = (obs.n(), obs.p());
+    let o = observations(&obs, samples)?;
+    let predicted = (0..o.t.len())
         .map(|i| {
-            obs.predict(
-                &samples.q[i],
-                &samples.qd[i],
-                &samples.qdd[i],
-                &fit.estimate,
-                &mut scratch,
-            )
+            (0..n)
+                .map(|j| {
+                    let start = (i * n + j) * p;
+                    o.rows[start..start + p]
+                        .iter()
+                        .zip(&fit.estimate)
+                        .map(|(y, a)| y * a)
+                        .sum()
+                })
+                .collect()
         })
-        .collect())
+        .collect();
+    Ok(Prediction {
+        t: o.t,
+        measured: o.tau,
+        predicted,
+    })
 }
 
 /// Residuals of `fit` on other samples (hold-out validation).
@@ -441,16 +538,16 @@ pub fn validate(
     fit: &Fit,
     samples: &Samples,
 ) -> Result<Residuals, IdentificationError> {
-    let predicted = predict(model, extra, fit, samples)?;
+    let pr = predict(model, extra, fit, samples)?;
     let n = fit.coordinates.len();
     let (mut rss, mut measured) = (vec![0.0; n], vec![0.0; n]);
-    for (pred, meas) in predicted.iter().zip(&samples.tau) {
+    for (pred, meas) in pr.predicted.iter().zip(&pr.measured) {
         for j in 0..n {
             rss[j] += (meas[j] - pred[j]).powi(2);
             measured[j] += meas[j] * meas[j];
         }
     }
-    Ok(Residuals::new(&rss, &measured, samples.len()))
+    Ok(Residuals::new(&rss, &measured, pr.t.len()))
 }
 
 #[cfg(test)]
@@ -481,6 +578,7 @@ mod tests {
             qdd: vec![],
             tau: vec![],
             steps: vec![],
+            parallel: None,
         };
         for i in 0..len {
             let t = i as f64 * 0.01;
@@ -552,10 +650,14 @@ mod tests {
         }
         let wls = identify(&Toy, &Extra::none(), &s, &Options::default()).unwrap();
         let w = [1.0 / wls.noise_std[0], 1.0 / wls.noise_std[1]];
-        // σ_j from the OLS residuals: RSS_j / (N − p/n)
-        for j in 0..2 {
-            let rss_j = ols.training.rms[j].powi(2) * 500.0;
-            assert!((wls.noise_std[j] - (rss_j / (500.0 - 1.5)).sqrt()).abs() < 1e-12);
+        // the noise is uniform with widths 0.01 and 0.1: standard deviations width/√12
+        for (j, width) in [0.01f64, 0.1].iter().enumerate() {
+            let want = width / 12f64.sqrt();
+            assert!(
+                (wls.noise_std[j] / want - 1.0).abs() < 0.1,
+                "{j}: {}",
+                wls.noise_std[j]
+            );
         }
         let (x, inv) = normal_equations(&s, w);
         for k in 0..3 {
@@ -631,6 +733,31 @@ mod tests {
                 assert!(unexcited[1].excited_by.is_empty());
             }
             other => panic!("{other}"),
+        }
+    }
+
+    #[test]
+    fn parallel_filtering_keeps_coulomb_friction_exact() {
+        use crate::identification::butterworth::Butterworth;
+        use crate::identification::preprocess::Parallel;
+        // τ = Y a + fc sign(q̇1) with q̇1 crossing zero: the jumps are filtered alike on both sides
+        let mut s = samples(2000, &|_| [0.0, 0.0]);
+        for (i, (qd, tau)) in s.qd.iter_mut().zip(&mut s.tau).enumerate() {
+            qd[0] = (0.9 * i as f64 * 0.01).cos();
+            tau[0] += 0.4 * crate::model::sign(qd[0]);
+        }
+        s.parallel = Some(Parallel {
+            filter: Butterworth::low_pass(4, 5.0, 100.0).unwrap(),
+            factor: 5,
+        });
+        let extra = Extra {
+            coulomb: vec![0],
+            ..Extra::none()
+        };
+        let fit = identify(&Toy, &extra, &s, &Options::default()).unwrap();
+        assert_eq!(fit.samples_used, 400);
+        for (got, want) in fit.estimate.iter().zip([0.7, 0.2, 1.3, 0.4]) {
+            assert!((got - want).abs() < 1e-10, "{got} vs {want}");
         }
     }
 

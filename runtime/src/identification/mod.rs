@@ -15,6 +15,9 @@
 //!    residuals), standard deviations, relative standard deviations, the condition number of the
 //!    column-scaled observation matrix, strongly correlated pairs, rank-deficiency diagnosis that
 //!    names unexcited coefficients, and residuals on training and hold-out data.
+//! 5. [`excitation`]: periodic excitation trajectories (finite Fourier series) that start and
+//!    end at rest, optimized for a well-conditioned observation matrix within position,
+//!    velocity and acceleration limits.
 //!
 //! ```
 //! use robodyn::identification::{RegressorModel, columns::Extra, dataset::Dataset,
@@ -46,6 +49,7 @@ pub mod columns;
 pub mod dataset;
 pub mod error;
 pub mod estimate;
+pub mod excitation;
 pub mod preprocess;
 
 pub use error::IdentificationError;

@@ -1,8 +1,14 @@
 //! From a [`Dataset`] to the uniformly sampled states and torques that identification fits:
-//! zero-phase low-pass filtering of every logged signal with the same filter (so that regressor
-//! and torques see the same delay-free attenuation), central differences for the velocities and
-//! accelerations that were not logged, trimming of the ends, and decimation of all signals
-//! together.
+//! zero-phase low-pass filtering of the logged motion (positions, and velocities and
+//! accelerations when logged), central differences for the derivatives that were not logged,
+//! and trimming of the ends.
+//!
+//! Parallel filtering and decimation: when a cutoff is set, the states keep the full rate and
+//! [`Samples::parallel`] asks the estimator to low-pass every column of the observation matrix
+//! and the torques with the same zero-phase filter before keeping every `k`-th sample. The
+//! filter is linear, so `filt(τ) = filt(Y) a` holds exactly wherever `τ = Y a` does, including
+//! terms that jump (Coulomb friction) and the ends of the log; filtering the torques alone
+//! would bias such coefficients. Without a cutoff, decimation simply keeps every `k`-th sample.
 
 use super::butterworth::Butterworth;
 use super::dataset::Dataset;
@@ -15,12 +21,13 @@ pub struct Preprocess {
     pub cutoff: Option<f64>,
     /// Butterworth order of one pass (the forward–backward filter has twice this order).
     pub order: usize,
-    /// Samples dropped at each end (`None`: six time constants of the filter's slowest pole when
+    /// Samples dropped at each end (`None`: ten time constants of the filter's slowest pole when
     /// filtering (see [`settling_samples`]), one sample when a derivative is computed, else
     /// none).
     pub trim: Option<usize>,
-    /// Keep every `k`-th sample (`None`: the largest `k` that keeps the new Nyquist frequency
-    /// at least twice the cutoff; 1 without filtering).
+    /// Keep every `k`-th sample, after the parallel filtering of observation rows and torques
+    /// when a cutoff is set (`None`: the largest `k` that keeps the new Nyquist frequency at
+    /// least twice the cutoff; 1 without filtering).
     pub decimate: Option<usize>,
 }
 
@@ -65,6 +72,18 @@ pub struct Samples {
     pub tau: Vec<Vec<f64>>,
     /// What was done, for the report (filter, differences, trimming, decimation).
     pub steps: Vec<String>,
+    /// Parallel low-pass filtering and decimation of the observation matrix and the torques,
+    /// done by the estimator.
+    pub parallel: Option<Parallel>,
+}
+
+/// Parallel filtering and decimation of observation rows and torques.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parallel {
+    /// The zero-phase filter applied to every column and to the torques.
+    pub filter: Butterworth,
+    /// Every `factor`-th sample is kept afterwards.
+    pub factor: usize,
 }
 
 impl Samples {
@@ -93,13 +112,13 @@ fn filter_rows(f: &Butterworth, rows: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, Iden
     Ok(out)
 }
 
-/// Samples for the end transient of a forward–backward Butterworth filter to decay by `e⁻⁶`:
-/// six time constants of its slowest pole, `1 / (2π fc sin(π / 2n))`. The reflection padding
+/// Samples for the end transient of a forward–backward Butterworth filter to decay by `e⁻¹⁰`:
+/// ten time constants of its slowest pole, `1 / (2π fc sin(π / 2n))`. The reflection padding
 /// continues a signal's value and slope but flips its curvature, which excites that transient.
 pub fn settling_samples(order: usize, cutoff: f64, rate: f64) -> usize {
     let slowest =
         2.0 * std::f64::consts::PI * cutoff * (std::f64::consts::PI / (2.0 * order as f64)).sin();
-    (6.0 * rate / slowest).ceil() as usize
+    (10.0 * rate / slowest).ceil() as usize
 }
 
 /// Central first difference `(x[i+1] − x[i−1]) / 2h` (ends: one-sided, trimmed later).
@@ -148,21 +167,18 @@ pub fn preprocess(data: &Dataset, opts: &Preprocess) -> Result<Samples, Identifi
     let h = (data.t[len - 1] - data.t[0]) / (len - 1) as f64;
     let rate = 1.0 / h;
     let mut steps = Vec::new();
-    let (mut q, mut qd, mut qdd, mut tau) = (
-        data.q.clone(),
-        data.qd.clone(),
-        data.qdd.clone(),
-        data.tau.clone(),
-    );
-    if let Some(fc) = opts.cutoff {
-        let f = Butterworth::low_pass(opts.order, fc, rate)?;
-        q = filter_rows(&f, &q)?;
-        tau = filter_rows(&f, &tau)?;
+    let (mut q, mut qd, mut qdd) = (data.q.clone(), data.qd.clone(), data.qdd.clone());
+    let filter = opts
+        .cutoff
+        .map(|fc| Butterworth::low_pass(opts.order, fc, rate))
+        .transpose()?;
+    if let (Some(fc), Some(f)) = (opts.cutoff, &filter) {
+        q = filter_rows(f, &q)?;
         if let Some(v) = &qd {
-            qd = Some(filter_rows(&f, v)?);
+            qd = Some(filter_rows(f, v)?);
         }
         if let Some(v) = &qdd {
-            qdd = Some(filter_rows(&f, v)?);
+            qdd = Some(filter_rows(f, v)?);
         }
         steps.push(format!(
             "low-pass {fc} Hz, Butterworth order {} forward-backward, at {:.6} Hz",
@@ -217,20 +233,28 @@ pub fn preprocess(data: &Dataset, opts: &Preprocess) -> Result<Samples, Identifi
     if trim > 0 {
         steps.push(format!("trimmed {trim} samples at each end"));
     }
-    if decimate > 1 {
-        steps.push(format!(
-            "decimated by {decimate} (every {decimate}th sample kept)"
-        ));
+    let parallel = filter.map(|filter| Parallel {
+        filter,
+        factor: decimate,
+    });
+    match (&parallel, decimate) {
+        (Some(_), _) => steps.push(format!(
+            "observation matrix and torques low-pass filtered in parallel (the same filter), then decimated by {decimate}"
+        )),
+        (None, k) if k > 1 => steps.push(format!("decimated by {k} (every {k}th sample kept)")),
+        _ => {}
     }
-    let keep: Vec<usize> = (trim..len - trim).step_by(decimate).collect();
+    let step = if parallel.is_some() { 1 } else { decimate };
+    let keep: Vec<usize> = (trim..len - trim).step_by(step).collect();
     let pick = |rows: &[Vec<f64>]| keep.iter().map(|&i| rows[i].clone()).collect::<Vec<_>>();
     Ok(Samples {
         t: keep.iter().map(|&i| data.t[i]).collect(),
         q: pick(&q),
         qd: pick(&qd),
         qdd: pick(&qdd),
-        tau: pick(&tau),
+        tau: pick(&data.tau),
         steps,
+        parallel,
     })
 }
 
@@ -268,23 +292,24 @@ mod tests {
     fn positions_only_log_gets_derivatives_within_discretization_error() {
         let h = 1e-3;
         let s = preprocess(&sine_log(3000, h), &Preprocess::default()).unwrap();
-        // trimmed at each end, decimated by 12
+        // trimmed at each end; full rate, decimation by 12 left to the estimator
         let trim = settling_samples(4, 20.0, 1000.0);
-        assert_eq!(trim, 125);
+        assert_eq!(trim, 208);
         assert_eq!(s.t[0], trim as f64 * h);
-        assert!((s.t[1] - s.t[0] - 12.0 * h).abs() < 1e-12);
+        assert_eq!(s.len(), 3000 - 2 * trim);
+        assert_eq!(s.parallel.as_ref().map(|p| p.factor), Some(12));
         for i in 0..s.len() {
             let t = s.t[i];
             let e = [
                 (s.qd[i][0] - 1.5 * (1.5 * t).cos()).abs(),
                 (s.qdd[i][0] + 2.25 * (1.5 * t).sin()).abs(),
-                (s.tau[i][0] - (1.5 * t).cos()).abs(),
+                (s.tau[i][0] - (1.5 * t).cos()).abs(), // torques untouched here
             ];
             // The reflection flips the curvature (a jump of 2·|q̈| = 4.5 at the ends), a transient
-            // decayed by e⁻⁶ after the trimmed samples, and by the slowest pole's rate λ more
+            // decayed by e⁻¹⁰ after the trimmed samples, and by the slowest pole's rate λ more
             // in q̇; in the middle only the differences' O(h²) error remains.
             let lambda = 2.0 * std::f64::consts::PI * 20.0 * (std::f64::consts::PI / 8.0).sin();
-            let end = 4.5 * (-6f64).exp();
+            let end = 4.5 * (-10f64).exp();
             assert!(
                 e[0] < end / lambda && e[1] < end && e[2] < 1e-6,
                 "{i}: {e:?}"
@@ -294,6 +319,13 @@ mod tests {
             }
         }
         assert_eq!(s.steps.len(), 5);
+        // without a cutoff, decimation keeps every k-th sample directly
+        let opts = Preprocess {
+            decimate: Some(10),
+            ..Preprocess::none()
+        };
+        let s = preprocess(&sine_log(3000, h), &opts).unwrap();
+        assert!(s.parallel.is_none() && (s.t[1] - s.t[0] - 10.0 * h).abs() < 1e-12);
     }
 
     #[test]

@@ -1,0 +1,332 @@
+//! `robodyn identify` and `robodyn excite` through the built binary: the Pinocchio logs of
+//! tests/fixtures/identification give the coefficient values that `robodyn eval` computes from
+//! the model's parameters (closed forms, an independent route from least squares) and the
+//! fixture's friction; the JSON keys are the contract; bad logs fail with messages that
+//! name the file, line and column; excitation trajectories start and end at rest within the
+//! model's limits.
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn robodyn(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_robodyn"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("run robodyn")
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn failure(o: &Output) -> String {
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "stdout: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A scratch file path unique to this test process.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("robodyn-identify-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir.join(name)
+}
+
+fn s(p: &std::path::Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().expect("number")
+}
+
+const FIX: &str = "tests/fixtures/identification";
+
+fn fixture(name: &str) -> String {
+    let path = format!("{}/../{FIX}/{name}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+#[test]
+fn panda_pinocchio_log_gives_the_model_coefficients_and_the_friction() {
+    let (fit, svg) = (scratch("panda_fit.json"), scratch("panda_fit.svg"));
+    let train = format!("{FIX}/panda_train.csv");
+    let holdout = format!("{FIX}/panda_holdout.csv");
+    let table = ok(&robodyn(&[
+        "identify",
+        "models/panda.toml",
+        "--data",
+        &train,
+        "--holdout",
+        &holdout,
+        "--no-filter",
+        "--viscous",
+        "--coulomb",
+        "--offset",
+        "-o",
+        s(&fit),
+        "--plot",
+        s(&svg),
+        "--quiet",
+    ]));
+    assert!(
+        table.contains("identified 64 coefficients of panda"),
+        "{table}"
+    );
+    assert!(table.contains("holdout rms"), "{table}");
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit.json")).expect("JSON");
+    // the model's own coefficient values, from `robodyn eval`
+    let e: Value = serde_json::from_slice(&ok_bytes(&robodyn(&["eval", "models/panda.toml"])))
+        .expect("eval JSON");
+    let mut want: Vec<f64> = e["dynamic"]["values"]
+        .as_array()
+        .expect("values")
+        .iter()
+        .map(num)
+        .collect();
+    let names: Vec<String> = e["dynamic"]["names"]
+        .as_array()
+        .expect("names")
+        .iter()
+        .map(|n| n.as_str().expect("name").to_string())
+        .collect();
+    let fx: Value = serde_json::from_str(&fixture("identification.json")).expect("fixture JSON");
+    for k in ["fv", "fc", "offset"] {
+        want.extend(
+            fx["friction"]["panda"][k]
+                .as_array()
+                .expect("friction")
+                .iter()
+                .map(num),
+        );
+    }
+    let coefs = v["coefficients"].as_array().expect("coefficients");
+    assert_eq!(coefs.len(), want.len());
+    for (k, c) in coefs.iter().enumerate() {
+        let obj = c.as_object().expect("object");
+        for key in [
+            "name",
+            "closed_form",
+            "estimate",
+            "std",
+            "rel_std_percent",
+            "poorly_identified",
+        ] {
+            assert!(obj.contains_key(key), "{key} missing in {c}");
+        }
+        if k < names.len() {
+            assert_eq!(c["name"], names[k].as_str());
+        }
+        let rel = (num(&c["estimate"]) - want[k]).abs() / want[k].abs();
+        assert!(
+            rel < 1e-9,
+            "{}: {} vs {} ({rel:.2e})",
+            c["name"],
+            c["estimate"],
+            want[k]
+        );
+    }
+    assert_eq!(coefs[43]["name"], "fv.panda_joint1");
+    assert_eq!(coefs[63]["name"], "offset.panda_joint7");
+    assert_eq!(v["samples_used"], 1000);
+    assert!(num(&v["condition_number"]) >= 1.0);
+    for set in ["training", "holdout"] {
+        for key in ["rms", "relative_rms"] {
+            let m = v[set][key].as_object().expect("map");
+            assert_eq!(m.len(), 7);
+            assert!(m.values().all(|x| num(x) < 1e-9), "{set}.{key}: {m:?}");
+        }
+    }
+    let plot = std::fs::read_to_string(&svg).expect("svg");
+    assert!(
+        plot.starts_with("<svg") && plot.contains("hold-out"),
+        "{}",
+        &plot[..200.min(plot.len())]
+    );
+}
+
+fn ok_bytes(o: &Output) -> Vec<u8> {
+    assert!(
+        o.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o.stdout.clone()
+}
+
+#[test]
+fn elastic_model_without_motor_columns_is_refused_naming_them() {
+    let log = scratch("link_only.csv");
+    std::fs::write(
+        &log,
+        "t,q.theta1,q.theta2,tau.thetam1,tau.thetam2\n0,0,0,0,0\n0.01,0,0,0,0\n",
+    )
+    .expect("write");
+    let err = failure(&robodyn(&[
+        "identify",
+        "default",
+        "--data",
+        s(&log),
+        "-o",
+        s(&scratch("x.json")),
+    ]));
+    assert!(
+        err.contains("missing column(s) q.thetam1, q.thetam2"),
+        "{err}"
+    );
+    assert!(err.contains("motor-side"), "{err}");
+}
+
+#[test]
+fn bad_logs_name_file_line_and_column() {
+    let out = scratch("bad.json");
+    let header = "t,q.theta1,q.theta2,q.thetam1,q.thetam2,tau.thetam1,tau.thetam2\n";
+    let cases = [
+        (
+            "nan.csv",
+            format!("{header}0,0,0,0,0,0,0\n0.01,0,nan,0,0,0,0\n"),
+            ":3: column `q.theta2`: `nan` is not a finite number",
+        ),
+        (
+            "repeat.csv",
+            format!("{header}0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n"),
+            ":3: column `t`: time 0 repeats",
+        ),
+        (
+            "short.csv",
+            format!("{header}0,0,0,0,0,0\n"),
+            ":2: 6 fields, the header has 7",
+        ),
+        (
+            "few.csv",
+            format!("{header}0,0,0,0,0,0,0\n0.01,1,0,0,0,0,0\n0.02,0,0,0,0,0,0\n"),
+            "samples",
+        ),
+    ];
+    for (name, text, want) in cases {
+        let log = scratch(name);
+        std::fs::write(&log, text).expect("write");
+        let err = failure(&robodyn(&[
+            "identify",
+            "default",
+            "--data",
+            s(&log),
+            "-o",
+            s(&out),
+            "--no-filter",
+        ]));
+        assert!(err.contains(s(&log)) && err.contains(want), "{name}: {err}");
+    }
+}
+
+#[test]
+fn unexcited_coefficients_are_named_with_the_joints_to_move() {
+    // the panda log with joint 7 frozen: its coefficients and friction cannot be identified
+    let text = fixture("panda_train.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let frozen: Vec<usize> = header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| ["q.panda_joint7", "qd.panda_joint7", "qdd.panda_joint7"].contains(h))
+        .map(|(i, _)| i)
+        .collect();
+    let mut out = header.join(",") + "\n";
+    for l in lines {
+        let mut f: Vec<String> = l.split(',').map(String::from).collect();
+        for &i in &frozen {
+            f[i] = if header[i].starts_with("q.") {
+                "0.3".into()
+            } else {
+                "0".into()
+            };
+        }
+        out.push_str(&f.join(","));
+        out.push('\n');
+    }
+    let log = scratch("frozen.csv");
+    std::fs::write(&log, out).expect("write");
+    let err = failure(&robodyn(&[
+        "identify",
+        "models/panda.toml",
+        "--data",
+        s(&log),
+        "-o",
+        s(&scratch("f.json")),
+        "--no-filter",
+        "--viscous",
+    ]));
+    assert!(err.contains("the data does not excite"), "{err}");
+    assert!(err.contains("fv.panda_joint7 (move panda_joint7)"), "{err}");
+}
+
+#[test]
+fn excite_writes_a_trajectory_at_rest_at_both_ends_within_the_limits() {
+    let (csv, svg) = (scratch("ur5_traj.csv"), scratch("ur5_traj.svg"));
+    let report = ok(&robodyn(&[
+        "excite",
+        "models/ur5.toml",
+        "-o",
+        s(&csv),
+        "--iterations",
+        "20",
+        "--harmonics",
+        "3",
+        "--base-frequency",
+        "0.2",
+        "--rate",
+        "50",
+        "--periods",
+        "2",
+        "--plot",
+        s(&svg),
+        "--quiet",
+    ]));
+    assert!(report.contains("condition number"), "{report}");
+    assert!(report.contains("shoulder_pan_joint"), "{report}");
+    let text = std::fs::read_to_string(&csv).expect("traj.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(header.len(), 1 + 3 * 6);
+    assert_eq!(header[1], "q.shoulder_pan_joint");
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
+        .collect();
+    assert_eq!(rows.len(), 2 * 5 * 50 + 1);
+    for row in [&rows[0], &rows[rows.len() - 1]] {
+        assert!(
+            row[7..].iter().all(|v| v.abs() < 1e-9),
+            "not at rest: {row:?}"
+        );
+    }
+    // UR5 velocity limits 3.15 (first three) and 3.2 rad/s, 10 % margin
+    for row in &rows {
+        for j in 0..6 {
+            let vmax = if j < 3 { 3.15 } else { 3.2 };
+            assert!(row[7 + j].abs() <= 0.9 * vmax + 1e-9, "{row:?}");
+        }
+    }
+    assert!(
+        std::fs::read_to_string(&svg)
+            .expect("svg")
+            .starts_with("<svg")
+    );
+}
+
+#[test]
+fn excite_refuses_elastic_models() {
+    let err = failure(&robodyn(&["excite", "default", "-o", s(&scratch("e.csv"))]));
+    assert!(err.contains("elastic joints"), "{err}");
+}
