@@ -88,14 +88,22 @@ pub struct IdentifyArgs {
     /// Overrides a symbolic parameter's nominal value (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
+    /// Interpolate a log with non-uniform timestamps onto a uniform grid (else an error).
+    #[arg(long)]
+    pub resample: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
 }
 
-fn read_log(path: &str, layout: &Layout) -> Result<Dataset, String> {
+fn read_log(path: &str, layout: &Layout, resample: bool) -> Result<Dataset, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
-    Dataset::from_csv(&text, path, layout).map_err(|e| e.to_string())
+    let parsed = if resample {
+        Dataset::from_csv_resampled(&text, path, layout)
+    } else {
+        Dataset::from_csv(&text, path, layout)
+    };
+    parsed.map_err(|e| e.to_string())
 }
 
 /// A progress bar on a terminal only.
@@ -272,11 +280,11 @@ pub fn run(args: &IdentifyArgs) -> Result<(), String> {
     let params = model_arg::parameter_values(&d.robot, &args.set)?;
     let base = EvaluatedModel::new(&d, params.clone());
     let layout = base.layout();
-    let data = read_log(&args.data, &layout)?;
+    let data = read_log(&args.data, &layout, args.resample)?;
     let holdout = args
         .holdout
         .as_deref()
-        .map(|h| read_log(h, &layout))
+        .map(|h| read_log(h, &layout, args.resample))
         .transpose()?;
     let mut warnings: Vec<String> = data.warnings.clone();
     if let Some(h) = &holdout {

@@ -330,3 +330,44 @@ fn excite_refuses_elastic_models() {
     let err = failure(&robodyn(&["excite", "default", "-o", s(&scratch("e.csv"))]));
     assert!(err.contains("elastic joints"), "{err}");
 }
+
+#[test]
+fn non_uniform_timestamps_are_refused_or_resampled_on_request() {
+    let text = fixture("panda_train.csv");
+    let mut out = String::new();
+    for (i, l) in text.lines().enumerate() {
+        if i == 501 {
+            // line 502 of the file: t = 0.5 s logged 3 ms late
+            let (t, rest) = l.split_once(',').expect("row");
+            let t: f64 = t.parse().expect("time");
+            out.push_str(&format!("{},{rest}\n", t + 0.003));
+        } else {
+            out.push_str(l);
+            out.push('\n');
+        }
+    }
+    let log = scratch("jitter.csv");
+    std::fs::write(&log, out).expect("write");
+    let fit = scratch("jitter.json");
+    let args = [
+        "identify",
+        "models/panda.toml",
+        "--data",
+        s(&log),
+        "-o",
+        s(&fit),
+        "--no-filter",
+    ];
+    let err = failure(&robodyn(&args));
+    assert!(
+        err.contains(":502: column `t`: time step") && err.contains("--resample"),
+        "{err}"
+    );
+    let o = robodyn(&[&args[..], &["--resample", "--quiet"]].concat());
+    ok(&o);
+    let warn = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        warn.contains("1000 rows linearly interpolated to 1000 at the median step"),
+        "{warn}"
+    );
+}

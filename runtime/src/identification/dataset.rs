@@ -92,6 +92,7 @@ fn check_time(
     source_name: &str,
     t: &[f64],
     line: &dyn Fn(usize) -> usize,
+    uniform: bool,
 ) -> Result<(), IdentificationError> {
     let err = |i: usize, message: String| IdentificationError::Timestamps {
         source_name: source_name.to_string(),
@@ -124,7 +125,7 @@ fn check_time(
             ));
         }
     }
-    if t.len() < 3 {
+    if t.len() < 3 || !uniform {
         return Ok(());
     }
     let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
@@ -137,7 +138,8 @@ fn check_time(
                 i + 1,
                 format!(
                     "time step {s} s differs from the median step {median} s by {:.1} %: filtering and \
-                     differentiation need uniform sampling (resample the log)",
+                     differentiation need uniform sampling (resample the log, e.g. with \
+                     `Dataset::from_csv_resampled` or `robodyn identify --resample`)",
                     100.0 * (s - median).abs() / median
                 ),
             ));
@@ -184,7 +186,7 @@ impl Dataset {
             check_rows("qdd", v, len, n)?;
         }
         check_rows("tau", &tau, len, n)?;
-        check_time("data", &t, &|i| i + 1)?;
+        check_time("data", &t, &|i| i + 1, true)?;
         Ok(Dataset {
             t,
             q,
@@ -211,10 +213,31 @@ impl Dataset {
     }
 
     /// Parses CSV text (see the module documentation); `source_name` labels messages.
+    /// Non-uniform timestamps are an error naming the line.
     pub fn from_csv(
         text: &str,
         source_name: &str,
         layout: &Layout,
+    ) -> Result<Self, IdentificationError> {
+        Self::parse(text, source_name, layout, false)
+    }
+
+    /// Like [`Dataset::from_csv`], but a log whose time steps vary by more than 1 % is linearly
+    /// interpolated onto a uniform grid at its median step (reported in
+    /// [`Dataset::warnings`]); repeated or decreasing timestamps are still errors.
+    pub fn from_csv_resampled(
+        text: &str,
+        source_name: &str,
+        layout: &Layout,
+    ) -> Result<Self, IdentificationError> {
+        Self::parse(text, source_name, layout, true)
+    }
+
+    fn parse(
+        text: &str,
+        source_name: &str,
+        layout: &Layout,
+        resample: bool,
     ) -> Result<Self, IdentificationError> {
         let src = source_name.to_string();
         let mut lines = text
@@ -355,7 +378,7 @@ impl Dataset {
                 what: format!("no data row after the header (line {header_line})"),
             });
         }
-        check_time(&src, &t, &|i| lines_of[i])?;
+        check_time(&src, &t, &|i| lines_of[i], !resample)?;
         let no = vec![false; n];
         let unactuated: Vec<bool> = (0..n).map(|j| tau_cols[j].is_none()).collect();
         for w in constant_columns("q", &q, coords, &no)
@@ -365,14 +388,72 @@ impl Dataset {
             warnings.push(format!("{src}: {w}"));
         }
         let has = |cols: &[Option<usize>]| cols.iter().all(|c| c.is_some()) && n > 0;
-        Ok(Dataset {
+        let mut d = Dataset {
             t,
             q,
             qd: has(&qd_cols).then_some(qd),
             qdd: has(&qdd_cols).then_some(qdd),
             tau,
             warnings,
-        })
+        };
+        if resample && check_time(&src, &d.t, &|i| lines_of[i], true).is_err() {
+            let before = d.len();
+            d = d.resampled();
+            let step = d.t.get(1).map_or(0.0, |t1| t1 - d.t[0]);
+            d.warnings.push(format!(
+                "{src}: non-uniform timestamps: {before} rows linearly interpolated to {} at the median step {step} s",
+                d.len()
+            ));
+        }
+        Ok(d)
+    }
+}
+
+impl Dataset {
+    /// The log linearly interpolated onto a uniform grid from its first time at its median step
+    /// (the timestamps must increase).
+    pub fn resampled(&self) -> Dataset {
+        let len = self.len();
+        if len < 3 {
+            return self.clone();
+        }
+        let mut steps: Vec<f64> = self.t.windows(2).map(|w| w[1] - w[0]).collect();
+        steps.sort_by(f64::total_cmp);
+        let h = steps[steps.len() / 2];
+        let (t0, t1) = (self.t[0], self.t[len - 1]);
+        let count = ((t1 - t0) / h + 1e-9).floor() as usize + 1;
+        let grid: Vec<f64> = (0..count).map(|k| t0 + k as f64 * h).collect();
+        let mut seg = 0;
+        let weights: Vec<(usize, f64)> = grid
+            .iter()
+            .map(|&t| {
+                while seg + 2 < len && self.t[seg + 1] < t {
+                    seg += 1;
+                }
+                let w = ((t - self.t[seg]) / (self.t[seg + 1] - self.t[seg])).clamp(0.0, 1.0);
+                (seg, w)
+            })
+            .collect();
+        let interp = |rows: &[Vec<f64>]| -> Vec<Vec<f64>> {
+            weights
+                .iter()
+                .map(|&(i, w)| {
+                    rows[i]
+                        .iter()
+                        .zip(&rows[i + 1])
+                        .map(|(a, b)| a + w * (b - a))
+                        .collect()
+                })
+                .collect()
+        };
+        Dataset {
+            t: grid,
+            q: interp(&self.q),
+            qd: self.qd.as_deref().map(interp),
+            qdd: self.qdd.as_deref().map(interp),
+            tau: interp(&self.tau),
+            warnings: self.warnings.clone(),
+        }
     }
 }
 
@@ -459,6 +540,39 @@ mod tests {
             e.to_string().starts_with("l:5: column `t`: time step"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn non_uniform_logs_can_be_resampled_linearly() {
+        // a ramp q = 2t, tau = 1 − t sampled with jitter: interpolation is exact on it
+        let ts = [0.0, 0.1, 0.2, 0.33, 0.4, 0.52, 0.6, 0.7];
+        let mut text = String::from("t,q.a,q.b,tau.b\n");
+        for t in ts {
+            text.push_str(&format!("{t},{},{},{}\n", 2.0 * t, -t, 1.0 - t));
+        }
+        assert!(Dataset::from_csv(&text, "j", &layout()).is_err());
+        let d = Dataset::from_csv_resampled(&text, "j", &layout()).unwrap();
+        assert_eq!(d.len(), 8);
+        for (i, t) in d.t.iter().enumerate() {
+            assert!((t - 0.1 * i as f64).abs() < 1e-12);
+            assert!((d.q[i][0] - 2.0 * t).abs() < 1e-12 && (d.q[i][1] + t).abs() < 1e-12);
+            assert!((d.tau[i][1] - (1.0 - t)).abs() < 1e-12);
+        }
+        assert!(
+            d.warnings
+                .iter()
+                .any(|w| w.contains("8 rows linearly interpolated to 8 at the median step 0.1")),
+            "{:?}",
+            d.warnings
+        );
+        // uniform logs are left alone
+        let d = Dataset::from_csv_resampled(
+            "t,q.a,q.b,tau.b\n0,1,2,3\n1,1,3,3\n2,0,0,0\n",
+            "u",
+            &layout(),
+        )
+        .unwrap();
+        assert_eq!(d.t, vec![0.0, 1.0, 2.0]);
     }
 
     #[test]
