@@ -219,12 +219,12 @@ fn table(fit: &Fit, closed: &[String], holdout: Option<&Residuals>, header: &str
     s.push('\n');
     for (j, c) in fit.coordinates.iter().enumerate() {
         s.push_str(&format!(
-            "  {c:<cw$}  {:>12.4e}  {:>9.4}",
+            "  {c:<cw$}  {:>12.4e}  {:>9.3e}",
             fit.training.rms[j], fit.training.relative_rms[j]
         ));
         if let Some(h) = holdout {
             s.push_str(&format!(
-                "  {:>12.4e}  {:>9.4}",
+                "  {:>12.4e}  {:>9.3e}",
                 h.rms[j], h.relative_rms[j]
             ));
         }

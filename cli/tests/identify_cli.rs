@@ -371,3 +371,81 @@ fn non_uniform_timestamps_are_refused_or_resampled_on_request() {
         "{warn}"
     );
 }
+
+#[test]
+fn elastic_2r_from_link_and_motor_measurements() {
+    // 40 states (any order: derivatives are logged, nothing is filtered), torques of all four
+    // coordinates from `robodyn eval` (link-side torques logged as if an external torque acted)
+    let names = ["theta1", "theta2", "thetam1", "thetam2"];
+    let mut csv = String::from("t");
+    for p in ["q", "qd", "qdd", "tau"] {
+        for n in names {
+            csv.push_str(&format!(",{p}.{n}"));
+        }
+    }
+    csv.push('\n');
+    let mut values = Vec::new();
+    for i in 0..40 {
+        let x = |k: usize| ((i * 4 + k) as f64 * 0.754_877_666_2).fract() * 2.0 - 1.0;
+        let q: Vec<f64> = (0..4).map(|k| 1.5 * x(k)).collect();
+        let qd: Vec<f64> = (0..4).map(|k| 2.0 * x(k + 40)).collect();
+        let qdd: Vec<f64> = (0..4).map(|k| 3.0 * x(k + 80)).collect();
+        let arg = |name: &str, v: &[f64]| {
+            format!(
+                "--{name}={}",
+                v.iter()
+                    .map(|x| format!("{x:e}"))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        };
+        let e: Value = serde_json::from_slice(&ok_bytes(&robodyn(&[
+            "eval",
+            "default",
+            &arg("q", &q),
+            &arg("qd", &qd),
+            &arg("qdd", &qdd),
+        ])))
+        .expect("eval JSON");
+        if values.is_empty() {
+            values = e["dynamic"]["values"]
+                .as_array()
+                .expect("values")
+                .iter()
+                .map(num)
+                .collect();
+        }
+        let tau: Vec<f64> = e["tau"].as_array().expect("tau").iter().map(num).collect();
+        let row: Vec<String> = std::iter::once(0.01 * i as f64)
+            .chain(q)
+            .chain(qd)
+            .chain(qdd)
+            .chain(tau)
+            .map(|v| format!("{v:e}"))
+            .collect();
+        csv.push_str(&row.join(","));
+        csv.push('\n');
+    }
+    let (log, fit) = (scratch("elastic.csv"), scratch("elastic.json"));
+    std::fs::write(&log, csv).expect("write");
+    ok(&robodyn(&[
+        "identify",
+        "default",
+        "--data",
+        s(&log),
+        "-o",
+        s(&fit),
+        "--no-filter",
+        "--quiet",
+    ]));
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit.json")).expect("JSON");
+    let coefs = v["coefficients"].as_array().expect("coefficients");
+    assert_eq!(coefs.len(), values.len());
+    for (c, want) in coefs.iter().zip(&values) {
+        let rel = (num(&c["estimate"]) - want).abs() / want.abs();
+        assert!(rel < 1e-9, "{}: {} vs {want}", c["name"], c["estimate"]);
+    }
+    assert_eq!(coefs[5]["name"], "K1");
+    assert_eq!(v["training"]["rms"].as_object().expect("rms").len(), 4);
+}

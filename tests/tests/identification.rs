@@ -12,13 +12,12 @@
 
 use nalgebra::SVector;
 use rand::Rng;
-use rand_distr_free::normal;
 use robodyn::identification::columns::Extra;
 use robodyn::identification::dataset::{Dataset, Layout};
 use robodyn::identification::estimate::{Method, Options, identify, validate};
 use robodyn::identification::preprocess::{Preprocess, preprocess};
 use robodyn::identification::{Generated, RegressorModel};
-use robodyn::model::{MassMatrix, Regressor};
+use robodyn::model::Regressor;
 use robodyn_tests::GeneratedModel;
 use robodyn_tests::panda::{self, Panda};
 use robodyn_tests::planar_2r_elastic::{Params, Planar2rElastic};
@@ -26,15 +25,11 @@ use robodyn_tests::sampling::rng;
 use robodyn_tests::ur5::{self, Ur5};
 use serde_json::Value;
 
-/// Box–Muller standard normal draws (no extra crate).
-mod rand_distr_free {
-    use rand::Rng;
-    /// One standard normal number.
-    pub fn normal(r: &mut impl Rng) -> f64 {
-        let u: f64 = r.r#gen::<f64>().max(1e-300);
-        let v: f64 = r.r#gen();
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
+/// A standard normal draw (Box–Muller).
+fn normal(r: &mut impl Rng) -> f64 {
+    let u: f64 = r.r#gen::<f64>().max(1e-300);
+    let v: f64 = r.r#gen();
+    (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
 }
 
 fn fixture_path(name: &str) -> String {
@@ -203,7 +198,6 @@ fn normalized_errors_over_seeds_are_standard_normal() {
             total += 1;
             inside += usize::from(z.abs() <= 2.0);
         }
-        let _ = r.r#gen::<u8>();
     }
     let fraction = inside as f64 / total as f64;
     eprintln!(
@@ -325,5 +319,4 @@ fn elastic_2r_link_and_motor_measurements_give_the_coefficients() {
         e.contains("q.thetam1, q.thetam2") && e.contains("motor-side"),
         "{e}"
     );
-    let _ = <Planar2rElastic as MassMatrix<4>>::COORDINATES;
 }
