@@ -8,6 +8,7 @@
 //! coordinate whose measured force is zero), and `method`, `noise_std`, `correlated`,
 //! `preprocessing`, `warnings`.
 
+use crate::consistent_fit;
 use crate::evaluated_model::EvaluatedModel;
 use crate::model_arg;
 use crate::svg_plot::{self, Curve, Panel};
@@ -91,6 +92,19 @@ pub struct IdentifyArgs {
     /// Interpolate a log with non-uniform timestamps onto a uniform grid (else an error).
     #[arg(long)]
     pub resample: bool,
+    /// Also estimate physically consistent link parameters (pseudo-inertia positive
+    /// semi-definite) whose coefficients fit the data, regularized towards the prior.
+    #[arg(long)]
+    pub consistent: bool,
+    /// Model file whose nominal values are the prior of --consistent (default: MODEL's).
+    #[arg(long, value_name = "MODEL")]
+    pub prior: Option<String>,
+    /// Weight of the regularization towards the prior (--consistent).
+    #[arg(long, default_value_t = 1e-4)]
+    pub regularization: f64,
+    /// Write MODEL with the consistent parameter values as a new model file (--consistent).
+    #[arg(long, value_name = "OUT.toml")]
+    pub write_model: Option<String>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -133,6 +147,15 @@ fn residuals_json(names: &[String], r: &Residuals) -> Value {
     json!({ "rms": per_coordinate(names, &r.rms), "relative_rms": per_coordinate(names, &r.relative_rms) })
 }
 
+/// RMS over all coordinates, as text.
+fn rms_total(r: &Residuals) -> String {
+    let n = r.rms.len().max(1) as f64;
+    format!(
+        "{:.4e}",
+        (r.rms.iter().map(|x| x * x).sum::<f64>() / n).sqrt()
+    )
+}
+
 fn options(args: &IdentifyArgs) -> Result<(Preprocess, Options), String> {
     for (flag, v) in [
         ("--cutoff", args.cutoff),
@@ -141,6 +164,12 @@ fn options(args: &IdentifyArgs) -> Result<(Preprocess, Options), String> {
         if !(v.is_finite() && v > 0.0) {
             return Err(format!("{flag} {v}: must be a positive number"));
         }
+    }
+    if !(args.regularization.is_finite() && args.regularization >= 0.0) {
+        return Err(format!(
+            "--regularization {}: must be a number >= 0",
+            args.regularization
+        ));
     }
     if let Some(eps) = args.smooth_sign {
         if !(eps.is_finite() && eps > 0.0) {
@@ -310,7 +339,7 @@ pub fn run(args: &IdentifyArgs) -> Result<(), String> {
     };
     let total = train.len() + test.as_ref().map_or(0, |t| t.len());
     let bar = progress(args.quiet, total as u64, "regressor");
-    let model = EvaluatedModel::new(&d, params).with_progress(bar.clone());
+    let model = EvaluatedModel::new(&d, params.clone()).with_progress(bar.clone());
     let fit = estimate::identify(&model, &extra, &train, &opts)
         .map_err(|e| format!("{}: {e}", args.data))?;
     let validation = match &test {
@@ -360,6 +389,68 @@ pub fn run(args: &IdentifyArgs) -> Result<(), String> {
     if let Some(v) = &validation {
         out["holdout"] = residuals_json(coords, v);
     }
+    let mut summary = String::new();
+    if args.consistent {
+        let prior = consistent_fit::prior_values(&d, &params, args.prior.as_deref())?;
+        let o = consistent_fit::solve(&d, &fit, prior, args.regularization)?;
+        let mut cfit = fit.clone();
+        cfit.estimate = o.all_coefficients.clone();
+        let ctrain =
+            estimate::validate(&model, &extra, &cfit, &train).map_err(|e| e.to_string())?;
+        let names: Vec<String> = d.robot.symbols.iter().map(|s| s.name.clone()).collect();
+        let mut c = json!({
+            "parameters": o.estimated.iter().map(|&i| (names[i].clone(), json!(o.solution.parameters[i]))).collect::<Map<_, _>>(),
+            "coefficients": fit.names.iter().zip(&o.all_coefficients).map(|(n, v)| json!({"name": n, "estimate": v})).collect::<Vec<_>>(),
+            "cost": o.solution.cost,
+            "min_eigenvalue": o.links.iter().cloned().zip(o.solution.min_eigenvalue.iter().map(|v| json!(v))).collect::<Map<_, _>>(),
+            "iterations": o.solution.iterations,
+            "training": residuals_json(coords, &ctrain),
+        });
+        let mut hold_rms = None;
+        if let Some(t) = &test {
+            let h = estimate::validate(&model, &extra, &cfit, t).map_err(|e| e.to_string())?;
+            c["holdout"] = residuals_json(coords, &h);
+            hold_rms = Some(h);
+        }
+        out["consistent"] = c;
+        summary.push_str(&format!(
+            "consistent parameters of {} link(s) ({} iterations): the constraint costs {:.4e} in units of the noise variance (training RMS {} -> {}{})\n",
+            o.links.len(),
+            o.solution.iterations,
+            o.solution.cost,
+            rms_total(&fit.training),
+            rms_total(&ctrain),
+            hold_rms.map_or(String::new(), |h| format!(", hold-out RMS {}", rms_total(&h))),
+        ));
+        for (l, e) in o.links.iter().zip(&o.solution.min_eigenvalue) {
+            summary.push_str(&format!(
+                "  {l:<24} min eigenvalue of the pseudo-inertia {e:.3e}\n"
+            ));
+        }
+        if let Some(path) = &args.write_model {
+            let text = if args.model == "default" {
+                model_arg::DEFAULT_MODEL.to_string()
+            } else {
+                std::fs::read_to_string(&args.model).map_err(|e| format!("{}: {e}", args.model))?
+            };
+            let values: Vec<(String, f64)> = o
+                .estimated
+                .iter()
+                .map(|&i| (names[i].clone(), o.solution.parameters[i]))
+                .collect();
+            let new = consistent_fit::rewrite_nominals(&text, &values)
+                .map_err(|e| format!("{}: {e}", args.model))?;
+            // the generator must accept the written model
+            robodyn_codegen::model::parse_str(&new, path, &d.robot.name)
+                .map_err(|e| format!("the written model does not parse: {e}"))?;
+            std::fs::write(path, new).map_err(|e| format!("{path}: {e}"))?;
+            summary.push_str(&format!(
+                "wrote the model with the consistent parameters to {path}\n"
+            ));
+        }
+    } else if args.write_model.is_some() || args.prior.is_some() {
+        return Err("--write-model and --prior need --consistent".into());
+    }
     let text = serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?;
     std::fs::write(&args.output, format!("{text}\n"))
         .map_err(|e| format!("{}: {e}", args.output))?;
@@ -384,6 +475,6 @@ pub fn run(args: &IdentifyArgs) -> Result<(), String> {
         },
         fit.condition_number
     );
-    model_arg::emit(&table(&fit, &closed, validation.as_ref(), &header))?;
+    model_arg::emit(&(table(&fit, &closed, validation.as_ref(), &header) + &summary))?;
     Ok(())
 }

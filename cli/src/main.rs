@@ -3,6 +3,7 @@
 //! Exit status: 0 on success, 1 when the input is wrong (a model file, a value, an infeasible
 //! request; the message says what and where), 2 for command-line usage errors.
 
+mod consistent_fit;
 mod eval_cmd;
 mod evaluated_model;
 mod excite_cmd;

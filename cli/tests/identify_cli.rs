@@ -449,3 +449,149 @@ fn elastic_2r_from_link_and_motor_measurements() {
     assert_eq!(coefs[5]["name"], "K1");
     assert_eq!(v["training"]["rms"].as_object().expect("rms").len(), 4);
 }
+
+/// `robodyn import --symbolic-inertia` of the UR5, and a prior with every link's mass ×1.3,
+/// inertia ×0.7 and centre of mass moved (physical, but far from the truth).
+fn symbolic_ur5_and_prior() -> (PathBuf, PathBuf) {
+    let (model, prior) = (scratch("ur5_sym.toml"), scratch("ur5_prior.toml"));
+    ok(&robodyn(&[
+        "import",
+        "tests/fixtures/urdf/ur5.urdf",
+        "--base",
+        "base_link",
+        "--tip",
+        "tool0",
+        "--symbolic-inertia",
+        "-o",
+        s(&model),
+    ]));
+    let mut t: toml::Table = std::fs::read_to_string(&model)
+        .expect("model")
+        .parse()
+        .expect("TOML");
+    let params = t
+        .get_mut("parameters")
+        .and_then(|p| p.as_table_mut())
+        .expect("parameters");
+    for (name, p) in params.iter_mut() {
+        let v = p
+            .get("nominal")
+            .and_then(|v| v.as_float())
+            .expect("nominal");
+        let new = if name.ends_with("_m") {
+            1.3 * v
+        } else if name.contains("_i") {
+            0.7 * v
+        } else {
+            0.9 * v + 0.01
+        };
+        p.as_table_mut()
+            .expect("table")
+            .insert("nominal".into(), toml::Value::Float(new));
+    }
+    std::fs::write(&prior, toml::to_string(&t).expect("TOML")).expect("write");
+    (model, prior)
+}
+
+#[test]
+fn consistent_parameters_fit_the_data_with_positive_semidefinite_pseudo_inertias() {
+    let (model, prior) = symbolic_ur5_and_prior();
+    let (fit, out) = (
+        scratch("ur5_consistent.json"),
+        scratch("ur5_consistent.toml"),
+    );
+    let data = format!("{FIX}/ur5_positions.csv");
+    let table = ok(&robodyn(&[
+        "identify",
+        s(&model),
+        "--data",
+        &data,
+        "--viscous",
+        "--coulomb",
+        "--offset",
+        "-o",
+        s(&fit),
+        "--consistent",
+        "--prior",
+        s(&prior),
+        "--write-model",
+        s(&out),
+        "--quiet",
+    ]));
+    assert!(
+        table.contains("consistent parameters of 6 link(s)"),
+        "{table}"
+    );
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit")).expect("JSON");
+    let c = &v["consistent"];
+    // the truth is consistent: the constraint costs far less than one noise variance and the
+    // residuals stay those of the unconstrained fit
+    assert!(num(&c["cost"]) < 1.0, "{}", c["cost"]);
+    for (coord, rms) in v["training"]["rms"].as_object().expect("rms") {
+        let crms = num(&c["training"]["rms"][coord]);
+        assert!(
+            (crms / num(rms) - 1.0).abs() < 1e-3,
+            "{coord}: {crms} vs {rms}"
+        );
+    }
+    // every link of the written model: pseudo-inertia from its nominal values, J ⪰ 0
+    let written: toml::Table = std::fs::read_to_string(&out)
+        .expect("written model")
+        .parse()
+        .expect("TOML");
+    let p = |name: &str| {
+        written["parameters"][name]["nominal"]
+            .as_float()
+            .expect("nominal")
+    };
+    for joint in [
+        "shoulder_pan_joint",
+        "shoulder_lift_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    ] {
+        let g = |k: &str| p(&format!("{joint}_{k}"));
+        let m = g("m");
+        let cvec = nalgebra::Vector3::new(g("cx"), g("cy"), g("cz"));
+        let ic = nalgebra::Matrix3::new(
+            g("ixx"),
+            g("ixy"),
+            g("ixz"),
+            g("ixy"),
+            g("iyy"),
+            g("iyz"),
+            g("ixz"),
+            g("iyz"),
+            g("izz"),
+        );
+        let io = ic + nalgebra::Matrix3::identity() * (m * cvec.norm_squared())
+            - cvec * cvec.transpose() * m;
+        let sigma = nalgebra::Matrix3::identity() * (0.5 * io.trace()) - io;
+        let mut j = nalgebra::Matrix4::zeros();
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&sigma);
+        j.fixed_view_mut::<3, 1>(0, 3).copy_from(&(cvec * m));
+        j.fixed_view_mut::<1, 3>(3, 0)
+            .copy_from(&(cvec * m).transpose());
+        j[(3, 3)] = m;
+        let min = j.symmetric_eigenvalues().min();
+        assert!(min >= -1e-9, "{joint}: {min}");
+    }
+    // the written model is the estimate: its coefficients (robodyn eval) are the consistent ones
+    let e: Value =
+        serde_json::from_slice(&ok_bytes(&robodyn(&["eval", s(&out)]))).expect("eval JSON");
+    for (k, want) in e["dynamic"]["values"]
+        .as_array()
+        .expect("values")
+        .iter()
+        .enumerate()
+    {
+        let got = num(&c["coefficients"][k]["estimate"]);
+        assert!(
+            (got - num(want)).abs() <= 1e-9 * num(want).abs().max(1e-9),
+            "{k}: {got} vs {want}"
+        );
+    }
+}

@@ -15,7 +15,9 @@
 //!    residuals), standard deviations, relative standard deviations, the condition number of the
 //!    column-scaled observation matrix, strongly correlated pairs, rank-deficiency diagnosis that
 //!    names unexcited coefficients, and residuals on training and hold-out data.
-//! 5. [`excitation`]: periodic excitation trajectories (finite Fourier series) that start and
+//! 5. [`consistent`]: physically consistent link parameters (pseudo-inertia ⪰ 0) whose
+//!    coefficients fit the estimate, by Levenberg–Marquardt on a log-Cholesky parametrization.
+//! 6. [`excitation`]: periodic excitation trajectories (finite Fourier series) that start and
 //!    end at rest, optimized for a well-conditioned observation matrix within position,
 //!    velocity and acceleration limits.
 //!
@@ -46,6 +48,7 @@
 
 pub mod butterworth;
 pub mod columns;
+pub mod consistent;
 pub mod dataset;
 pub mod error;
 pub mod estimate;
