@@ -450,21 +450,21 @@ fn elastic_2r_from_link_and_motor_measurements() {
     assert_eq!(v["training"]["rms"].as_object().expect("rms").len(), 4);
 }
 
-/// `robodyn import --symbolic-inertia` of the UR5, and a prior with every link's mass ×1.3,
-/// inertia ×0.7 and centre of mass moved (physical, but far from the truth).
-fn symbolic_ur5_and_prior() -> (PathBuf, PathBuf) {
-    let (model, prior) = (scratch("ur5_sym.toml"), scratch("ur5_prior.toml"));
-    ok(&robodyn(&[
-        "import",
-        "tests/fixtures/urdf/ur5.urdf",
-        "--base",
-        "base_link",
-        "--tip",
-        "tool0",
-        "--symbolic-inertia",
-        "-o",
-        s(&model),
-    ]));
+/// `robodyn import --symbolic-inertia` of an arm (`import` arguments), and a prior with every
+/// link's mass ×1.3, inertia ×0.7 and centre of mass moved (physical, but far from the truth).
+fn symbolic_model_and_prior(name: &str, import: &[&str]) -> (PathBuf, PathBuf) {
+    let (model, prior) = (
+        scratch(&format!("{name}_sym.toml")),
+        scratch(&format!("{name}_prior.toml")),
+    );
+    ok(&robodyn(
+        &[
+            &["import"],
+            import,
+            &["--symbolic-inertia", "-o", s(&model)],
+        ]
+        .concat(),
+    ));
     let mut t: toml::Table = std::fs::read_to_string(&model)
         .expect("model")
         .parse()
@@ -491,6 +491,75 @@ fn symbolic_ur5_and_prior() -> (PathBuf, PathBuf) {
     }
     std::fs::write(&prior, toml::to_string(&t).expect("TOML")).expect("write");
     (model, prior)
+}
+
+fn symbolic_ur5_and_prior() -> (PathBuf, PathBuf) {
+    symbolic_model_and_prior(
+        "ur5",
+        &[
+            "tests/fixtures/urdf/ur5.urdf",
+            "--base",
+            "base_link",
+            "--tip",
+            "tool0",
+        ],
+    )
+}
+
+#[test]
+fn noise_free_data_of_a_consistent_truth_gives_the_unconstrained_fit() {
+    let (model, prior) = symbolic_model_and_prior(
+        "panda",
+        &[
+            "tests/fixtures/urdf/panda.urdf",
+            "--base",
+            "panda_link0",
+            "--tip",
+            "panda_hand",
+            "--lock",
+            "panda_finger_joint1=0",
+            "--lock",
+            "panda_finger_joint2=0",
+        ],
+    );
+    let fit = scratch("panda_consistent.json");
+    let data = format!("{FIX}/panda_train.csv");
+    ok(&robodyn(&[
+        "identify",
+        s(&model),
+        "--data",
+        &data,
+        "--no-filter",
+        "--viscous",
+        "--coulomb",
+        "--offset",
+        "-o",
+        s(&fit),
+        "--consistent",
+        "--prior",
+        s(&prior),
+        "--quiet",
+    ]));
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit")).expect("JSON");
+    let (free, constrained) = (
+        v["coefficients"].as_array().expect("free"),
+        v["consistent"]["coefficients"]
+            .as_array()
+            .expect("consistent"),
+    );
+    for (a, b) in free.iter().zip(constrained) {
+        let name = a["name"].clone();
+        let (a, b) = (num(&a["estimate"]), num(&b["estimate"]));
+        assert!((a - b).abs() <= 1e-6 * a.abs(), "{name}: {a} vs {b}");
+    }
+    assert!(
+        v["consistent"]["min_eigenvalue"]
+            .as_object()
+            .expect("links")
+            .values()
+            .all(|e| num(e) >= -1e-9)
+    );
 }
 
 #[test]
