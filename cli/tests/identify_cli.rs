@@ -1,0 +1,666 @@
+//! `robodyn identify` and `robodyn excite` through the built binary: the Pinocchio logs of
+//! tests/fixtures/identification give the coefficient values that `robodyn eval` computes from
+//! the model's parameters (closed forms, an independent route from least squares) and the
+//! fixture's friction; the JSON keys are the contract; bad logs fail with messages that
+//! name the file, line and column; excitation trajectories start and end at rest within the
+//! model's limits.
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn robodyn(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_robodyn"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("run robodyn")
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn failure(o: &Output) -> String {
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "stdout: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A scratch file path unique to this test process.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("robodyn-identify-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir.join(name)
+}
+
+fn s(p: &std::path::Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().expect("number")
+}
+
+const FIX: &str = "tests/fixtures/identification";
+
+fn fixture(name: &str) -> String {
+    let path = format!("{}/../{FIX}/{name}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+#[test]
+fn panda_pinocchio_log_gives_the_model_coefficients_and_the_friction() {
+    let (fit, svg) = (scratch("panda_fit.json"), scratch("panda_fit.svg"));
+    let train = format!("{FIX}/panda_train.csv");
+    let holdout = format!("{FIX}/panda_holdout.csv");
+    let table = ok(&robodyn(&[
+        "identify",
+        "models/panda.toml",
+        "--data",
+        &train,
+        "--holdout",
+        &holdout,
+        "--no-filter",
+        "--viscous",
+        "--coulomb",
+        "--offset",
+        "-o",
+        s(&fit),
+        "--plot",
+        s(&svg),
+        "--quiet",
+    ]));
+    assert!(
+        table.contains("identified 64 coefficients of panda"),
+        "{table}"
+    );
+    assert!(table.contains("holdout rms"), "{table}");
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit.json")).expect("JSON");
+    // the model's own coefficient values, from `robodyn eval`
+    let e: Value = serde_json::from_slice(&ok_bytes(&robodyn(&["eval", "models/panda.toml"])))
+        .expect("eval JSON");
+    let mut want: Vec<f64> = e["dynamic"]["values"]
+        .as_array()
+        .expect("values")
+        .iter()
+        .map(num)
+        .collect();
+    let names: Vec<String> = e["dynamic"]["names"]
+        .as_array()
+        .expect("names")
+        .iter()
+        .map(|n| n.as_str().expect("name").to_string())
+        .collect();
+    let fx: Value = serde_json::from_str(&fixture("identification.json")).expect("fixture JSON");
+    for k in ["fv", "fc", "offset"] {
+        want.extend(
+            fx["friction"]["panda"][k]
+                .as_array()
+                .expect("friction")
+                .iter()
+                .map(num),
+        );
+    }
+    let coefs = v["coefficients"].as_array().expect("coefficients");
+    assert_eq!(coefs.len(), want.len());
+    for (k, c) in coefs.iter().enumerate() {
+        let obj = c.as_object().expect("object");
+        for key in [
+            "name",
+            "closed_form",
+            "estimate",
+            "std",
+            "rel_std_percent",
+            "poorly_identified",
+        ] {
+            assert!(obj.contains_key(key), "{key} missing in {c}");
+        }
+        if k < names.len() {
+            assert_eq!(c["name"], names[k].as_str());
+        }
+        let rel = (num(&c["estimate"]) - want[k]).abs() / want[k].abs();
+        assert!(
+            rel < 1e-9,
+            "{}: {} vs {} ({rel:.2e})",
+            c["name"],
+            c["estimate"],
+            want[k]
+        );
+    }
+    assert_eq!(coefs[43]["name"], "fv.panda_joint1");
+    assert_eq!(coefs[63]["name"], "offset.panda_joint7");
+    assert_eq!(v["samples_used"], 1000);
+    assert!(num(&v["condition_number"]) >= 1.0);
+    for set in ["training", "holdout"] {
+        for key in ["rms", "relative_rms"] {
+            let m = v[set][key].as_object().expect("map");
+            assert_eq!(m.len(), 7);
+            assert!(m.values().all(|x| num(x) < 1e-9), "{set}.{key}: {m:?}");
+        }
+    }
+    let plot = std::fs::read_to_string(&svg).expect("svg");
+    assert!(
+        plot.starts_with("<svg") && plot.contains("hold-out"),
+        "{}",
+        &plot[..200.min(plot.len())]
+    );
+}
+
+fn ok_bytes(o: &Output) -> Vec<u8> {
+    assert!(
+        o.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o.stdout.clone()
+}
+
+#[test]
+fn elastic_model_without_motor_columns_is_refused_naming_them() {
+    let log = scratch("link_only.csv");
+    std::fs::write(
+        &log,
+        "t,q.theta1,q.theta2,tau.thetam1,tau.thetam2\n0,0,0,0,0\n0.01,0,0,0,0\n",
+    )
+    .expect("write");
+    let err = failure(&robodyn(&[
+        "identify",
+        "default",
+        "--data",
+        s(&log),
+        "-o",
+        s(&scratch("x.json")),
+    ]));
+    assert!(
+        err.contains("missing column(s) q.thetam1, q.thetam2"),
+        "{err}"
+    );
+    assert!(err.contains("motor-side"), "{err}");
+}
+
+#[test]
+fn bad_logs_name_file_line_and_column() {
+    let out = scratch("bad.json");
+    let header = "t,q.theta1,q.theta2,q.thetam1,q.thetam2,tau.thetam1,tau.thetam2\n";
+    let cases = [
+        (
+            "nan.csv",
+            format!("{header}0,0,0,0,0,0,0\n0.01,0,nan,0,0,0,0\n"),
+            ":3: column `q.theta2`: `nan` is not a finite number",
+        ),
+        (
+            "repeat.csv",
+            format!("{header}0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n"),
+            ":3: column `t`: time 0 repeats",
+        ),
+        (
+            "short.csv",
+            format!("{header}0,0,0,0,0,0\n"),
+            ":2: 6 fields, the header has 7",
+        ),
+        (
+            "few.csv",
+            format!("{header}0,0,0,0,0,0,0\n0.01,1,0,0,0,0,0\n0.02,0,0,0,0,0,0\n"),
+            "samples",
+        ),
+    ];
+    for (name, text, want) in cases {
+        let log = scratch(name);
+        std::fs::write(&log, text).expect("write");
+        let err = failure(&robodyn(&[
+            "identify",
+            "default",
+            "--data",
+            s(&log),
+            "-o",
+            s(&out),
+            "--no-filter",
+        ]));
+        assert!(err.contains(s(&log)) && err.contains(want), "{name}: {err}");
+    }
+}
+
+#[test]
+fn unexcited_coefficients_are_named_with_the_joints_to_move() {
+    // the panda log with joint 7 frozen: its coefficients and friction cannot be identified
+    let text = fixture("panda_train.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let frozen: Vec<usize> = header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| ["q.panda_joint7", "qd.panda_joint7", "qdd.panda_joint7"].contains(h))
+        .map(|(i, _)| i)
+        .collect();
+    let mut out = header.join(",") + "\n";
+    for l in lines {
+        let mut f: Vec<String> = l.split(',').map(String::from).collect();
+        for &i in &frozen {
+            f[i] = if header[i].starts_with("q.") {
+                "0.3".into()
+            } else {
+                "0".into()
+            };
+        }
+        out.push_str(&f.join(","));
+        out.push('\n');
+    }
+    let log = scratch("frozen.csv");
+    std::fs::write(&log, out).expect("write");
+    let err = failure(&robodyn(&[
+        "identify",
+        "models/panda.toml",
+        "--data",
+        s(&log),
+        "-o",
+        s(&scratch("f.json")),
+        "--no-filter",
+        "--viscous",
+    ]));
+    assert!(err.contains("the data does not excite"), "{err}");
+    assert!(err.contains("fv.panda_joint7 (move panda_joint7)"), "{err}");
+}
+
+#[test]
+fn excite_writes_a_trajectory_at_rest_at_both_ends_within_the_limits() {
+    let (csv, svg) = (scratch("ur5_traj.csv"), scratch("ur5_traj.svg"));
+    let report = ok(&robodyn(&[
+        "excite",
+        "models/ur5.toml",
+        "-o",
+        s(&csv),
+        "--iterations",
+        "20",
+        "--harmonics",
+        "3",
+        "--base-frequency",
+        "0.2",
+        "--rate",
+        "50",
+        "--periods",
+        "2",
+        "--plot",
+        s(&svg),
+        "--quiet",
+    ]));
+    assert!(report.contains("condition number"), "{report}");
+    assert!(report.contains("shoulder_pan_joint"), "{report}");
+    let text = std::fs::read_to_string(&csv).expect("traj.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(header.len(), 1 + 3 * 6);
+    assert_eq!(header[1], "q.shoulder_pan_joint");
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
+        .collect();
+    assert_eq!(rows.len(), 2 * 5 * 50 + 1);
+    for row in [&rows[0], &rows[rows.len() - 1]] {
+        assert!(
+            row[7..].iter().all(|v| v.abs() < 1e-9),
+            "not at rest: {row:?}"
+        );
+    }
+    // UR5 velocity limits 3.15 (first three) and 3.2 rad/s, 10 % margin
+    for row in &rows {
+        for j in 0..6 {
+            let vmax = if j < 3 { 3.15 } else { 3.2 };
+            assert!(row[7 + j].abs() <= 0.9 * vmax + 1e-9, "{row:?}");
+        }
+    }
+    assert!(
+        std::fs::read_to_string(&svg)
+            .expect("svg")
+            .starts_with("<svg")
+    );
+}
+
+#[test]
+fn excite_refuses_elastic_models() {
+    let err = failure(&robodyn(&["excite", "default", "-o", s(&scratch("e.csv"))]));
+    assert!(err.contains("elastic joints"), "{err}");
+}
+
+#[test]
+fn non_uniform_timestamps_are_refused_or_resampled_on_request() {
+    let text = fixture("panda_train.csv");
+    let mut out = String::new();
+    for (i, l) in text.lines().enumerate() {
+        if i == 501 {
+            // line 502 of the file: t = 0.5 s logged 3 ms late
+            let (t, rest) = l.split_once(',').expect("row");
+            let t: f64 = t.parse().expect("time");
+            out.push_str(&format!("{},{rest}\n", t + 0.003));
+        } else {
+            out.push_str(l);
+            out.push('\n');
+        }
+    }
+    let log = scratch("jitter.csv");
+    std::fs::write(&log, out).expect("write");
+    let fit = scratch("jitter.json");
+    let args = [
+        "identify",
+        "models/panda.toml",
+        "--data",
+        s(&log),
+        "-o",
+        s(&fit),
+        "--no-filter",
+    ];
+    let err = failure(&robodyn(&args));
+    assert!(
+        err.contains(":502: column `t`: time step") && err.contains("--resample"),
+        "{err}"
+    );
+    let o = robodyn(&[&args[..], &["--resample", "--quiet"]].concat());
+    ok(&o);
+    let warn = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        warn.contains("1000 rows linearly interpolated to 1000 at the median step"),
+        "{warn}"
+    );
+}
+
+#[test]
+fn elastic_2r_from_link_and_motor_measurements() {
+    // 40 states (any order: derivatives are logged, nothing is filtered), torques of all four
+    // coordinates from `robodyn eval` (link-side torques logged as if an external torque acted)
+    let names = ["theta1", "theta2", "thetam1", "thetam2"];
+    let mut csv = String::from("t");
+    for p in ["q", "qd", "qdd", "tau"] {
+        for n in names {
+            csv.push_str(&format!(",{p}.{n}"));
+        }
+    }
+    csv.push('\n');
+    let mut values = Vec::new();
+    for i in 0..40 {
+        let x = |k: usize| ((i * 4 + k) as f64 * 0.754_877_666_2).fract() * 2.0 - 1.0;
+        let q: Vec<f64> = (0..4).map(|k| 1.5 * x(k)).collect();
+        let qd: Vec<f64> = (0..4).map(|k| 2.0 * x(k + 40)).collect();
+        let qdd: Vec<f64> = (0..4).map(|k| 3.0 * x(k + 80)).collect();
+        let arg = |name: &str, v: &[f64]| {
+            format!(
+                "--{name}={}",
+                v.iter()
+                    .map(|x| format!("{x:e}"))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        };
+        let e: Value = serde_json::from_slice(&ok_bytes(&robodyn(&[
+            "eval",
+            "default",
+            &arg("q", &q),
+            &arg("qd", &qd),
+            &arg("qdd", &qdd),
+        ])))
+        .expect("eval JSON");
+        if values.is_empty() {
+            values = e["dynamic"]["values"]
+                .as_array()
+                .expect("values")
+                .iter()
+                .map(num)
+                .collect();
+        }
+        let tau: Vec<f64> = e["tau"].as_array().expect("tau").iter().map(num).collect();
+        let row: Vec<String> = std::iter::once(0.01 * i as f64)
+            .chain(q)
+            .chain(qd)
+            .chain(qdd)
+            .chain(tau)
+            .map(|v| format!("{v:e}"))
+            .collect();
+        csv.push_str(&row.join(","));
+        csv.push('\n');
+    }
+    let (log, fit) = (scratch("elastic.csv"), scratch("elastic.json"));
+    std::fs::write(&log, csv).expect("write");
+    ok(&robodyn(&[
+        "identify",
+        "default",
+        "--data",
+        s(&log),
+        "-o",
+        s(&fit),
+        "--no-filter",
+        "--quiet",
+    ]));
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit.json")).expect("JSON");
+    let coefs = v["coefficients"].as_array().expect("coefficients");
+    assert_eq!(coefs.len(), values.len());
+    for (c, want) in coefs.iter().zip(&values) {
+        let rel = (num(&c["estimate"]) - want).abs() / want.abs();
+        assert!(rel < 1e-9, "{}: {} vs {want}", c["name"], c["estimate"]);
+    }
+    assert_eq!(coefs[5]["name"], "K1");
+    assert_eq!(v["training"]["rms"].as_object().expect("rms").len(), 4);
+}
+
+/// `robodyn import --symbolic-inertia` of an arm (`import` arguments), and a prior with every
+/// link's mass ×1.3, inertia ×0.7 and centre of mass moved (physical, but far from the truth).
+fn symbolic_model_and_prior(name: &str, import: &[&str]) -> (PathBuf, PathBuf) {
+    let (model, prior) = (
+        scratch(&format!("{name}_sym.toml")),
+        scratch(&format!("{name}_prior.toml")),
+    );
+    ok(&robodyn(
+        &[
+            &["import"],
+            import,
+            &["--symbolic-inertia", "-o", s(&model)],
+        ]
+        .concat(),
+    ));
+    let mut t: toml::Table = std::fs::read_to_string(&model)
+        .expect("model")
+        .parse()
+        .expect("TOML");
+    let params = t
+        .get_mut("parameters")
+        .and_then(|p| p.as_table_mut())
+        .expect("parameters");
+    for (name, p) in params.iter_mut() {
+        let v = p
+            .get("nominal")
+            .and_then(|v| v.as_float())
+            .expect("nominal");
+        let new = if name.ends_with("_m") {
+            1.3 * v
+        } else if name.contains("_i") {
+            0.7 * v
+        } else {
+            0.9 * v + 0.01
+        };
+        p.as_table_mut()
+            .expect("table")
+            .insert("nominal".into(), toml::Value::Float(new));
+    }
+    std::fs::write(&prior, toml::to_string(&t).expect("TOML")).expect("write");
+    (model, prior)
+}
+
+fn symbolic_ur5_and_prior() -> (PathBuf, PathBuf) {
+    symbolic_model_and_prior(
+        "ur5",
+        &[
+            "tests/fixtures/urdf/ur5.urdf",
+            "--base",
+            "base_link",
+            "--tip",
+            "tool0",
+        ],
+    )
+}
+
+#[test]
+fn noise_free_data_of_a_consistent_truth_gives_the_unconstrained_fit() {
+    let (model, prior) = symbolic_model_and_prior(
+        "panda",
+        &[
+            "tests/fixtures/urdf/panda.urdf",
+            "--base",
+            "panda_link0",
+            "--tip",
+            "panda_hand",
+            "--lock",
+            "panda_finger_joint1=0",
+            "--lock",
+            "panda_finger_joint2=0",
+        ],
+    );
+    let fit = scratch("panda_consistent.json");
+    let data = format!("{FIX}/panda_train.csv");
+    ok(&robodyn(&[
+        "identify",
+        s(&model),
+        "--data",
+        &data,
+        "--no-filter",
+        "--viscous",
+        "--coulomb",
+        "--offset",
+        "-o",
+        s(&fit),
+        "--consistent",
+        "--prior",
+        s(&prior),
+        "--quiet",
+    ]));
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit")).expect("JSON");
+    let (free, constrained) = (
+        v["coefficients"].as_array().expect("free"),
+        v["consistent"]["coefficients"]
+            .as_array()
+            .expect("consistent"),
+    );
+    for (a, b) in free.iter().zip(constrained) {
+        let name = a["name"].clone();
+        let (a, b) = (num(&a["estimate"]), num(&b["estimate"]));
+        assert!((a - b).abs() <= 1e-6 * a.abs(), "{name}: {a} vs {b}");
+    }
+    assert!(
+        v["consistent"]["min_eigenvalue"]
+            .as_object()
+            .expect("links")
+            .values()
+            .all(|e| num(e) >= -1e-9)
+    );
+}
+
+#[test]
+fn consistent_parameters_fit_the_data_with_positive_semidefinite_pseudo_inertias() {
+    let (model, prior) = symbolic_ur5_and_prior();
+    let (fit, out) = (
+        scratch("ur5_consistent.json"),
+        scratch("ur5_consistent.toml"),
+    );
+    let data = format!("{FIX}/ur5_positions.csv");
+    let table = ok(&robodyn(&[
+        "identify",
+        s(&model),
+        "--data",
+        &data,
+        "--viscous",
+        "--coulomb",
+        "--offset",
+        "-o",
+        s(&fit),
+        "--consistent",
+        "--prior",
+        s(&prior),
+        "--write-model",
+        s(&out),
+        "--quiet",
+    ]));
+    assert!(
+        table.contains("consistent parameters of 6 link(s)"),
+        "{table}"
+    );
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit")).expect("JSON");
+    let c = &v["consistent"];
+    // the truth is consistent: the constraint costs far less than one noise variance and the
+    // residuals stay those of the unconstrained fit
+    assert!(num(&c["cost"]) < 1.0, "{}", c["cost"]);
+    for (coord, rms) in v["training"]["rms"].as_object().expect("rms") {
+        let crms = num(&c["training"]["rms"][coord]);
+        assert!(
+            (crms / num(rms) - 1.0).abs() < 1e-3,
+            "{coord}: {crms} vs {rms}"
+        );
+    }
+    // every link of the written model: pseudo-inertia from its nominal values, J ⪰ 0
+    let written: toml::Table = std::fs::read_to_string(&out)
+        .expect("written model")
+        .parse()
+        .expect("TOML");
+    let p = |name: &str| {
+        written["parameters"][name]["nominal"]
+            .as_float()
+            .expect("nominal")
+    };
+    for joint in [
+        "shoulder_pan_joint",
+        "shoulder_lift_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    ] {
+        let g = |k: &str| p(&format!("{joint}_{k}"));
+        let m = g("m");
+        let cvec = nalgebra::Vector3::new(g("cx"), g("cy"), g("cz"));
+        let ic = nalgebra::Matrix3::new(
+            g("ixx"),
+            g("ixy"),
+            g("ixz"),
+            g("ixy"),
+            g("iyy"),
+            g("iyz"),
+            g("ixz"),
+            g("iyz"),
+            g("izz"),
+        );
+        let io = ic + nalgebra::Matrix3::identity() * (m * cvec.norm_squared())
+            - cvec * cvec.transpose() * m;
+        let sigma = nalgebra::Matrix3::identity() * (0.5 * io.trace()) - io;
+        let mut j = nalgebra::Matrix4::zeros();
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&sigma);
+        j.fixed_view_mut::<3, 1>(0, 3).copy_from(&(cvec * m));
+        j.fixed_view_mut::<1, 3>(3, 0)
+            .copy_from(&(cvec * m).transpose());
+        j[(3, 3)] = m;
+        let min = j.symmetric_eigenvalues().min();
+        assert!(min >= -1e-9, "{joint}: {min}");
+    }
+    // the written model is the estimate: its coefficients (robodyn eval) are the consistent ones
+    let e: Value =
+        serde_json::from_slice(&ok_bytes(&robodyn(&["eval", s(&out)]))).expect("eval JSON");
+    for (k, want) in e["dynamic"]["values"]
+        .as_array()
+        .expect("values")
+        .iter()
+        .enumerate()
+    {
+        let got = num(&c["coefficients"][k]["estimate"]);
+        assert!(
+            (got - num(want)).abs() <= 1e-9 * num(want).abs().max(1e-9),
+            "{k}: {got} vs {want}"
+        );
+    }
+}
