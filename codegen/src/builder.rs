@@ -1,7 +1,10 @@
 //! The build-script API, in the style of `prost-build`: a [`Builder`] with chained options;
 //! [`Builder::generate`] returns the generated sources without writing anything, and
 //! [`Builder::compile`] writes `$OUT_DIR/robodyn/<model>.rs` (only when the content changed) and
-//! prints `cargo:rerun-if-changed` for every model file.
+//! prints `cargo:rerun-if-changed` for every model file. When the generator itself was compiled
+//! unoptimized (Cargo builds build-dependencies at opt-level 0 unless the user's Cargo.toml sets a
+//! `build-override`) and generation was slow, `compile` prints a `cargo:warning` with the two
+//! profile lines that fix it ([`speed_hint`]).
 //!
 //! ```no_run
 //! // in build.rs, inside `fn main()`:
@@ -14,6 +17,14 @@ use crate::derivation::{Derivation, DerivationError};
 use crate::emit::module::{self, EmitOptions};
 use crate::model::{self, ModelError, Robot};
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// The optimization level this crate was compiled with (`"0"`–`"3"`, `"s"`, `"z"`), recorded by
+/// its build script from Cargo's `OPT_LEVEL`.
+pub const OPT_LEVEL: &str = env!("ROBODYN_CODEGEN_OPT_LEVEL");
+
+/// Generation slower than this with an unoptimized generator triggers [`speed_hint`]'s warning.
+pub const SLOW_GENERATION: Duration = Duration::from_millis(500);
 
 /// Errors of code generation.
 #[derive(Debug, thiserror::Error)]
@@ -298,7 +309,11 @@ impl Builder {
         for u in &self.urdfs {
             println!("cargo:rerun-if-changed={}", u.path.display());
         }
+        let start = Instant::now();
         let generated = self.generate()?;
+        for line in speed_hint(OPT_LEVEL, start.elapsed()) {
+            println!("cargo:warning={line}");
+        }
         for g in &generated {
             for w in &g.warnings {
                 println!("cargo:warning={w}");
@@ -327,6 +342,24 @@ impl Builder {
             std::process::exit(1);
         }
     }
+}
+
+/// The warning lines for a generation that took `elapsed` with a generator compiled at
+/// `opt_level`: empty unless the generator ran unoptimized (opt-level 0) and slower than
+/// [`SLOW_GENERATION`]; else a sentence and the exact Cargo.toml lines that fix it.
+pub fn speed_hint(opt_level: &str, elapsed: Duration) -> Vec<String> {
+    if opt_level != "0" || elapsed <= SLOW_GENERATION {
+        return Vec::new();
+    }
+    let mut out = vec![format!(
+        "robodyn-codegen runs unoptimized in this build script (opt-level 0): generation took {:.1} s, several times longer than optimized; add these lines to your Cargo.toml:",
+        elapsed.as_secs_f64()
+    )];
+    for profile in ["dev", "release"] {
+        out.push(format!("[profile.{profile}.build-override]"));
+        out.push("opt-level = 3".into());
+    }
+    out
 }
 
 /// Imports a URDF chain into a resolved robot (through the same TOML the CLI writes).
