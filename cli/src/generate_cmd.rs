@@ -1,6 +1,10 @@
-//! `robodyn generate MODEL [-o FILE]`: writes the generated Rust module of a model.
+//! `robodyn generate MODEL [-o FILE] [--quiet]`: writes the generated Rust module of a model,
+//! with a progress bar on a terminal.
 
 use crate::model_arg;
+use crate::progress;
+use robodyn_codegen::derivation::Derivation;
+use robodyn_codegen::emit::module;
 
 /// Arguments of `robodyn generate`.
 #[derive(clap::Args, Debug)]
@@ -11,18 +15,42 @@ pub struct GenerateArgs {
     /// Output file (default: standard output).
     #[arg(short = 'o', long = "output")]
     pub output: Option<std::path::PathBuf>,
+    /// No progress bar (it is drawn only when standard error is a terminal anyway).
+    #[arg(short = 'q', long = "quiet")]
+    pub quiet: bool,
 }
 
 /// Runs the subcommand.
 pub fn run(args: &GenerateArgs) -> Result<(), String> {
-    let d = model_arg::derive(&args.model)?;
+    let robot = model_arg::load(&args.model)?;
+    let bar = progress::generation_bar(&robot.name, args.quiet);
+    let mut report = |stage| {
+        if let Some(bar) = &bar {
+            progress::enter(bar, stage);
+        }
+    };
+    let result = generate(&robot, &mut report);
+    if let Some(bar) = &bar {
+        // the bar goes before anything else reaches the terminal
+        bar.finish_and_clear();
+    }
+    let (d, src) = result?;
     for w in robodyn_codegen::builder::warnings(&d) {
         eprintln!("warning: {w}");
     }
-    let src = robodyn_codegen::emit::module::module(&d, &Default::default())
-        .map_err(|e| format!("internal error: {e}"))?;
     match &args.output {
         Some(p) => std::fs::write(p, src).map_err(|e| format!("{}: {e}", p.display())),
         None => crate::model_arg::emit(&src),
     }
+}
+
+/// The derivation and the module source, reporting each stage.
+fn generate(
+    robot: &robodyn_codegen::model::Robot,
+    report: &mut dyn FnMut(robodyn_codegen::progress::Stage),
+) -> Result<(Derivation, String), String> {
+    let d = Derivation::with_progress(robot, report).map_err(|e| e.to_string())?;
+    let src = module::module_with_progress(&d, &Default::default(), report)
+        .map_err(|e| format!("internal error: {e}"))?;
+    Ok((d, src))
 }

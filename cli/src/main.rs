@@ -8,6 +8,7 @@ mod generate_cmd;
 mod import_cmd;
 mod interaction_cmd;
 mod model_arg;
+mod progress;
 mod reduce_cmd;
 mod show_cmd;
 mod sns_cmd;

@@ -225,6 +225,55 @@ fn reduce_zero_force_torque_gives_zero_force() {
 }
 
 #[test]
+fn generate_draws_no_progress_when_stderr_is_not_a_terminal_or_quiet() {
+    // stderr is a pipe here: no bar, no escape codes, with or without --quiet
+    let plain = robodyn(&["generate", "models/panda.toml"]);
+    let quiet = robodyn(&["generate", "models/panda.toml", "--quiet"]);
+    for o in [&plain, &quiet] {
+        assert!(o.status.success());
+        assert!(
+            o.stderr.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    assert_eq!(plain.stdout, quiet.stdout, "--quiet changes only the bar");
+}
+
+/// `robodyn generate` of the Panda under a pseudo-terminal (`script` of util-linux): returns
+/// what the terminal received.
+fn on_a_terminal(quiet: bool) -> String {
+    let out = std::env::temp_dir().join(format!(
+        "robodyn-progress-{}-{quiet}.rs",
+        std::process::id()
+    ));
+    let cmd = format!(
+        "{} generate models/panda.toml -o {}{}",
+        env!("CARGO_BIN_EXE_robodyn"),
+        out.display(),
+        if quiet { " --quiet" } else { "" }
+    );
+    let o = Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("`script` (util-linux) runs the command on a pseudo-terminal");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let written = std::fs::read_to_string(&out).expect("the module was written");
+    assert!(written.contains("pub mod panda {"));
+    let _ = std::fs::remove_file(&out);
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn generate_draws_a_progress_bar_on_a_terminal_unless_quiet() {
+    let terminal = on_a_terminal(false);
+    assert!(terminal.contains("generating panda"), "{terminal:?}");
+    let quiet = on_a_terminal(true);
+    assert!(!quiet.contains("generating"), "{quiet:?}");
+}
+
+#[test]
 fn generate_writes_the_module_and_is_deterministic() {
     let a = stdout(&robodyn(&["generate", "models/planar_4r.toml"]));
     let b = stdout(&robodyn(&["generate", "models/planar_4r.toml"]));

@@ -18,6 +18,7 @@ use crate::mechanics::kinematics::{self, FrameKinematics};
 use crate::mechanics::rnea::{self, Terms};
 use crate::mechanics::{bodies, crba};
 use crate::model::Robot;
+use crate::progress::Stage;
 use crate::regressor::base::{self, Basis, BasisError, SplitMix};
 use crate::regressor::grouping::{self, Grouped};
 use crate::regressor::values;
@@ -108,6 +109,15 @@ fn vars(a: &mut Arena, n: usize, f: fn(u32) -> Var) -> Vec<Id> {
 impl Derivation {
     /// Derives everything for `robot`.
     pub fn new(robot: &Robot) -> Result<Self, DerivationError> {
+        Self::with_progress(robot, &mut |_| {})
+    }
+
+    /// [`Derivation::new`], calling `progress` as each [`Stage`] starts.
+    pub fn with_progress(
+        robot: &Robot,
+        progress: &mut dyn FnMut(Stage),
+    ) -> Result<Self, DerivationError> {
+        progress(Stage::Mechanics);
         let mut a = Arena::new();
         let chain = Chain::new(&mut a, robot);
         let phys = bodies::physical(&mut a, robot, &chain);
@@ -120,6 +130,7 @@ impl Derivation {
         let m_sym = crba::mass_matrix(&mut a, &chain, sym);
         let tau_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &qd, &qdd, Terms::ALL);
 
+        progress(Stage::Coefficients);
         // regressor columns of the grouped parameters
         let mut tau_cols: Vec<Vec<Id>> = Vec::with_capacity(k); // [k][row]
         let mut m_cols: Vec<Vec<Id>> = Vec::with_capacity(k); // [k][upper-triangle entry]
@@ -232,6 +243,7 @@ impl Derivation {
             };
         let restrict =
             |a: &mut Arena, set: &CoefficientSet, exprs: &[Id]| restrict_with(a, set, exprs, true);
+        progress(Stage::Dynamics);
         let m_flat: Vec<Id> = m_sym.concat();
         let m_r = restrict(&mut a, &inertial, &m_flat);
         let mass_matrix: Vec<Vec<Id>> = m_r.chunks(nq).map(|c| c.to_vec()).collect();
@@ -299,6 +311,7 @@ impl Derivation {
             })
             .collect();
 
+        progress(Stage::Kinematics);
         let frames = kinematics::frames(&mut a, robot, &chain);
         Ok(Derivation {
             robot: robot.clone(),

@@ -11,6 +11,8 @@
 //! 5. [`derivation`]: every output of one model, in one pass.
 //! 6. [`emit`]: formatted, documented Rust.
 //! 7. [`builder`]: the build-script API.
+//!
+//! [`progress`] names the stages for front ends that show progress.
 // Symbolic matrices are indexed by coordinate numbers throughout: index loops read like the math.
 #![allow(clippy::needless_range_loop)]
 
@@ -21,6 +23,7 @@ pub mod expr;
 pub mod mechanics;
 pub mod model;
 pub mod numeric;
+pub mod progress;
 pub mod reduction;
 pub mod regressor;
 

@@ -9,6 +9,7 @@
 //! (`::robodyn::...`) that generated code names.
 
 pub mod constrained;
+pub mod dispatch;
 pub mod math;
 pub mod model;
 pub mod prelude;

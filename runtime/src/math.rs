@@ -59,18 +59,29 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// every angle takes the scalar [`sin_cos`] path.
 #[inline(always)]
 pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
+    if cfg!(target_feature = "avx") {
+        return sin_cos_n_wide(x);
+    }
     if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
         return one_by_one(x);
     }
-    // with 4-lane registers a group of 4 or 8 fills them (zeros pad the group)
-    #[cfg(target_feature = "avx")]
-    {
-        if N <= 4 {
-            return padded::<N, 4>(x);
-        }
-        if N <= 8 {
-            return padded::<N, 8>(x);
-        }
+    let (s, c) = sin_cos_lanes(x);
+    std::array::from_fn(|i| (s[i], c[i]))
+}
+
+/// [`sin_cos_n`] shaped for 4-lane vector registers (AVX): groups of up to 4 or 8 angles are
+/// padded with zeros to fill them. Same values, bit for bit; what a build for AVX uses, and the
+/// AVX2+FMA copy of generated functions ([`crate::dispatch`]).
+#[inline(always)]
+pub fn sin_cos_n_wide<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
+    if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
+        return one_by_one(x);
+    }
+    if N <= 4 {
+        return padded::<N, 4>(x);
+    }
+    if N <= 8 {
+        return padded::<N, 8>(x);
     }
     let (s, c) = sin_cos_lanes(x);
     std::array::from_fn(|i| (s[i], c[i]))
@@ -83,7 +94,6 @@ fn one_by_one<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
     x.map(sin_cos)
 }
 
-#[cfg(target_feature = "avx")]
 #[inline(always)]
 fn padded<const N: usize, const L: usize>(x: [f64; N]) -> [(f64, f64); N] {
     let mut group = [0.0; L];
@@ -141,7 +151,7 @@ pub fn mul_add_f32(a: f32, b: f32, c: f32) -> f32 {
 
 #[cfg(test)]
 mod tests {
-    use super::{mul_add, mul_add_f32, sin_cos, sin_cos_n};
+    use super::{mul_add, mul_add_f32, sin_cos, sin_cos_n, sin_cos_n_wide};
 
     #[test]
     fn mul_add_is_a_product_plus_a_sum() {
@@ -230,6 +240,15 @@ mod tests {
             assert!((g.1 - xi.cos()).abs() <= 4.0 * f64::EPSILON, "cos({xi})");
         }
         assert_eq!(sin_cos_n([0.0])[0], (0.0, 1.0));
+        // the padded grouping of the AVX path gives the same bits, every group size
+        for _ in 0..2_000 {
+            let x3: [f64; 3] = std::array::from_fn(|_| next());
+            let x6: [f64; 6] = std::array::from_fn(|_| next());
+            let x11: [f64; 11] = std::array::from_fn(|_| next());
+            assert_eq!(sin_cos_n_wide(x3), x3.map(sin_cos));
+            assert_eq!(sin_cos_n_wide(x6), x6.map(sin_cos));
+            assert_eq!(sin_cos_n_wide(x11), x11.map(sin_cos));
+        }
         // one bad lane sends all to the scalar path, which still answers each
         let got = sin_cos_n([0.5, f64::NAN, 2e6]);
         assert_eq!(got[0], sin_cos(0.5));

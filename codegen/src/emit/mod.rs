@@ -1,8 +1,10 @@
 //! Rust emission: expressions to straight-line code ([`code`]), identifiers ([`names`]) and the
-//! whole generated module ([`module`]).
+//! whole generated module ([`module`]), each function in a portable and an AVX2+FMA copy chosen at
+//! run time (`multiversion`).
 
 pub mod code;
 pub mod module;
+mod multiversion;
 pub mod names;
 pub mod reduced;
 pub mod stats;

@@ -7,6 +7,7 @@ use super::names;
 use crate::derivation::{CoefficientSet, Derivation};
 use crate::expr::print::{Style, render};
 use crate::expr::{Id, Var};
+use crate::progress::Stage;
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
 
@@ -29,6 +30,11 @@ impl EmitOptions {
     pub fn flavor(&self) -> code::Flavor {
         code::Flavor::new(self.float32, self.no_std)
     }
+    /// True when each generated function is compiled twice, portable and AVX2+FMA, and chosen
+    /// at run time (`robodyn::dispatch`; needs the runtime crate, so not for `no_std`).
+    pub fn dispatched(&self) -> bool {
+        !self.no_std
+    }
 }
 
 /// Which coefficient array a function reads.
@@ -46,6 +52,8 @@ pub(crate) struct Ctx<'d> {
     pub(crate) inertial: &'d CoefficientSet,
     pub(crate) dynamic: &'d CoefficientSet,
     pub(crate) flavor: code::Flavor,
+    /// See [`EmitOptions::dispatched`].
+    pub(crate) dispatched: bool,
 }
 
 /// Doc attributes for `text`: one `#[doc]` per line, wrapped at 96 columns (prettyplease prints
@@ -96,6 +104,12 @@ pub(crate) fn ident(s: &str) -> Ident {
 }
 
 impl Ctx<'_> {
+    /// A generated method from its signature (with docs) and body, in two copies when dispatched
+    /// ([`super::multiversion`]).
+    pub(crate) fn method(&self, sig: TokenStream, body: TokenStream) -> syn::Result<TokenStream> {
+        super::multiversion::method(sig, body, &self.flavor, self.dispatched)
+    }
+
     pub(crate) fn leaf(&self, coefs: Coefs) -> impl Fn(Var) -> TokenStream + '_ {
         move |v| match v {
             Var::Q(i) => {
@@ -270,12 +284,23 @@ impl Ctx<'_> {
 
 /// Renders the module for `d` as formatted Rust source.
 pub fn module(d: &Derivation, opts: &EmitOptions) -> Result<String, syn::Error> {
+    module_with_progress(d, opts, &mut |_| {})
+}
+
+/// [`module`], calling `progress` as each emission [`Stage`] starts.
+pub fn module_with_progress(
+    d: &Derivation,
+    opts: &EmitOptions,
+    progress: &mut dyn FnMut(Stage),
+) -> Result<String, syn::Error> {
+    progress(Stage::Emission);
     let ctx = Ctx {
         arena: &d.arena,
         symbols: &d.robot.symbols,
         inertial: &d.inertial,
         dynamic: &d.dynamic,
         flavor: opts.flavor(),
+        dispatched: opts.dispatched(),
     };
     let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
     let robot = &d.robot;
@@ -310,7 +335,73 @@ pub fn module(d: &Derivation, opts: &EmitOptions) -> Result<String, syn::Error> 
     let cm_body = ctx.matrix_fn(&d.coriolis_matrix, Coefs::Inertial);
     let jf_body = ctx.vector_fn(&d.joint_forces, Coefs::Dynamic);
 
-    let kin = frames_tokens(&ctx, d, &tname, opts.runtime());
+    let methods = [
+        (
+            quote! {
+                /// Joint-space inertia matrix `M(q)`, symmetric positive definite, such that the
+                /// kinetic energy of links and rotors is `T = ½ q̇ᵀ M(q) q̇`.
+                pub fn mass_matrix(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ>
+            },
+            m_body,
+        ),
+        (
+            quote! {
+                /// Inertial regressor `Y_M(q, q̈)`: `M(q) q̈ = Y_M(q, q̈) a_M`.
+                pub fn inertial_regressor(&self, q: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P_INERTIAL>
+            },
+            ym_body,
+        ),
+        (
+            quote! {
+                /// Full regressor `Y(q, q̇, q̈)`: `τ = Y(q, q̇, q̈) a` (inertia, Coriolis, gravity,
+                /// elasticity, friction).
+                pub fn regressor(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P>
+            },
+            y_body,
+        ),
+        (
+            quote! {
+                /// Inverse dynamics: generalized forces `τ = M(q) q̈ + c(q, q̇) + g(q) + τ_j(q, q̇)`.
+                pub fn inverse_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SVector<#t, NQ>
+            },
+            tau_body,
+        ),
+        (
+            quote! {
+                /// Gravity term `g(q) = ∂U/∂q` (links and rotors).
+                pub fn gravity(&self, q: &SVector<#t, NQ>) -> SVector<#t, NQ>
+            },
+            g_body,
+        ),
+        (
+            quote! {
+                /// Coriolis and centrifugal term `c(q, q̇) = C(q, q̇) q̇`.
+                pub fn coriolis(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ>
+            },
+            c_body,
+        ),
+        (
+            quote! {
+                /// `C(q, q̇)` from the Christoffel symbols of `M`:
+                /// `C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k`, so `Ṁ − 2C` is skew-symmetric.
+                pub fn coriolis_matrix(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ>
+            },
+            cm_body,
+        ),
+        (
+            quote! {
+                /// Elastic and friction forces `τ_j(q, q̇)`: `k (θ − θm)` on link rows and its
+                /// opposite on motor rows; `fv q̇ + fc sign(q̇)` on actuated coordinates.
+                pub fn joint_forces(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ>
+            },
+            jf_body,
+        ),
+    ]
+    .into_iter()
+    .map(|(sig, body)| ctx.method(sig, body))
+    .collect::<syn::Result<Vec<_>>>()?;
+
+    let kin = frames_tokens(&ctx, d, &tname, opts.runtime())?;
 
     let mod_doc = format!(
         "Generated dynamics of `{}`{}.\n\nCoordinates `q` = ({}). {}",
@@ -462,33 +553,7 @@ pub fn module(d: &Derivation, opts: &EmitOptions) -> Result<String, syn::Error> 
                 /// The coefficients `a_M` of the inertial term (see [`INERTIAL_COEFFICIENTS`]).
                 pub fn inertial_coefficients(&self) -> SVector<#t, P_INERTIAL> { SVector::<#t, P_INERTIAL>::from_column_slice(&self.inertial) }
 
-                /// Joint-space inertia matrix `M(q)`, symmetric positive definite, such that the
-                /// kinetic energy of links and rotors is `T = ½ q̇ᵀ M(q) q̇`.
-                pub fn mass_matrix(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #m_body }
-
-                /// Inertial regressor `Y_M(q, q̈)`: `M(q) q̈ = Y_M(q, q̈) a_M`.
-                pub fn inertial_regressor(&self, q: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P_INERTIAL> { #ym_body }
-
-                /// Full regressor `Y(q, q̇, q̈)`: `τ = Y(q, q̇, q̈) a` (inertia, Coriolis, gravity,
-                /// elasticity, friction).
-                pub fn regressor(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P> { #y_body }
-
-                /// Inverse dynamics: generalized forces `τ = M(q) q̈ + c(q, q̇) + g(q) + τ_j(q, q̇)`.
-                pub fn inverse_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tau_body }
-
-                /// Gravity term `g(q) = ∂U/∂q` (links and rotors).
-                pub fn gravity(&self, q: &SVector<#t, NQ>) -> SVector<#t, NQ> { #g_body }
-
-                /// Coriolis and centrifugal term `c(q, q̇) = C(q, q̇) q̇`.
-                pub fn coriolis(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #c_body }
-
-                /// `C(q, q̇)` from the Christoffel symbols of `M`:
-                /// `C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k`, so `Ṁ − 2C` is skew-symmetric.
-                pub fn coriolis_matrix(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #cm_body }
-
-                /// Elastic and friction forces `τ_j(q, q̇)`: `k (θ − θm)` on link rows and its
-                /// opposite on motor rows; `fv q̇ + fc sign(q̇)` on actuated coordinates.
-                pub fn joint_forces(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #jf_body }
+                #(#methods)*
 
                 #forward
             }
@@ -499,6 +564,7 @@ pub fn module(d: &Derivation, opts: &EmitOptions) -> Result<String, syn::Error> 
             #sign_fn
         }
     };
+    progress(Stage::Formatting);
     let file: syn::File = syn::parse2(tokens)?;
     let body = prettyplease::unparse(&file);
     let header = format!(
@@ -511,7 +577,12 @@ pub fn module(d: &Derivation, opts: &EmitOptions) -> Result<String, syn::Error> 
 }
 
 /// The `Frame` enum, per-frame kinematics methods and the `Kinematics` impl.
-fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident, runtime: bool) -> TokenStream {
+fn frames_tokens(
+    ctx: &Ctx<'_>,
+    d: &Derivation,
+    tname: &Ident,
+    runtime: bool,
+) -> syn::Result<TokenStream> {
     let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
     let pose_ty = if runtime {
         quote! { ::robodyn::model::Pose }
@@ -584,17 +655,18 @@ fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident, runtime: bool) ->
         } else {
             quote! { (#na::Vector3::new(#(#p),*), #na::Matrix3::new(#(#r),*)) }
         };
-        methods.push(quote! {
-            #pdoc
-            pub fn #pose_fn(&self, q: &SVector<#t, NQ>) -> #pose_ty {
-                #(#stmts)*
-                #pose_ctor
-            }
-            #jdoc
-            pub fn #jac_fn(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, 6, NQ> { #jac_body }
-            #jddoc
-            pub fn #jd_fn(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, 6> { #jd_body }
-        });
+        methods.push(ctx.method(
+            quote! { #pdoc pub fn #pose_fn(&self, q: &SVector<#t, NQ>) -> #pose_ty },
+            quote! { #(#stmts)* #pose_ctor },
+        )?);
+        methods.push(ctx.method(
+            quote! { #jdoc pub fn #jac_fn(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, 6, NQ> },
+            jac_body,
+        )?);
+        methods.push(ctx.method(
+            quote! { #jddoc pub fn #jd_fn(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, 6> },
+            jd_body,
+        )?);
         if f.planar {
             let pl_fn = ident(&format!("{}_planar_jacobian", f.name));
             let rows = vec![
@@ -607,16 +679,16 @@ fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident, runtime: bool) ->
                 "Planar task Jacobian of frame `{}` (3 × NQ): rows x, y of its origin and its orientation angle about the base z axis (rows 0, 1 and 5 of the geometric Jacobian).",
                 f.name
             );
-            methods.push(quote! {
-                #[doc = #doc]
-                pub fn #pl_fn(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, 3, NQ> { #body }
-            });
+            methods.push(ctx.method(
+                quote! { #[doc = #doc] pub fn #pl_fn(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, 3, NQ> },
+                body,
+            )?);
         }
         pose_arms.push(quote! { Frame::#v => self.#pose_fn(q) });
         jac_arms.push(quote! { Frame::#v => self.#jac_fn(q) });
         jd_arms.push(quote! { Frame::#v => self.#jd_fn(q, qd) });
     }
-    quote! {
+    Ok(quote! {
         /// The named frames of the model.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
         pub enum Frame { #(#[doc = #vdocs] #variants),* }
@@ -652,5 +724,5 @@ fn frames_tokens(ctx: &Ctx<'_>, d: &Derivation, tname: &Ident, runtime: bool) ->
         }
 
         #kin_impl
-    }
+    })
 }

@@ -22,6 +22,7 @@ pub fn module(d: &Derivation, r: &Reduction, opts: &EmitOptions) -> Result<Strin
         inertial: &d.inertial,
         dynamic: &d.dynamic,
         flavor: opts.flavor(),
+        dispatched: opts.dispatched(),
     };
     let names_all = d.robot.coordinate_names();
     let free: Vec<&str> = r.free.iter().map(|&i| names_all[i].as_str()).collect();
@@ -43,6 +44,39 @@ pub fn module(d: &Derivation, r: &Reduction, opts: &EmitOptions) -> Result<Strin
     let mab = ctx.matrix_fn(&r.m_ab, Coefs::Inertial);
     let n_a = ctx.vector_fn(&r.n_a, Coefs::Dynamic);
     let n_b = ctx.vector_fn(&r.n_b, Coefs::Dynamic);
+    let methods = [
+        (
+            quote! {
+                /// Reduced inertia `M_aa(q_a)` (at `q_b = q_b,d`).
+                pub fn mass_matrix(&self, q: &SVector<f64, NA>) -> SMatrix<f64, NA, NA>
+            },
+            maa,
+        ),
+        (
+            quote! {
+                /// Coupling block `M_ab(q_a)`.
+                pub fn coupling_matrix(&self, q: &SVector<f64, NA>) -> SMatrix<f64, NA, NB>
+            },
+            mab,
+        ),
+        (
+            quote! {
+                /// Non-inertial terms on the free coordinates, `n_a(q_a, q̇_a) = c_a + g_a + τ_j,a` at `q̇_b = 0`.
+                pub fn bias(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>) -> SVector<f64, NA>
+            },
+            n_a,
+        ),
+        (
+            quote! {
+                /// Non-inertial terms on the fixed coordinates, `n_b(q_a, q̇_a)`.
+                pub fn constraint_bias(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>) -> SVector<f64, NB>
+            },
+            n_b,
+        ),
+    ]
+    .into_iter()
+    .map(|(sig, body)| ctx.method(sig, body))
+    .collect::<syn::Result<Vec<_>>>()?;
     let doc = format!(
         "Reduced dynamics of `{}` with `{}` held fixed (h(q) = q_b − q_b,d = 0).\n\nFree coordinates q_a = ({}); the fixed values q_b,d are fields of [`Params`].\n\n```text\nM_aa(q_a) q̈_a + n_a(q_a, q̇_a) = τ_a\nλ = M_abᵀ q̈_a + n_b − τ_b\n```",
         d.robot.name,
@@ -99,14 +133,7 @@ pub fn module(d: &Derivation, r: &Reduction, opts: &EmitOptions) -> Result<Strin
                 }
                 /// The parameters.
                 pub fn params(&self) -> &Params { &self.params }
-                /// Reduced inertia `M_aa(q_a)` (at `q_b = q_b,d`).
-                pub fn mass_matrix(&self, q: &SVector<f64, NA>) -> SMatrix<f64, NA, NA> { #maa }
-                /// Coupling block `M_ab(q_a)`.
-                pub fn coupling_matrix(&self, q: &SVector<f64, NA>) -> SMatrix<f64, NA, NB> { #mab }
-                /// Non-inertial terms on the free coordinates, `n_a(q_a, q̇_a) = c_a + g_a + τ_j,a` at `q̇_b = 0`.
-                pub fn bias(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>) -> SVector<f64, NA> { #n_a }
-                /// Non-inertial terms on the fixed coordinates, `n_b(q_a, q̇_a)`.
-                pub fn constraint_bias(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>) -> SVector<f64, NB> { #n_b }
+                #(#methods)*
                 /// Reduced forward dynamics `q̈_a = M_aa⁻¹ (τ_a − n_a)`.
                 pub fn forward_dynamics(&self, q: &SVector<f64, NA>, qd: &SVector<f64, NA>, tau_a: &SVector<f64, NA>) -> Result<SVector<f64, NA>, ::robodyn::model::DynamicsError> {
                     ::robodyn::model::check_finite("q", q)?;
