@@ -6,7 +6,8 @@
 //! [`dispatch`] with the two instances ([`Portable`] and [`Fused`]). The fused instance runs
 //! inside a function compiled with `#[target_feature(enable = "avx2,fma")]`, so its
 //! [`Fused::mul_add`] is one FMA instruction and its sines and cosines use 4-lane vectors. The
-//! CPU is queried once per process; a call then costs one relaxed atomic load.
+//! CPU is queried once per process; a call then costs a relaxed atomic load, a thread-local read
+//! and a call.
 //!
 //! The two paths round differently where a product and a sum are fused (one rounding instead of
 //! two); every other operation is the same in both, bit for bit.
@@ -173,7 +174,18 @@ pub fn dispatch<R>(portable: impl FnOnce() -> R, fused: impl FnOnce() -> R) -> R
     }
     #[cfg(not(target_arch = "x86_64"))]
     drop(fused);
+    if RUNTIME_CHOICE {
+        // out of line too, so that the caller keeps only the check and two calls (and can
+        // inline that instead of carrying a whole copy, its stack frame and saved registers)
+        return run_portable(portable);
+    }
     portable()
+}
+
+/// `f()` out of line (the portable copy, when both are compiled).
+#[inline(never)]
+fn run_portable<R>(f: impl FnOnce() -> R) -> R {
+    f()
 }
 
 /// `f()` compiled for AVX2 and FMA (an inlined `f` included).
@@ -182,6 +194,7 @@ pub fn dispatch<R>(portable: impl FnOnce() -> R, fused: impl FnOnce() -> R) -> R
 /// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
+#[inline(never)]
 unsafe fn run_avx2_fma<R>(f: impl FnOnce() -> R) -> R {
     f()
 }
