@@ -12,6 +12,7 @@ mod identify_cmd;
 mod import_cmd;
 mod interaction_cmd;
 mod model_arg;
+mod progress;
 mod reduce_cmd;
 mod show_cmd;
 mod sns_cmd;

@@ -24,6 +24,7 @@ use crate::mechanics::kinematics::{self, FrameKinematics};
 use crate::mechanics::rnea::{self, Terms};
 use crate::mechanics::{bodies, crba};
 use crate::model::Robot;
+use crate::progress::Stage;
 use crate::regressor::base::{self, Basis, BasisError, SplitMix};
 use crate::regressor::grouping::{self, Grouped};
 use crate::regressor::values;
@@ -114,6 +115,15 @@ fn vars(a: &mut Arena, n: usize, f: fn(u32) -> Var) -> Vec<Id> {
 impl Derivation {
     /// Derives everything for `robot`.
     pub fn new(robot: &Robot) -> Result<Self, DerivationError> {
+        Self::with_progress(robot, &mut |_| {})
+    }
+
+    /// [`Derivation::new`], calling `progress` as each [`Stage`] starts.
+    pub fn with_progress(
+        robot: &Robot,
+        progress: &mut dyn FnMut(Stage),
+    ) -> Result<Self, DerivationError> {
+        progress(Stage::Mechanics);
         let mut a = Arena::new();
         let chain = Chain::new(&mut a, robot);
         let phys = bodies::physical(&mut a, robot, &chain);
@@ -126,6 +136,7 @@ impl Derivation {
         let m_sym = crba::mass_matrix(&mut a, &chain, sym);
         let tau_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &qd, &qdd, Terms::ALL);
 
+        progress(Stage::Coefficients);
         // regressor columns of the grouped parameters
         let mut tau_cols: Vec<Vec<Id>> = Vec::with_capacity(k); // [k][row]
         let mut m_cols: Vec<Vec<Id>> = Vec::with_capacity(k); // [k][upper-triangle entry]
@@ -208,6 +219,7 @@ impl Derivation {
         let dynamic = merge_values(&mut a, robot, &forms, dynamic).map_err(err)?;
         let inertial = merge_values(&mut a, robot, &forms, inertial).map_err(err)?;
 
+        progress(Stage::Dynamics);
         let sets = Sets {
             inertial: &inertial,
             dynamic: &dynamic,
@@ -285,6 +297,7 @@ impl Derivation {
         let regressor = rows(&regressor, dynamic.len());
         let inertial_regressor = rows(&inertial_regressor, inertial.len());
 
+        progress(Stage::Kinematics);
         let frames = frames(&mut a, robot, &chain, &plain);
         Ok(Derivation {
             robot: robot.clone(),
