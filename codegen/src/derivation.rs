@@ -476,8 +476,12 @@ fn cost(a: &Arena, outputs: &[Id]) -> usize {
 }
 
 /// Of two formulations of the same outputs, the one that costs less (the first on a tie).
-fn choose(a: &mut Arena, rec: Vec<Id>, exp: Vec<Id>) -> Vec<Id> {
-    cheapest(a, |_| rec, &[&|_| exp.clone()])
+fn choose(a: &Arena, rec: Vec<Id>, exp: Vec<Id>) -> Vec<Id> {
+    if rec != exp && cost(a, &exp) < cost(a, &rec) {
+        exp
+    } else {
+        rec
+    }
 }
 
 /// Runs `first`, then each of `others` within a budget of twice the arena

@@ -80,38 +80,40 @@ pub fn counts(robot: &Robot) -> Reference {
         ..model.clone()
     };
     let phys = bodies::physical(&mut a, robot, &model);
-    let mut params: Vec<Id> = Vec::new();
-    let mut fresh = |a: &mut Arena, params: &mut Vec<Id>| {
-        let x = inputs.next(a);
-        params.push(x);
-        x
-    };
+    // the inertial parameters, each an opaque input: the regressor's columns
+    let first_param = inputs.0;
     let generic_bodies: Vec<Std> = phys
         .bodies
         .iter()
-        .map(|_| Std::from_array(std::array::from_fn(|_| fresh(&mut a, &mut params))))
+        .map(|_| Std::from_array(std::array::from_fn(|_| inputs.next(&mut a))))
         .collect();
     let rotors: Vec<Option<Rotor>> = phys
         .rotors
         .iter()
         .map(|r| {
             r.map(|_| Rotor {
-                spin: fresh(&mut a, &mut params),
-                ratio: fresh(&mut a, &mut params),
+                spin: inputs.next(&mut a),
+                ratio: inputs.next(&mut a),
             })
         })
         .collect();
-    let mut opaque = |a: &mut Arena, v: &[Option<Id>]| -> Vec<Option<Id>> {
-        v.iter().map(|&x| inputs.like(a, x)).collect()
-    };
-    let stiffness = opaque(&mut a, &phys.stiffness);
-    let viscous = opaque(&mut a, &phys.viscous);
-    let coulomb = opaque(&mut a, &phys.coulomb);
-    let gravity = [
-        a.var(Var::Input(u32::MAX - 2)),
-        a.var(Var::Input(u32::MAX - 1)),
-        a.var(Var::Input(u32::MAX)),
-    ];
+    let params: Vec<Var> = (first_param..inputs.0).map(Var::Input).collect();
+    let stiffness: Vec<Option<Id>> = phys
+        .stiffness
+        .iter()
+        .map(|&x| inputs.like(&mut a, x))
+        .collect();
+    let viscous: Vec<Option<Id>> = phys
+        .viscous
+        .iter()
+        .map(|&x| inputs.like(&mut a, x))
+        .collect();
+    let coulomb: Vec<Option<Id>> = phys
+        .coulomb
+        .iter()
+        .map(|&x| inputs.like(&mut a, x))
+        .collect();
+    let gravity = inputs.vec3(&mut a);
     let d = Dynamics {
         bodies: generic_bodies,
         rotors,
@@ -147,13 +149,7 @@ pub fn counts(robot: &Robot) -> Reference {
     let columns = |a: &mut Arena, t: &[Id]| -> Vec<Id> {
         let mut out = Vec::new();
         for &p in &params {
-            let Some(var) = (match a.node(p) {
-                crate::expr::Node::Var(v) => Some(*v),
-                _ => None,
-            }) else {
-                continue;
-            };
-            let mut diff = Differentiator::new(var);
+            let mut diff = Differentiator::new(p);
             out.extend(t.iter().map(|&x| diff.diff(a, x)));
         }
         out
