@@ -1,5 +1,8 @@
 //! `robodyn eval MODEL --q ... [--qd ...] [--qdd ...] [--set NAME=VALUE ...]`: evaluates the
-//! model's dynamics at one state and prints one JSON object.
+//! model's dynamics at one state and prints one JSON object: `M`, `tau`, `c`, `g`, the
+//! derivatives `dtau_dq`, `dtau_dqd`, `dg_dq`, `Minv`, and `dqdd_dq`, `dqdd_dqd` of the forward
+//! dynamics at `tau` (where it returns `qdd`), the regressors, and per frame pose, `J`, `Jdot_qd`
+//! and `Jdot`.
 
 use crate::model_arg;
 use robodyn_codegen::numeric::Evaluator;
@@ -47,16 +50,29 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
         let v = ev.frame(k, &q, &qd);
         frames.insert(
             f.name.clone(),
-            json!({ "position": v.position, "rotation": matrix(&v.rotation), "J": matrix(&v.jacobian), "Jdot_qd": v.jdot_qd }),
+            json!({ "position": v.position, "rotation": matrix(&v.rotation), "J": matrix(&v.jacobian), "Jdot_qd": v.jdot_qd, "Jdot": matrix(&ev.jacobian_dot(k, &q, &qd)) }),
         );
     }
+    let (dtau_dq, dtau_dqd) = ev.inverse_dynamics_derivatives(&q, &qd, &qdd);
+    let tau = ev.inverse_dynamics(&q, &qd, &qdd);
+    // the forward dynamics' derivatives at τ = τ(q, q̇, q̈), where q̈ = FD(q, q̇, τ)
+    let fd = ev.forward_dynamics_derivatives(&q, &qd, &tau).ok_or_else(|| {
+        "the inertia matrix is not positive definite at this state: check masses and inertias"
+            .to_string()
+    })?;
     let out = json!({
         "model": robot.name,
         "coordinates": names,
         "parameters": robot.symbols.iter().zip(&params).map(|(s, v)| (s.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "q": q, "qd": qd, "qdd": qdd,
         "M": matrix(&ev.mass_matrix(&q)),
-        "tau": ev.inverse_dynamics(&q, &qd, &qdd),
+        "tau": tau,
+        "dtau_dq": matrix(&dtau_dq),
+        "dtau_dqd": matrix(&dtau_dqd),
+        "dg_dq": matrix(&ev.gravity_derivative(&q)),
+        "Minv": matrix(&ev.mass_matrix_inverse(&q)),
+        "dqdd_dq": matrix(&fd.dqdd_dq),
+        "dqdd_dqd": matrix(&fd.dqdd_dqd),
         "c": ev.coriolis(&q, &qd),
         "g": ev.gravity(&q),
         "inertial": {

@@ -381,6 +381,15 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
                 ),
             );
         }
+        for (name, c) in robodyn_codegen::derivatives::counts(&d) {
+            line(
+                &mut out,
+                format!(
+                    "{name:<28} {:>8} {:>8} {:>8}   {:>10} {:>10}",
+                    c.mul, c.add, c.trig, "-", "-"
+                ),
+            );
+        }
     }
     crate::model_arg::emit(&out)?;
     Ok(())

@@ -16,6 +16,7 @@
 //! Coefficients whose closed form is a constant are folded into the expressions; the others stay
 //! as `Var::Coef(k)` (k = grouped-parameter index) and become fields of the generated robot.
 
+use crate::derivatives::{self, Derivatives};
 use crate::emit::stats;
 use crate::expr::transform::{Differentiator, Substitution};
 use crate::expr::{Arena, Id, Number, Var, eval::Program};
@@ -93,6 +94,8 @@ pub struct Derivation {
     pub regressor: Vec<Vec<Id>>,
     /// Kinematics of the named frames.
     pub frames: Vec<FrameKinematics>,
+    /// Derivatives, `M⁻¹` and the forward dynamics ([`crate::derivatives`]).
+    pub derivatives: Derivatives,
 }
 
 /// Errors of the derivation.
@@ -299,6 +302,32 @@ impl Derivation {
 
         progress(Stage::Kinematics);
         let frames = frames(&mut a, robot, &chain, &plain);
+
+        progress(Stage::Derivatives);
+        let mass_matrix_dynamic = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let m = crba::mass_matrix(a, ch, sym);
+            sets.restrict(a, Coefs::Dynamic, &m.concat(), true)
+        });
+        let tau_jacobians = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let tau = rnea::inverse_dynamics(a, ch, sym, &qd, &qdd, Terms::ALL);
+            let tau = sets.restrict(a, Coefs::Dynamic, &tau, true);
+            let dq = derivatives::jacobian(a, &tau, Var::Q, nq);
+            let dqd = derivatives::jacobian(a, &tau, Var::Qd, nq);
+            [dq.concat(), dqd.concat()].concat()
+        });
+        let (dq, dqd) = tau_jacobians.split_at(nq * nq);
+        let derivatives = derivatives::derive(
+            &mut a,
+            &derivatives::Sources {
+                nq,
+                tau: &inverse_dynamics,
+                tau_jacobians: Some((rows(dq, nq), rows(dqd, nq))),
+                gravity: &gravity,
+                mass_matrix: &mass_matrix,
+                mass_matrix_dynamic: &rows(&mass_matrix_dynamic, nq),
+                frames: &frames,
+            },
+        );
         Ok(Derivation {
             robot: robot.clone(),
             arena: a,
@@ -315,6 +344,7 @@ impl Derivation {
             coriolis_matrix,
             regressor,
             frames,
+            derivatives,
         })
     }
 

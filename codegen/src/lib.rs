@@ -18,8 +18,10 @@
 
 pub mod builder;
 pub mod derivation;
+pub mod derivatives;
 pub mod emit;
 pub mod expr;
+pub mod factor;
 pub mod mechanics;
 pub mod model;
 pub mod numeric;

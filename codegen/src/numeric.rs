@@ -64,6 +64,19 @@ impl<'d> Evaluator<'d> {
     }
 
     fn run(&self, p: &Program, set: Set, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64> {
+        self.run_with(p, set, q, qd, qdd, &[])
+    }
+
+    /// [`run`](Self::run) with the extra inputs `Var::Input(i) = inputs[i]`.
+    fn run_with(
+        &self,
+        p: &Program,
+        set: Set,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        inputs: &[f64],
+    ) -> Vec<f64> {
         let (coefs, s) = match set {
             Set::Inertial => (&self.inertial, &self.d.inertial),
             Set::Dynamic => (&self.dynamic, &self.d.dynamic),
@@ -74,7 +87,7 @@ impl<'d> Evaluator<'d> {
             Var::Qd(i) => qd[i as usize],
             Var::Qdd(i) => qdd[i as usize],
             Var::Coef(k) => s.position(k as usize).map_or(f64::NAN, |p| coefs[p]),
-            Var::Input(_) => f64::NAN,
+            Var::Input(i) => inputs.get(i as usize).copied().unwrap_or(f64::NAN),
         })
     }
 
@@ -136,12 +149,84 @@ impl<'d> Evaluator<'d> {
         }
     }
 
+    /// `(∂τ/∂q, ∂τ/∂q̇)` at `(q, q̇, q̈)`, row-major.
+    pub fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let x = &self.d.derivatives;
+        let n = self.d.robot.dof();
+        let outs = [x.dtau_dq.concat(), x.dtau_dqd.concat()].concat();
+        let v = self.run(&Program::new(&self.d.arena, &outs), Set::Dynamic, q, qd, qdd);
+        let (a, b) = v.split_at(n * n);
+        (Self::rows(a.to_vec(), n), Self::rows(b.to_vec(), n))
+    }
+    /// `∂g/∂q`, row-major.
+    pub fn gravity_derivative(&self, q: &[f64]) -> Vec<Vec<f64>> {
+        let p = Program::new(&self.d.arena, &self.d.derivatives.dg_dq.concat());
+        Self::rows(self.run(&p, Set::Dynamic, q, &[], &[]), self.d.robot.dof())
+    }
+    /// `M(q)⁻¹` (the generated factorization), row-major.
+    pub fn mass_matrix_inverse(&self, q: &[f64]) -> Vec<Vec<f64>> {
+        let p = Program::new(&self.d.arena, &self.d.derivatives.mass_matrix_inverse.concat());
+        Self::rows(self.run(&p, Set::Inertial, q, &[], &[]), self.d.robot.dof())
+    }
+    /// The generated forward dynamics and its derivatives at `(q, q̇, τ)`:
+    /// `(q̈, ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)`, or `None` when a pivot of the factorization is not positive
+    /// (`M` not positive definite) or a result is not finite.
+    pub fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Option<ForwardValues> {
+        let x = &self.d.derivatives;
+        let n = self.d.robot.dof();
+        let mut outs = x.pivots.clone();
+        outs.extend(&x.forward_dynamics);
+        for m in [&x.dqdd_dq, &x.dqdd_dqd, &x.dqdd_dtau] {
+            outs.extend(m.concat());
+        }
+        let p = Program::new(&self.d.arena, &outs);
+        let v = self.run_with(&p, Set::Dynamic, q, qd, &[], tau);
+        if !v[..n].iter().all(|&d| d > 0.0 && d.is_finite()) || !v.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let block = |k: usize| Self::rows(v[2 * n + k * n * n..2 * n + (k + 1) * n * n].to_vec(), n);
+        Some(ForwardValues {
+            qdd: v[n..2 * n].to_vec(),
+            dqdd_dq: block(0),
+            dqdd_dqd: block(1),
+            dqdd_dtau: block(2),
+        })
+    }
+    /// `J̇(q, q̇)` of frame `k`, 6 × nq.
+    pub fn jacobian_dot(&self, k: usize, q: &[f64], qd: &[f64]) -> Vec<Vec<f64>> {
+        let outs = self.d.derivatives.frames[k].jacobian_dot.concat();
+        Self::rows(self.expressions(&outs, q, qd), self.d.robot.dof())
+    }
+
     /// Evaluates arbitrary expressions of the derivation (positions `q`, velocities `qd`; dynamic
     /// coefficients).
     pub fn expressions(&self, exprs: &[Id], q: &[f64], qd: &[f64]) -> Vec<f64> {
         let p = Program::new(&self.d.arena, exprs);
         self.run(&p, Set::Dynamic, q, qd, &[])
     }
+}
+
+/// The forward dynamics and its derivatives at one state (row-major matrices).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForwardValues {
+    /// `q̈`.
+    pub qdd: Vec<f64>,
+    /// `∂q̈/∂q`.
+    pub dqdd_dq: Vec<Vec<f64>>,
+    /// `∂q̈/∂q̇`.
+    pub dqdd_dqd: Vec<Vec<f64>>,
+    /// `∂q̈/∂τ = M⁻¹`.
+    pub dqdd_dtau: Vec<Vec<f64>>,
 }
 
 /// Numerical kinematics of one frame.

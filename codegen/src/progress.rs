@@ -13,6 +13,8 @@ pub enum Stage {
     Dynamics,
     /// Kinematics of the named frames.
     Kinematics,
+    /// Derivatives, `M⁻¹` and the forward dynamics.
+    Derivatives,
     /// Straight-line code for every function.
     Emission,
     /// Formatting the module's source.
@@ -21,11 +23,12 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in order.
-    pub const ALL: [Stage; 6] = [
+    pub const ALL: [Stage; 7] = [
         Stage::Mechanics,
         Stage::Coefficients,
         Stage::Dynamics,
         Stage::Kinematics,
+        Stage::Derivatives,
         Stage::Emission,
         Stage::Formatting,
     ];
@@ -42,6 +45,7 @@ impl Stage {
             Stage::Coefficients => "minimal coefficients",
             Stage::Dynamics => "dynamics in the coefficients",
             Stage::Kinematics => "frame kinematics",
+            Stage::Derivatives => "derivatives and forward dynamics",
             Stage::Emission => "straight-line code",
             Stage::Formatting => "formatting",
         }

@@ -91,6 +91,30 @@ pub fn solve_forward<const N: usize>(
     }
 }
 
+/// Checks the pivots of a generated `Lᵀ D L` factorization of `M`: all finite and positive
+/// exactly when `M` is positive definite.
+pub fn checked_pivots<const N: usize>(pivots: &[f64; N]) -> Result<(), DynamicsError> {
+    if pivots.iter().all(|&d| d > 0.0 && d.is_finite()) {
+        Ok(())
+    } else {
+        Err(DynamicsError::NotPositiveDefinite)
+    }
+}
+
+/// The solution of a generated forward dynamics, accepted when the factorization's pivots pass
+/// [`checked_pivots`] and every component is finite.
+pub fn checked_solution<const N: usize>(
+    pivots: &[f64; N],
+    qdd: SVector<f64, N>,
+) -> Result<SVector<f64, N>, DynamicsError> {
+    checked_pivots(pivots)?;
+    if qdd.iter().all(|v| v.is_finite()) {
+        Ok(qdd)
+    } else {
+        Err(DynamicsError::NotPositiveDefinite)
+    }
+}
+
 /// A robot whose generated code knows the joint-space inertia matrix.
 pub trait MassMatrix<const N: usize> {
     /// Names of the generalized coordinates, in order.
@@ -173,7 +197,9 @@ pub struct Pose {
 /// elastic joints have zero columns.
 pub trait Kinematics<const N: usize> {
     /// The model's frames.
-    type Frame: Copy;
+    type Frame: Copy + 'static;
+    /// Every frame, in model order.
+    const FRAMES: &'static [Self::Frame];
     /// Pose of `frame`.
     fn pose(&self, frame: Self::Frame, q: &SVector<f64, N>) -> Pose;
     /// Geometric Jacobian `J(q)` (6 × N) of `frame`.
@@ -186,4 +212,61 @@ pub trait Kinematics<const N: usize> {
         q: &SVector<f64, N>,
         qd: &SVector<f64, N>,
     ) -> SVector<f64, 6>;
+}
+
+/// First-order derivatives of the dynamics: what model-predictive control, DDP/iLQR, trajectory
+/// optimization and implicit integrators linearize. Matrices are `N × N` with row `i`, column
+/// `j` holding `∂(output)_i/∂(input)_j`.
+pub trait DynamicsDerivatives<const N: usize>: Dynamics<N> {
+    /// `(∂τ/∂q, ∂τ/∂q̇)` at `(q, q̇, q̈)`; `∂τ/∂q̈` is [`MassMatrix::mass_matrix`].
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+    ) -> (SMatrix<f64, N, N>, SMatrix<f64, N, N>);
+    /// `∂g/∂q`.
+    fn gravity_derivative(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    /// `M(q)⁻¹`.
+    fn mass_matrix_inverse(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    /// `(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)` of the forward dynamics at `(q, q̇, τ)`.
+    #[allow(clippy::type_complexity)]
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> Result<(SMatrix<f64, N, N>, SMatrix<f64, N, N>, SMatrix<f64, N, N>), DynamicsError>;
+    /// `∂τ/∂q dq + ∂τ/∂q̇ dq̇ + M dq̈` at `(q, q̇, q̈)`.
+    #[allow(clippy::too_many_arguments)]
+    fn inverse_dynamics_jvp(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+        dq: &SVector<f64, N>,
+        dqd: &SVector<f64, N>,
+        dqdd: &SVector<f64, N>,
+    ) -> SVector<f64, N>;
+}
+
+/// Derivatives of the frames' kinematics (conventions of [`Kinematics`]).
+pub trait KinematicsDerivatives<const N: usize>: Kinematics<N> {
+    /// `J̇(q, q̇)` of `frame` (6 × N): `J̇ q̇` is [`Kinematics::jacobian_dot_qdot`].
+    fn jacobian_dot(
+        &self,
+        frame: Self::Frame,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> SMatrix<f64, 6, N>;
+    /// `(∂a/∂q, ∂a/∂q̇, ∂a/∂q̈)` of the frame's acceleration `a = J q̈ + J̇ q̇`: the classical
+    /// acceleration of its origin (rows 0–2) and its angular acceleration (rows 3–5).
+    #[allow(clippy::type_complexity)]
+    fn acceleration_derivatives(
+        &self,
+        frame: Self::Frame,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+    ) -> (SMatrix<f64, 6, N>, SMatrix<f64, 6, N>, SMatrix<f64, 6, N>);
 }

@@ -3,11 +3,18 @@
 //! [`crate::for_each_model!`] instantiates a test for every model of the build. Both are written by
 //! `tests/build.rs` from the model files.
 
-use robodyn::model::{Dynamics, InertialRegressor, Regressor};
+use robodyn::model::{
+    Dynamics, DynamicsDerivatives, InertialRegressor, KinematicsDerivatives, Regressor,
+};
 
 /// A generated robot type, driven generically by the tests.
 pub trait GeneratedModel<const N: usize, const P: usize, const PM: usize>:
-    Dynamics<N> + Regressor<N, P> + InertialRegressor<N, PM> + Sized
+    Dynamics<N>
+    + DynamicsDerivatives<N>
+    + KinematicsDerivatives<N>
+    + Regressor<N, P>
+    + InertialRegressor<N, PM>
+    + Sized
 {
     /// Model (module) name.
     const NAME: &'static str;

@@ -3,6 +3,7 @@
 //! run time (`multiversion`).
 
 pub mod code;
+mod derivatives;
 pub mod module;
 mod multiversion;
 pub mod names;

@@ -402,6 +402,7 @@ pub fn module_with_progress(
     .collect::<syn::Result<Vec<_>>>()?;
 
     let kin = frames_tokens(&ctx, d, &tname, opts.runtime())?;
+    let derivative_methods = super::derivatives::methods(&ctx, d, opts.runtime())?;
 
     let mod_doc = format!(
         "Generated dynamics of `{}`{}.\n\nCoordinates `q` = ({}). {}",
@@ -438,13 +439,7 @@ pub fn module_with_progress(
 
     let (forward, trait_impls, sign_fn) = if opts.runtime() {
         (
-            quote! {
-                    /// Forward dynamics `q̈ = M(q)⁻¹ (τ − c − g − τ_j)` (Cholesky); rejects non-finite
-                    /// inputs and a non-positive-definite `M`.
-                    pub fn forward_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<SVector<#t, NQ>, ::robodyn::model::DynamicsError> {
-                        ::robodyn::model::Dynamics::forward_dynamics(self, q, qd, tau)
-                    }
-            },
+            quote! {},
             quote! {
                 impl ::robodyn::model::MassMatrix<NQ> for #tname {
                     const COORDINATES: [&'static str; NQ] = COORDINATES;
@@ -457,6 +452,15 @@ pub fn module_with_progress(
                     fn coriolis(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::coriolis(self, q, qd) }
                     fn coriolis_matrix(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::coriolis_matrix(self, q, qd) }
                     fn joint_forces(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::joint_forces(self, q, qd) }
+                    fn forward_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<SVector<#t, NQ>, ::robodyn::model::DynamicsError> { #tname::forward_dynamics(self, q, qd, tau) }
+                }
+
+                impl ::robodyn::model::DynamicsDerivatives<NQ> for #tname {
+                    fn inverse_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> (SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>) { #tname::inverse_dynamics_derivatives(self, q, qd, qdd) }
+                    fn gravity_derivative(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::gravity_derivative(self, q) }
+                    fn mass_matrix_inverse(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix_inverse(self, q) }
+                    fn forward_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<(SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>), ::robodyn::model::DynamicsError> { #tname::forward_dynamics_derivatives(self, q, qd, tau) }
+                    fn inverse_dynamics_jvp(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>, dq: &SVector<#t, NQ>, dqd: &SVector<#t, NQ>, dqdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::inverse_dynamics_jvp(self, q, qd, qdd, dq, dqd, dqdd) }
                 }
 
                 impl ::robodyn::model::Regressor<NQ, P> for #tname {
@@ -502,6 +506,8 @@ pub fn module_with_progress(
             #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
             // `let` bindings keep the symbolic structure visible even when used once.
             #![allow(clippy::let_and_return)]
+            // Derivative functions return tuples of matrices and take a direction per input.
+            #![allow(clippy::type_complexity, clippy::too_many_arguments)]
             #![allow(unused_variables)]
 
             use #na::{SMatrix, SVector};
@@ -555,6 +561,8 @@ pub fn module_with_progress(
 
                 #(#methods)*
 
+                #(#derivative_methods)*
+
                 #forward
             }
 
@@ -593,9 +601,15 @@ fn frames_tokens(
         quote! {
         impl ::robodyn::model::Kinematics<NQ> for #tname {
             type Frame = Frame;
+            const FRAMES: &'static [Frame] = &Frame::ALL;
             fn pose(&self, frame: Frame, q: &SVector<#t, NQ>) -> ::robodyn::model::Pose { #tname::pose(self, frame, q) }
             fn jacobian(&self, frame: Frame, q: &SVector<#t, NQ>) -> SMatrix<#t, 6, NQ> { #tname::jacobian(self, frame, q) }
             fn jacobian_dot_qdot(&self, frame: Frame, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, 6> { #tname::jacobian_dot_qdot(self, frame, q, qd) }
+        }
+
+        impl ::robodyn::model::KinematicsDerivatives<NQ> for #tname {
+            fn jacobian_dot(&self, frame: Frame, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, 6, NQ> { #tname::jacobian_dot(self, frame, q, qd) }
+            fn acceleration_derivatives(&self, frame: Frame, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> (SMatrix<#t, 6, NQ>, SMatrix<#t, 6, NQ>, SMatrix<#t, 6, NQ>) { #tname::acceleration_derivatives(self, frame, q, qd, qdd) }
         }
         }
     } else {
@@ -623,6 +637,7 @@ fn frames_tokens(
     let mut pose_arms = Vec::new();
     let mut jac_arms = Vec::new();
     let mut jd_arms = Vec::new();
+    let derivative_methods = super::derivatives::frame_methods(ctx, d)?;
     for (f, v) in d.frames.iter().zip(&variants) {
         let pose_fn = ident(&format!("{}_pose", f.name));
         let jac_fn = ident(&format!("{}_jacobian", f.name));
@@ -708,6 +723,8 @@ fn frames_tokens(
 
         impl #tname {
             #(#methods)*
+
+            #(#derivative_methods)*
 
             /// Pose of `frame` in the base frame.
             pub fn pose(&self, frame: Frame, q: &SVector<#t, NQ>) -> #pose_ty {

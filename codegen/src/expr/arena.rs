@@ -337,6 +337,12 @@ impl Arena {
             _ => Some(self.intern(Node::Recip(x))),
         }
     }
+    /// `1/0` as a node (it evaluates to infinity): what a pivot that folds to zero becomes, so
+    /// that whatever depends on it is non-finite rather than silently wrong.
+    pub fn recip_of_zero(&mut self) -> Id {
+        let z = self.zero();
+        self.intern(Node::Recip(z))
+    }
     /// `a / b`; `None` for a constant zero divisor.
     pub fn div(&mut self, a: Id, b: Id) -> Option<Id> {
         let r = self.recip(b)?;

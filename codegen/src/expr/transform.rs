@@ -5,17 +5,36 @@ use super::arena::{Arena, Id, Node, Var};
 use super::number::Number;
 use rustc_hash::FxHashMap as HashMap;
 
-/// Memoized differentiation with respect to one variable.
+/// Memoized differentiation with respect to one variable, or along a direction (forward mode:
+/// each variable's derivative is a given expression).
 pub struct Differentiator {
-    var: Var,
+    seed: Seed,
     memo: HashMap<Id, Id>,
+}
+
+/// What the variables' own derivatives are.
+enum Seed {
+    /// `∂v/∂v = 1`, every other variable 0.
+    One(Var),
+    /// `dv = seeds[v]`, variables not listed 0.
+    Along(HashMap<Var, Id>),
 }
 
 impl Differentiator {
     /// Differentiates with respect to `var`.
     pub fn new(var: Var) -> Self {
         Differentiator {
-            var,
+            seed: Seed::One(var),
+            memo: HashMap::default(),
+        }
+    }
+
+    /// The directional derivative `Σ_v ∂x/∂v · dv` with `dv` given per variable (`seeds`;
+    /// variables not listed are constants). With `q̇` as the seed of `q`, `q̈` of `q̇` and so on,
+    /// it is the total time derivative along a trajectory.
+    pub fn along(seeds: impl IntoIterator<Item = (Var, Id)>) -> Self {
+        Differentiator {
+            seed: Seed::Along(seeds.into_iter().collect()),
             memo: HashMap::default(),
         }
     }
@@ -28,13 +47,14 @@ impl Differentiator {
         let node = a.node(x).clone();
         let d = match node {
             Node::Num(_) => a.zero(),
-            Node::Var(v) => {
-                if v == self.var {
-                    a.one()
-                } else {
-                    a.zero()
-                }
-            }
+            Node::Var(v) => match &self.seed {
+                Seed::One(var) if *var == v => a.one(),
+                Seed::One(_) => a.zero(),
+                Seed::Along(seeds) => match seeds.get(&v) {
+                    Some(&d) => d,
+                    None => a.zero(),
+                },
+            },
             Node::Add(terms) => {
                 let ds: Vec<Id> = terms.iter().map(|&t| self.diff(a, t)).collect();
                 a.add(ds)
