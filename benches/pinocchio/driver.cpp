@@ -25,12 +25,15 @@
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/serialization.hpp>
 
+#include <pinocchio/algorithm/aba-derivatives.hpp>
+#include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/model.hpp>
 #include <pinocchio/algorithm/regressor.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 
 #include <algorithm>
@@ -278,6 +281,48 @@ int main(int argc, char** argv) {
                          escape(data.jointTorqueRegressor.data());
                        }));
 
+  // Derivatives and forward dynamics. The forward dynamics' torque is the state's qdd vector
+  // read as torques (the Rust side uses the same).
+  Eigen::MatrixXd dg_dq = Eigen::MatrixXd::Zero(model.nv, model.nv);
+  timings.emplace_back("rnea_derivatives", time_sweeps(count, o, [&](std::size_t k) {
+                         const State& s = states[k];
+                         escape(s.q.data());
+                         escape(s.qd.data());
+                         escape(s.qdd.data());
+                         pinocchio::computeRNEADerivatives(model, data, s.q, s.qd, s.qdd);
+                         escape(data.dtau_dq.data());
+                         escape(data.dtau_dv.data());
+                       }));
+  timings.emplace_back("gravity_derivatives", time_sweeps(count, o, [&](std::size_t k) {
+                         escape(states[k].q.data());
+                         pinocchio::computeGeneralizedGravityDerivatives(model, data, states[k].q,
+                                                                         dg_dq);
+                         escape(dg_dq.data());
+                       }));
+  timings.emplace_back("minverse", time_sweeps(count, o, [&](std::size_t k) {
+                         escape(states[k].q.data());
+                         pinocchio::computeMinverse(model, data, states[k].q);
+                         escape(data.Minv.data());
+                       }));
+  timings.emplace_back("aba", time_sweeps(count, o, [&](std::size_t k) {
+                         const State& s = states[k];
+                         escape(s.q.data());
+                         escape(s.qd.data());
+                         escape(s.qdd.data());
+                         pinocchio::aba(model, data, s.q, s.qd, s.qdd);
+                         escape(data.ddq.data());
+                       }));
+  timings.emplace_back("aba_derivatives", time_sweeps(count, o, [&](std::size_t k) {
+                         const State& s = states[k];
+                         escape(s.q.data());
+                         escape(s.qd.data());
+                         escape(s.qdd.data());
+                         pinocchio::computeABADerivatives(model, data, s.q, s.qd, s.qdd);
+                         escape(data.ddq_dq.data());
+                         escape(data.ddq_dv.data());
+                         escape(data.Minv.data());
+                       }));
+
   // --- values at every state (untimed) ---
   // Standard parameters pi (10 per body, Pinocchio's order) for the check Y_std pi = tau.
   Eigen::VectorXd pi(10 * model.nv);
@@ -304,9 +349,15 @@ int main(int argc, char** argv) {
     jd.tail<3>() = r_base.transpose() * acc.angular();
     pinocchio::computeJointTorqueRegressor(model, data, s.q, s.qd, s.qdd);
     const Eigen::VectorXd y_pi = data.jointTorqueRegressor * pi;
+    pinocchio::computeRNEADerivatives(model, data, s.q, s.qd, s.qdd);
+    const Eigen::MatrixXd dtau_dq = data.dtau_dq;
+    const Eigen::VectorXd ddq = pinocchio::aba(model, data, s.q, s.qd, s.qdd);
+    pinocchio::computeABADerivatives(model, data, s.q, s.qd, s.qdd);
+    const Eigen::MatrixXd ddq_dq = data.ddq_dq;
     values << (k ? ",\n" : "\n") << "{\"M\":" << mat(m) << ",\"tau\":" << vec(tau)
            << ",\"g\":" << vec(g) << ",\"J\":" << mat(j_base) << ",\"Jdot_qd\":" << vec(jd)
-           << ",\"regressor_tau\":" << vec(y_pi) << "}";
+           << ",\"regressor_tau\":" << vec(y_pi) << ",\"dtau_dq\":" << mat(dtau_dq)
+           << ",\"qdd_forward\":" << vec(ddq) << ",\"dqdd_dq\":" << mat(ddq_dq) << "}";
   }
 
   std::ofstream out(o.out);

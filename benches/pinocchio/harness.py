@@ -77,6 +77,14 @@ FUNCTIONS = [
     ("jacobian", "tool_jacobian", "computeFrameJacobian / tool_jacobian", 3.0),
     ("drift", "tool_jacobian_dot_qdot", "classical drift / tool_jacobian_dot_qdot", 3.0),
     ("regressor", "regressor", "computeJointTorqueRegressor / regressor", 5.0),
+    ("rnea_derivatives", "inverse_dynamics_derivatives",
+     "computeRNEADerivatives / inverse_dynamics_derivatives", 3.0),
+    ("gravity_derivatives", "gravity_derivative",
+     "computeGeneralizedGravityDerivatives / gravity_derivative", 4.0),
+    ("minverse", "mass_matrix_inverse", "computeMinverse / mass_matrix_inverse", 3.0),
+    ("aba", "forward_dynamics", "aba / forward_dynamics", 3.0),
+    ("aba_derivatives", "forward_dynamics_derivatives",
+     "computeABADerivatives / forward_dynamics_derivatives", 3.0),
 ]
 
 
@@ -167,11 +175,12 @@ def rel_err(a, b):
 
 def check_values(pin_vals, rd_vals):
     """Max relative error over states, per quantity."""
-    worst = {k: 0.0 for k in ["M", "tau", "g", "J", "Jdot_qd", "Y a = tau", "Y_std pi = tau"]}
+    worst = {k: 0.0 for k in ["M", "tau", "g", "J", "Jdot_qd", "dtau_dq", "qdd_forward",
+                              "dqdd_dq", "Y a = tau", "Y_std pi = tau"]}
     if len(pin_vals) != len(rd_vals):
         sys.exit("the two sides report different numbers of states")
     for p, r in zip(pin_vals, rd_vals):
-        for k in ["M", "tau", "g", "J", "Jdot_qd"]:
+        for k in ["M", "tau", "g", "J", "Jdot_qd", "dtau_dq", "qdd_forward", "dqdd_dq"]:
             worst[k] = max(worst[k], rel_err(r[k], p[k]))
         worst["Y a = tau"] = max(worst["Y a = tau"], rel_err(r["regressor_tau"], p["tau"]))
         worst["Y_std pi = tau"] = max(worst["Y_std pi = tau"], rel_err(p["regressor_tau"], p["tau"]))

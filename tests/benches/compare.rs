@@ -47,6 +47,30 @@ trait Timed<const N: usize, const P: usize> {
         qd: &SVector<f64, N>,
         qdd: &SVector<f64, N>,
     ) -> SMatrix<f64, N, P>;
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+    ) -> (SMatrix<f64, N, N>, SMatrix<f64, N, N>);
+    fn gravity_derivative(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    fn mass_matrix_inverse(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    fn forward_dynamics(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> Result<SVector<f64, N>, robodyn::model::DynamicsError>;
+    #[allow(clippy::type_complexity)]
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> Result<
+        (SMatrix<f64, N, N>, SMatrix<f64, N, N>, SMatrix<f64, N, N>),
+        robodyn::model::DynamicsError,
+    >;
 }
 
 macro_rules! forward_timed {
@@ -100,6 +124,57 @@ macro_rules! forward_timed {
                 qdd: &SVector<f64, { $module::NQ }>,
             ) -> SMatrix<f64, { $module::NQ }, { $module::P }> {
                 $module::$ty::regressor(self, q, qd, qdd)
+            }
+            #[inline(always)]
+            fn inverse_dynamics_derivatives(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+                qd: &SVector<f64, { $module::NQ }>,
+                qdd: &SVector<f64, { $module::NQ }>,
+            ) -> (
+                SMatrix<f64, { $module::NQ }, { $module::NQ }>,
+                SMatrix<f64, { $module::NQ }, { $module::NQ }>,
+            ) {
+                $module::$ty::inverse_dynamics_derivatives(self, q, qd, qdd)
+            }
+            #[inline(always)]
+            fn gravity_derivative(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+            ) -> SMatrix<f64, { $module::NQ }, { $module::NQ }> {
+                $module::$ty::gravity_derivative(self, q)
+            }
+            #[inline(always)]
+            fn mass_matrix_inverse(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+            ) -> SMatrix<f64, { $module::NQ }, { $module::NQ }> {
+                $module::$ty::mass_matrix_inverse(self, q)
+            }
+            #[inline(always)]
+            fn forward_dynamics(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+                qd: &SVector<f64, { $module::NQ }>,
+                tau: &SVector<f64, { $module::NQ }>,
+            ) -> Result<SVector<f64, { $module::NQ }>, robodyn::model::DynamicsError> {
+                $module::$ty::forward_dynamics(self, q, qd, tau)
+            }
+            #[inline(always)]
+            fn forward_dynamics_derivatives(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+                qd: &SVector<f64, { $module::NQ }>,
+                tau: &SVector<f64, { $module::NQ }>,
+            ) -> Result<
+                (
+                    SMatrix<f64, { $module::NQ }, { $module::NQ }>,
+                    SMatrix<f64, { $module::NQ }, { $module::NQ }>,
+                    SMatrix<f64, { $module::NQ }, { $module::NQ }>,
+                ),
+                robodyn::model::DynamicsError,
+            > {
+                $module::$ty::forward_dynamics_derivatives(self, q, qd, tau)
             }
         }
     };
@@ -336,6 +411,40 @@ fn bench_robot<const N: usize, const P: usize, R: Timed<N, P>>(
                 black_box(robot.regressor(&st.q, &st.qd, &st.qdd));
             }),
         ),
+        (
+            "inverse_dynamics_derivatives",
+            time_sweeps(n, settings, |k| {
+                let st = black_box(&s[k]);
+                black_box(robot.inverse_dynamics_derivatives(&st.q, &st.qd, &st.qdd));
+            }),
+        ),
+        (
+            "gravity_derivative",
+            time_sweeps(n, settings, |k| {
+                black_box(robot.gravity_derivative(black_box(&s[k].q)));
+            }),
+        ),
+        (
+            "mass_matrix_inverse",
+            time_sweeps(n, settings, |k| {
+                black_box(robot.mass_matrix_inverse(black_box(&s[k].q)));
+            }),
+        ),
+        // the forward dynamics' torque is the state's q̈ vector read as torques (as the driver)
+        (
+            "forward_dynamics",
+            time_sweeps(n, settings, |k| {
+                let st = black_box(&s[k]);
+                let _ = black_box(robot.forward_dynamics(&st.q, &st.qd, &st.qdd));
+            }),
+        ),
+        (
+            "forward_dynamics_derivatives",
+            time_sweeps(n, settings, |k| {
+                let st = black_box(&s[k]);
+                let _ = black_box(robot.forward_dynamics_derivatives(&st.q, &st.qd, &st.qdd));
+            }),
+        ),
     ];
     let a = robot.coefficients();
     let mut regressor_residual: f64 = 0.0;
@@ -353,6 +462,15 @@ fn bench_robot<const N: usize, const P: usize, R: Timed<N, P>>(
                 "J": rows(&robot.tool_jacobian(&st.q)),
                 "Jdot_qd": entries(&robot.tool_jacobian_dot_qdot(&st.q, &st.qd)),
                 "regressor_tau": entries(&y_a),
+                "dtau_dq": rows(&robot.inverse_dynamics_derivatives(&st.q, &st.qd, &st.qdd).0),
+                "qdd_forward": robot
+                    .forward_dynamics(&st.q, &st.qd, &st.qdd)
+                    .map(|v| entries(&v))
+                    .unwrap_or(Value::Null),
+                "dqdd_dq": robot
+                    .forward_dynamics_derivatives(&st.q, &st.qd, &st.qdd)
+                    .map(|d| rows(&d.0))
+                    .unwrap_or(Value::Null),
             })
         })
         .collect();

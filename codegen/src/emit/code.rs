@@ -115,6 +115,9 @@ enum Prec {
 /// Above this many shared intermediates a body uses a scratch array (see [`lower`]).
 pub const FLAT_THRESHOLD: usize = 300;
 
+/// The longest chain of dependent `mul_add`s in one sum (see `fused_sum`).
+pub const FMA_CHAIN: usize = 8;
+
 /// Lowers `outputs`; `leaf` spells each variable. The expressions first become an optimized
 /// [`StraightLine`] program (shared partial sums and products, shared weights and factors).
 pub fn lower(
@@ -370,8 +373,8 @@ impl Lowerer<'_> {
                 terms.sort_by_key(|t| self.ready[t.slot]);
                 let terms = &terms;
                 if let Some(fma) = self.flavor.mul_add.clone() {
-                    if let Some(ts) = self.fused_sum(terms, &fma) {
-                        return (ts, Prec::Atom);
+                    if let Some(r) = self.fused_sum(terms, &fma) {
+                        return r;
                     }
                 }
                 let items: Vec<(bool, TokenStream)> =
@@ -414,9 +417,11 @@ impl Lowerer<'_> {
     }
 
     /// A sum with product terms as nested fused multiply-adds: the other terms are summed
-    /// first, then each product is added with one `mul_add(a, b, acc)`. `None` if no term is a
-    /// product.
-    fn fused_sum(&mut self, terms: &[Term], fma: &TokenStream) -> Option<TokenStream> {
+    /// first, then each product is added with one `mul_add(a, b, acc)`. Long sums are cut into
+    /// chains of at most [`FMA_CHAIN`] products added together at the end: the chains are
+    /// independent (the CPU overlaps them instead of waiting on each FMA's latency) and the
+    /// formatted source stays shallow. `None` if no term is a product.
+    fn fused_sum(&mut self, terms: &[Term], fma: &TokenStream) -> Option<(TokenStream, Prec)> {
         let mut prods: Vec<(bool, Vec<Piece>, Slot)> = Vec::new();
         let mut rest: Vec<&Term> = Vec::new();
         for t in terms {
@@ -433,17 +438,42 @@ impl Lowerer<'_> {
             [t] if t.coef.is_one() => vec![(false, self.expr(t.slot, Prec::Sum))],
             _ => rest.iter().map(|t| self.term(t.coef, t.slot)).collect(),
         };
-        let mut acc = if plain.is_empty() {
-            let (neg, x, y) = prods.remove(0);
-            let x = self.pieces(&x, Prec::Product);
-            let y = self.expr(y, Prec::Product);
-            if neg {
-                quote! { -#x * #y }
-            } else {
-                quote! { #x * #y }
-            }
+        let mut start = if plain.is_empty() {
+            None
         } else {
-            signed_sum(plain)
+            Some(signed_sum(plain))
+        };
+        let mut chains = Vec::new();
+        let mut prods = prods.into_iter().peekable();
+        while prods.peek().is_some() {
+            let chunk: Vec<_> = prods.by_ref().take(FMA_CHAIN).collect();
+            chains.push(self.fma_chain(start.take(), chunk, fma));
+        }
+        if chains.len() == 1 {
+            return chains.pop().map(|c| (c, Prec::Atom));
+        }
+        Some((quote! { #(#chains)+* }, Prec::Sum))
+    }
+
+    /// One chain of `mul_add`s adding `prods` to `start` (or to the first product).
+    fn fma_chain(
+        &mut self,
+        start: Option<TokenStream>,
+        mut prods: Vec<(bool, Vec<Piece>, Slot)>,
+        fma: &TokenStream,
+    ) -> TokenStream {
+        let mut acc = match start {
+            Some(s) => s,
+            None => {
+                let (neg, x, y) = prods.remove(0);
+                let x = self.pieces(&x, Prec::Product);
+                let y = self.expr(y, Prec::Product);
+                if neg {
+                    quote! { -#x * #y }
+                } else {
+                    quote! { #x * #y }
+                }
+            }
         };
         for (neg, x, y) in prods {
             let y = self.expr(y, Prec::Sum);
@@ -465,7 +495,7 @@ impl Lowerer<'_> {
                 quote! { #fma(#x, #y, #acc) }
             };
         }
-        Some(acc)
+        acc
     }
 
     /// A term of a sum as `(negative?, a, b)` with `|term| = a·b`, `a` a product of pieces,
