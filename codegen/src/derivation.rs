@@ -18,6 +18,7 @@
 
 use crate::derivatives::{self, Derivatives};
 use crate::emit::stats;
+use crate::jets::{self, Jets};
 use crate::expr::transform::{Differentiator, Substitution};
 use crate::expr::{Arena, Id, Number, Var, eval::Program};
 use crate::mechanics::chain::Chain;
@@ -96,6 +97,8 @@ pub struct Derivation {
     pub frames: Vec<FrameKinematics>,
     /// Derivatives, `M⁻¹` and the forward dynamics ([`crate::derivatives`]).
     pub derivatives: Derivatives,
+    /// Time derivatives and the elastic inverse dynamics ([`crate::jets`]).
+    pub jets: Jets,
 }
 
 /// Errors of the derivation.
@@ -328,6 +331,21 @@ impl Derivation {
                 frames: &frames,
             },
         );
+        let tau_rigid = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let tau = rnea::inverse_dynamics(a, ch, sym, &qd, &qdd, Terms::RIGID);
+            sets.restrict(a, Coefs::Dynamic, &tau, true)
+        });
+        let jets = jets::derive(
+            &mut a,
+            robot,
+            &jets::Sources {
+                mass_matrix: &mass_matrix,
+                gravity: &gravity,
+                tau_rigid: &tau_rigid,
+                tau: &inverse_dynamics,
+                joint_forces: &joint_forces,
+            },
+        );
         Ok(Derivation {
             robot: robot.clone(),
             arena: a,
@@ -345,6 +363,7 @@ impl Derivation {
             regressor,
             frames,
             derivatives,
+            jets,
         })
     }
 

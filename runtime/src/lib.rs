@@ -10,6 +10,7 @@
 
 pub mod constrained;
 pub mod dispatch;
+pub mod elastic;
 pub mod identification;
 pub mod math;
 pub mod model;

@@ -270,3 +270,36 @@ pub trait KinematicsDerivatives<const N: usize>: Kinematics<N> {
         qdd: &SVector<f64, N>,
     ) -> (SMatrix<f64, 6, N>, SMatrix<f64, 6, N>, SMatrix<f64, 6, N>);
 }
+
+/// Time derivatives of the dynamics along a trajectory (what exact feedforward and feedback
+/// linearization of elastic-joint robots need).
+pub trait TimeDerivatives<const N: usize>: Dynamics<N> {
+    /// `Ṁ(q, q̇)`.
+    fn mass_matrix_dot(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    /// `M̈(q, q̇, q̈)`.
+    fn mass_matrix_ddot(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+    ) -> SMatrix<f64, N, N>;
+    /// `ġ(q, q̇)`.
+    fn gravity_dot(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N>;
+    /// `g̈(q, q̇, q̈)`.
+    fn gravity_ddot(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+    ) -> SVector<f64, N>;
+    /// `(τ_r, τ̇_r, τ̈_r)` of the rigid-body inverse dynamics `M q̈ + c + g` (springs and friction
+    /// left out) along the jet `(q, q̇, q̈, q⁽³⁾, q⁽⁴⁾)`.
+    fn inverse_dynamics_jet(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+        q3: &SVector<f64, N>,
+        q4: &SVector<f64, N>,
+    ) -> (SVector<f64, N>, SVector<f64, N>, SVector<f64, N>);
+}

@@ -5,6 +5,7 @@
 
 use robodyn::model::{
     Dynamics, DynamicsDerivatives, InertialRegressor, KinematicsDerivatives, Regressor,
+    TimeDerivatives,
 };
 
 /// A generated robot type, driven generically by the tests.
@@ -12,6 +13,7 @@ pub trait GeneratedModel<const N: usize, const P: usize, const PM: usize>:
     Dynamics<N>
     + DynamicsDerivatives<N>
     + KinematicsDerivatives<N>
+    + TimeDerivatives<N>
     + Regressor<N, P>
     + InertialRegressor<N, PM>
     + Sized

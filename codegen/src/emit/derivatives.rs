@@ -11,11 +11,11 @@ use proc_macro2::TokenStream;
 use quote::quote;
 
 /// Extra inputs of a function: `Var::Input(k)` for `k` in `offset..offset + NQ` is `name[k - offset]`.
-struct Inputs<'n>(&'n [&'n str]);
+pub(crate) struct Inputs<'n>(pub(crate) &'n [&'n str]);
 
 impl Ctx<'_> {
     /// Lowers `outputs` with extra named inputs (see [`Inputs`]), `nq` entries each.
-    fn lower_with(&self, outputs: &[Id], coefs: Coefs, inputs: &Inputs<'_>, nq: usize) -> Lowered {
+    pub(crate) fn lower_with(&self, outputs: &[Id], coefs: Coefs, inputs: &Inputs<'_>, nq: usize) -> Lowered {
         let base = self.leaf(coefs);
         let leaf = move |v: Var| match v {
             Var::Input(k) if nq > 0 && (k as usize) < inputs.0.len() * nq => {
@@ -48,7 +48,7 @@ impl Ctx<'_> {
     }
 
     /// A body returning one matrix or a tuple of matrices (row-major `mats`), all from one program.
-    fn matrices_fn(
+    pub(crate) fn matrices_fn(
         &self,
         mats: &[&[Vec<Id>]],
         coefs: Coefs,

@@ -4,6 +4,7 @@
 
 pub mod code;
 mod derivatives;
+mod jets;
 pub mod module;
 mod multiversion;
 pub mod names;

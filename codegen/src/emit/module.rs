@@ -402,7 +402,17 @@ pub fn module_with_progress(
     .collect::<syn::Result<Vec<_>>>()?;
 
     let kin = frames_tokens(&ctx, d, &tname, opts.runtime())?;
-    let derivative_methods = super::derivatives::methods(&ctx, d, opts.runtime())?;
+    let mut derivative_methods = super::derivatives::methods(&ctx, d, opts.runtime())?;
+    let (jet_methods, jet_consts) = super::jets::methods(&ctx, d, opts.runtime())?;
+    derivative_methods.extend(jet_methods);
+    let elastic_impl = match &d.jets.elastic {
+        Some(e) if e.unsupported.is_none() && opts.runtime() => quote! {
+            impl ::robodyn::elastic::ElasticInverseDynamics<NL, NE> for #tname {
+                fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4) }
+            }
+        },
+        _ => quote! {},
+    };
 
     let mod_doc = format!(
         "Generated dynamics of `{}`{}.\n\nCoordinates `q` = ({}). {}",
@@ -461,6 +471,14 @@ pub fn module_with_progress(
                     fn mass_matrix_inverse(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix_inverse(self, q) }
                     fn forward_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<(SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>), ::robodyn::model::DynamicsError> { #tname::forward_dynamics_derivatives(self, q, qd, tau) }
                     fn inverse_dynamics_jvp(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>, dq: &SVector<#t, NQ>, dqd: &SVector<#t, NQ>, dqdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::inverse_dynamics_jvp(self, q, qd, qdd, dq, dqd, dqdd) }
+                }
+
+                impl ::robodyn::model::TimeDerivatives<NQ> for #tname {
+                    fn mass_matrix_dot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix_dot(self, q, qd) }
+                    fn mass_matrix_ddot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix_ddot(self, q, qd, qdd) }
+                    fn gravity_dot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::gravity_dot(self, q, qd) }
+                    fn gravity_ddot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::gravity_ddot(self, q, qd, qdd) }
+                    fn inverse_dynamics_jet(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>, q3: &SVector<#t, NQ>, q4: &SVector<#t, NQ>) -> (SVector<#t, NQ>, SVector<#t, NQ>, SVector<#t, NQ>) { #tname::inverse_dynamics_jet(self, q, qd, qdd, q3, q4) }
                 }
 
                 impl ::robodyn::model::Regressor<NQ, P> for #tname {
@@ -527,6 +545,7 @@ pub fn module_with_progress(
             pub const COEFFICIENTS: [&str; P] = [#(#dyn_names),*];
             #in_doc
             pub const INERTIAL_COEFFICIENTS: [&str; P_INERTIAL] = [#(#in_names),*];
+            #jet_consts
 
             /// Symbolic parameters of the model (SI units).
             #[derive(Debug, Clone, Copy, PartialEq)]
@@ -569,6 +588,7 @@ pub fn module_with_progress(
             #kin
 
             #trait_impls
+            #elastic_impl
             #sign_fn
         }
     };

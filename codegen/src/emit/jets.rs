@@ -1,0 +1,157 @@
+//! The generated methods of [`crate::jets`]: `Ṁ`, `M̈`, `ġ`, `g̈`, the jet of the rigid-body
+//! inverse dynamics, and for elastic models (reduced rotor model) the exact elastic inverse
+//! dynamics.
+
+use super::code::Lowered;
+use super::derivatives::Inputs;
+use super::module::{Coefs, Ctx, idx};
+use crate::derivation::Derivation;
+use proc_macro2::TokenStream;
+use quote::quote;
+
+/// The robot type's time-derivative methods (inside its `impl` block), and the module-level
+/// constants of the elastic inverse dynamics.
+pub(crate) fn methods(
+    ctx: &Ctx<'_>,
+    d: &Derivation,
+    runtime: bool,
+) -> syn::Result<(Vec<TokenStream>, TokenStream)> {
+    let t = ctx.flavor.t.clone();
+    let na = ctx.flavor.na.clone();
+    let nq = d.robot.dof();
+    let j = &d.jets;
+    let none = Inputs(&[]);
+    let mut out = Vec::new();
+
+    let body = ctx.matrices_fn(&[&j.mass_matrix_dot], Coefs::Inertial, &none, nq);
+    out.push(ctx.method(
+        quote! {
+            /// Time derivative of the inertia matrix along the motion, `Ṁ = Σ_k ∂M/∂q_k q̇_k`
+            /// (equal to `C + Cᵀ` with [`Self::coriolis_matrix`]).
+            pub fn mass_matrix_dot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ>
+        },
+        body,
+    )?);
+    let body = ctx.matrices_fn(&[&j.mass_matrix_ddot], Coefs::Inertial, &none, nq);
+    out.push(ctx.method(
+        quote! {
+            /// Second time derivative of the inertia matrix, `M̈(q, q̇, q̈)`, along a motion with
+            /// these velocities and accelerations.
+            pub fn mass_matrix_ddot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ>
+        },
+        body,
+    )?);
+    let vec_body = |exprs: &[crate::expr::Id], inputs: &Inputs<'_>| -> TokenStream {
+        let Lowered { stmts, outputs } = ctx.lower_with(exprs, Coefs::Dynamic, inputs, nq);
+        quote! {
+            #(#stmts)*
+            #na::SVector::<#t, NQ>::from_array_storage(#na::ArrayStorage([[#(#outputs),*]]))
+        }
+    };
+    out.push(ctx.method(
+        quote! {
+            /// Time derivative of the gravity term, `ġ = ∂g/∂q q̇`.
+            pub fn gravity_dot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ>
+        },
+        vec_body(&j.gravity_dot, &none),
+    )?);
+    out.push(ctx.method(
+        quote! {
+            /// Second time derivative of the gravity term, `g̈(q, q̇, q̈)`.
+            pub fn gravity_ddot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SVector<#t, NQ>
+        },
+        vec_body(&j.gravity_ddot, &none),
+    )?);
+
+    let jet_in = Inputs(&["q3", "q4"]);
+    let mut outs = j.tau.clone();
+    outs.extend(&j.tau_dot);
+    outs.extend(&j.tau_ddot);
+    let Lowered { stmts, outputs } = ctx.lower_with(&outs, Coefs::Dynamic, &jet_in, nq);
+    let vecs = outputs.chunks(nq.max(1)).map(|c| {
+        quote! { #na::SVector::<#t, NQ>::from_array_storage(#na::ArrayStorage([[#(#c),*]])) }
+    });
+    let vecs: Vec<TokenStream> = if nq == 0 {
+        vec![quote! { #na::SVector::<#t, 0>::zeros() }; 3]
+    } else {
+        vecs.collect()
+    };
+    out.push(ctx.method(
+        quote! {
+            /// Rigid-body inverse dynamics `τ_r = M(q) q̈ + c(q, q̇) + g(q)` (links and rotors;
+            /// springs and friction left out) and its first two time derivatives along a
+            /// trajectory with the derivatives `q⁽³⁾` (`q3`) and `q⁽⁴⁾` (`q4`):
+            /// `(τ_r, τ̇_r, τ̈_r)`, in one program (Taylor mode through the recursion).
+            pub fn inverse_dynamics_jet(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>, q3: &SVector<#t, NQ>, q4: &SVector<#t, NQ>) -> (SVector<#t, NQ>, SVector<#t, NQ>, SVector<#t, NQ>)
+        },
+        quote! { #(#stmts)* (#(#vecs),*) },
+    )?);
+
+    let mut consts = quote! {};
+    if let Some(e) = &j.elastic {
+        let l = idx(e.links);
+        let ne = idx(d.robot.elastic().len());
+        let doc_l = "Number of link coordinates (the joints), the first `NL` entries of `q`.";
+        let doc_e = "Number of elastic joints (motor coordinates), the last `NE` entries of `q`.";
+        consts = quote! {
+            #[doc = #doc_l]
+            pub const NL: usize = #l;
+            #[doc = #doc_e]
+            pub const NE: usize = #ne;
+        };
+        match (&e.unsupported, runtime) {
+            (None, true) => {
+                let mut outs = e.theta.clone();
+                outs.extend(&e.theta_dot);
+                outs.extend(&e.theta_ddot);
+                outs.extend(&e.u);
+                let Lowered { stmts, outputs } =
+                    ctx.lower_with(&outs, Coefs::Dynamic, &jet_in, e.links);
+                let ne_n = d.robot.elastic().len();
+                let (th, rest) = outputs.split_at(ne_n);
+                let (thd, rest) = rest.split_at(ne_n);
+                let (thdd, u) = rest.split_at(ne_n);
+                out.push(ctx.method(
+                    quote! {
+                        /// Exact inverse dynamics of the elastic joints (reduced rotor model): the
+                        /// motor trajectory `θ = q + K⁻¹ τ_L(q, q̇, q̈)`, `θ̇`, `θ̈` (motor angles
+                        /// reflected through the gear, one per elastic joint) and the actuator
+                        /// torques `u` (one per joint: the motor torque `B θ̈ + K (θ − q)` plus motor
+                        /// friction for an elastic joint, the joint torque for a rigid one) that make
+                        /// the links follow the trajectory with the link-side jet
+                        /// `(q, q̇, q̈, q⁽³⁾, q⁽⁴⁾)` exactly.
+                        pub fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE>
+                    },
+                    quote! {
+                        #(#stmts)*
+                        ::robodyn::elastic::ElasticReference {
+                            theta: #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#th),*]])),
+                            theta_dot: #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#thd),*]])),
+                            theta_ddot: #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#thdd),*]])),
+                            u: #na::SVector::<#t, NL>::from_array_storage(#na::ArrayStorage([[#(#u),*]])),
+                        }
+                    },
+                )?);
+            }
+            (Some(why), _) => {
+                let doc = format!(
+                    "`elastic_inverse_dynamics` is not generated for this model: {why}."
+                );
+                consts = quote! {
+                    #consts
+                    #[doc = #doc]
+                    pub const ELASTIC_INVERSE_DYNAMICS: bool = false;
+                };
+            }
+            (None, false) => {}
+        }
+        if e.unsupported.is_none() {
+            consts = quote! {
+                #consts
+                /// `elastic_inverse_dynamics` is generated (reduced rotor model).
+                pub const ELASTIC_INVERSE_DYNAMICS: bool = true;
+            };
+        }
+    }
+    Ok((out, consts))
+}
