@@ -60,6 +60,8 @@ pub struct ElasticInverse {
     /// Actuator torques, one per joint: the motor torque of an elastic joint, the joint torque of
     /// a rigid one.
     pub u: Vec<Id>,
+    /// The stiffness `K` of each elastic joint (dynamic coefficients), for every elastic model.
+    pub stiffness: Vec<Id>,
     /// Why the function is not generated for this model (`Some`: the expressions above are
     /// empty).
     pub unsupported: Option<String>,
@@ -133,6 +135,12 @@ pub fn derive(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> Jets {
 fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
     let links = robot.joints.len();
     let elastic = robot.elastic();
+    let mut stiffness = Vec::new();
+    for &j in &elastic {
+        // K_j = ∂τ_j/∂q_j of the elastic force k_j (q_j − θ_j) on the link row
+        let mut d = Differentiator::new(Var::Q(j as u32));
+        stiffness.push(d.diff(a, src.joint_forces[j]));
+    }
     let motor = |v: Var| matches!(v, Var::Q(i) | Var::Qd(i) | Var::Qdd(i) if i as usize >= links);
     let empty = |why: String| ElasticInverse {
         links,
@@ -140,6 +148,7 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
         theta_dot: Vec::new(),
         theta_ddot: Vec::new(),
         u: Vec::new(),
+        stiffness: stiffness.clone(),
         unsupported: Some(why),
     };
     // the link rows of the elastic joints must not involve the motors (reduced model)
@@ -157,10 +166,7 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
     let mut theta_dot = Vec::new();
     let mut theta_ddot = Vec::new();
     for (k, &j) in elastic.iter().enumerate() {
-        // K_j = ∂τ_j/∂q_j of the elastic force k_j (q_j − θ_j) on the link row
-        let mut d = Differentiator::new(Var::Q(j as u32));
-        let stiffness = d.diff(a, src.joint_forces[j]);
-        let Some(inv) = a.recip(stiffness) else {
+        let Some(inv) = a.recip(stiffness[k]) else {
             return empty(format!("joint `{}` has zero stiffness", robot.joints[j].name));
         };
         for (out, base, tl) in [
@@ -197,6 +203,7 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
         theta_dot,
         theta_ddot,
         u,
+        stiffness,
         unsupported: None,
     }
 }

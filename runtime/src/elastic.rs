@@ -2,7 +2,8 @@
 //! `elastic_inverse_dynamics` functions return, and the trait that makes user code generic over
 //! elastic robots.
 
-use nalgebra::SVector;
+use crate::model::{Dynamics, DynamicsError, TimeDerivatives};
+use nalgebra::{SMatrix, SVector};
 
 /// The motor trajectory and actuator torques that make the links of an elastic robot follow a
 /// link trajectory exactly (`L` joints, `E` of them elastic).
@@ -30,4 +31,172 @@ pub trait ElasticInverseDynamics<const L: usize, const E: usize> {
         q3: &SVector<f64, L>,
         q4: &SVector<f64, L>,
     ) -> ElasticReference<L, E>;
+}
+
+/// An elastic-joint robot with every joint elastic under the reduced rotor model (`L` joints,
+/// `N = 2L` coordinates `q = (q_links, θ_motors)`): what feedback linearization needs besides the
+/// generated dynamics and time derivatives.
+pub trait ElasticControl<const L: usize, const N: usize>: Dynamics<N> + TimeDerivatives<N> {
+    /// The transmission stiffnesses `K` (diagonal), one per joint.
+    fn stiffness(&self) -> SVector<f64, L>;
+}
+
+fn stack<const L: usize, const N: usize>(link: &SVector<f64, L>, motor: &SVector<f64, L>) -> SVector<f64, N> {
+    let mut v = SVector::<f64, N>::zeros();
+    v.fixed_rows_mut::<L>(0).copy_from(link);
+    v.fixed_rows_mut::<L>(L).copy_from(motor);
+    v
+}
+
+fn link_block<const L: usize, const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, L, L> {
+    m.fixed_view::<L, L>(0, 0).into_owned()
+}
+
+/// `(q̈, q⁽³⁾)` of the links from the measured link and motor states: `q̈` from the link rows of
+/// the forward dynamics (the motor torque does not enter them in the reduced model), `q⁽³⁾`
+/// from the time derivative of the link equations, `τ̇_r,L(q, q̇, q̈, q⁽³⁾) + K (q̇ − θ̇) = 0`,
+/// which is affine in `q⁽³⁾` with the link block of `M`.
+pub fn linearizing_state<R, const L: usize, const N: usize>(
+    r: &R,
+    q: &SVector<f64, L>,
+    qd: &SVector<f64, L>,
+    theta: &SVector<f64, L>,
+    theta_dot: &SVector<f64, L>,
+) -> Result<(SVector<f64, L>, SVector<f64, L>), DynamicsError>
+where
+    R: ElasticControl<L, N> + ?Sized,
+{
+    assert_eq!(N, 2 * L, "an all-elastic robot has twice as many coordinates as joints");
+    let x = stack::<L, N>(q, theta);
+    let v = stack::<L, N>(qd, theta_dot);
+    let acc = r.forward_dynamics(&x, &v, &SVector::zeros())?;
+    let qdd = acc.fixed_rows::<L>(0).into_owned();
+    let zero = SVector::<f64, N>::zeros();
+    let (_, tau_dot, _) = r.inverse_dynamics_jet(&x, &v, &acc, &zero, &zero);
+    let k = r.stiffness();
+    let rhs = -(tau_dot.fixed_rows::<L>(0) + k.component_mul(&(qd - theta_dot)));
+    let m = link_block::<L, N>(&r.mass_matrix(&x));
+    let q3 = m
+        .cholesky()
+        .ok_or(DynamicsError::NotPositiveDefinite)?
+        .solve(&rhs);
+    Ok((qdd, q3))
+}
+
+/// The static state feedback `u(q, q̇, θ, θ̇, v)` that makes the closed loop `q⁽⁴⁾ = v`
+/// (decoupling matrix `B K⁻¹ M`): with `(q̈, q⁽³⁾)` from [`linearizing_state`], the motor
+/// acceleration that satisfies the second derivative of the link equations with `q⁽⁴⁾ = v`,
+/// `θ̈ = q̈ + K⁻¹ τ̈_r,L(q, q̇, q̈, q⁽³⁾, v)`, and the motor torques of the inverse dynamics at that
+/// state (`B θ̈ + K (θ − q)` plus motor friction).
+pub fn feedback_linearization<R, const L: usize, const N: usize>(
+    r: &R,
+    q: &SVector<f64, L>,
+    qd: &SVector<f64, L>,
+    theta: &SVector<f64, L>,
+    theta_dot: &SVector<f64, L>,
+    v: &SVector<f64, L>,
+) -> Result<SVector<f64, L>, DynamicsError>
+where
+    R: ElasticControl<L, N> + ?Sized,
+{
+    let (qdd, q3) = linearizing_state::<R, L, N>(r, q, qd, theta, theta_dot)?;
+    let x = stack::<L, N>(q, theta);
+    let vel = stack::<L, N>(qd, theta_dot);
+    let zero = SVector::<f64, L>::zeros();
+    let (_, _, tau_ddot) = r.inverse_dynamics_jet(
+        &x,
+        &vel,
+        &stack::<L, N>(&qdd, &zero),
+        &stack::<L, N>(&q3, &zero),
+        &stack::<L, N>(v, &zero),
+    );
+    let k = r.stiffness();
+    let theta_ddot = qdd + tau_ddot.fixed_rows::<L>(0).component_div(&k);
+    let tau = r.inverse_dynamics(&x, &vel, &stack::<L, N>(&qdd, &theta_ddot));
+    Ok(tau.fixed_rows::<L>(L).into_owned())
+}
+
+/// Why a [`Tracking`] controller cannot be built.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GainError {
+    /// A pole is not a finite negative real number.
+    UnstablePole(f64),
+}
+
+impl std::fmt::Display for GainError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GainError::UnstablePole(p) => write!(
+                f,
+                "closed-loop pole {p} is not a finite negative real number"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for GainError {}
+
+/// Trajectory tracking on the feedback-linearized elastic robot:
+/// `v = q_d⁽⁴⁾ + Σ_{i<4} k_i (q_d⁽ⁱ⁾ − q⁽ⁱ⁾)`, the same gains for every joint, chosen so that the
+/// error of each joint obeys `e⁽⁴⁾ + k₃ e⁽³⁾ + k₂ ë + k₁ ė + k₀ e = 0` with the given poles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tracking {
+    /// `k₀ … k₃`.
+    pub gains: [f64; 4],
+}
+
+impl Tracking {
+    /// Gains placing the closed-loop poles at `poles` (each real and negative, e.g.
+    /// `[-5.0, -6.0, -7.0, -8.0]`): the coefficients of `(s − p₁)(s − p₂)(s − p₃)(s − p₄)`.
+    pub fn from_poles(poles: [f64; 4]) -> Result<Self, GainError> {
+        if let Some(&p) = poles.iter().find(|p| !(p.is_finite() && **p < 0.0)) {
+            return Err(GainError::UnstablePole(p));
+        }
+        // polynomial coefficients, lowest degree first, of Π (s − p)
+        let mut c = vec![1.0];
+        for p in poles {
+            let mut next = vec![0.0; c.len() + 1];
+            for (i, &ci) in c.iter().enumerate() {
+                next[i + 1] += ci;
+                next[i] -= p * ci;
+            }
+            c = next;
+        }
+        Ok(Tracking {
+            gains: [c[0], c[1], c[2], c[3]],
+        })
+    }
+
+    /// `v` from the desired jet `[q_d, q̇_d, q̈_d, q_d⁽³⁾, q_d⁽⁴⁾]` and the actual
+    /// `[q, q̇, q̈, q⁽³⁾]`.
+    pub fn command<const L: usize>(
+        &self,
+        desired: &[SVector<f64, L>; 5],
+        actual: &[SVector<f64, L>; 4],
+    ) -> SVector<f64, L> {
+        let mut v = desired[4];
+        for i in 0..4 {
+            v += (desired[i] - actual[i]) * self.gains[i];
+        }
+        v
+    }
+
+    /// The motor torques that track `desired` from the measured link and motor states
+    /// (`linearizing_state`, then `command`, then `feedback_linearization`).
+    pub fn torque<R, const L: usize, const N: usize>(
+        &self,
+        r: &R,
+        desired: &[SVector<f64, L>; 5],
+        q: &SVector<f64, L>,
+        qd: &SVector<f64, L>,
+        theta: &SVector<f64, L>,
+        theta_dot: &SVector<f64, L>,
+    ) -> Result<SVector<f64, L>, DynamicsError>
+    where
+        R: ElasticControl<L, N> + ?Sized,
+    {
+        let (qdd, q3) = linearizing_state::<R, L, N>(r, q, qd, theta, theta_dot)?;
+        let v = self.command(desired, &[*q, *qd, qdd, q3]);
+        feedback_linearization::<R, L, N>(r, q, qd, theta, theta_dot, &v)
+    }
 }

@@ -4,7 +4,7 @@
 
 use super::code::Lowered;
 use super::derivatives::Inputs;
-use super::module::{Coefs, Ctx, idx};
+use super::module::{Coefs, Ctx, doc_attrs, idx};
 use crate::derivation::Derivation;
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -99,6 +99,32 @@ pub(crate) fn methods(
             #[doc = #doc_e]
             pub const NE: usize = #ne;
         };
+        let Lowered { stmts, outputs } = ctx.lower_with(&e.stiffness, Coefs::Dynamic, &none, nq);
+        out.push(ctx.method(
+            quote! {
+                /// The transmission stiffnesses `K` of the elastic joints (joint order) [N·m/rad or N/m].
+                pub fn stiffness(&self) -> SVector<#t, NE>
+            },
+            quote! {
+                #(#stmts)*
+                #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#outputs),*]]))
+            },
+        )?);
+        let all_elastic = d.robot.elastic().len() == e.links;
+        if all_elastic && e.unsupported.is_none() && runtime {
+            out.push(quote! {
+                /// Link accelerations and jerks `(q̈, q⁽³⁾)` from the measured link and motor states
+                /// (see `robodyn::elastic::linearizing_state`).
+                pub fn linearizing_state(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, theta: &SVector<#t, NE>, theta_dot: &SVector<#t, NE>) -> Result<(SVector<#t, NL>, SVector<#t, NL>), ::robodyn::model::DynamicsError> {
+                    ::robodyn::elastic::linearizing_state::<Self, NL, NQ>(self, q, qd, theta, theta_dot)
+                }
+                /// The static state feedback that makes the closed loop `q⁽⁴⁾ = v` (decoupling matrix
+                /// `B K⁻¹ M`; see `robodyn::elastic::feedback_linearization`): the motor torques.
+                pub fn feedback_linearization(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, theta: &SVector<#t, NE>, theta_dot: &SVector<#t, NE>, v: &SVector<#t, NL>) -> Result<SVector<#t, NL>, ::robodyn::model::DynamicsError> {
+                    ::robodyn::elastic::feedback_linearization::<Self, NL, NQ>(self, q, qd, theta, theta_dot, v)
+                }
+            });
+        }
         match (&e.unsupported, runtime) {
             (None, true) => {
                 let mut outs = e.theta.clone();
@@ -134,12 +160,12 @@ pub(crate) fn methods(
                 )?);
             }
             (Some(why), _) => {
-                let doc = format!(
+                let doc = doc_attrs(&format!(
                     "`elastic_inverse_dynamics` is not generated for this model: {why}."
-                );
+                ));
                 consts = quote! {
                     #consts
-                    #[doc = #doc]
+                    #doc
                     pub const ELASTIC_INVERSE_DYNAMICS: bool = false;
                 };
             }

@@ -406,11 +406,23 @@ pub fn module_with_progress(
     let (jet_methods, jet_consts) = super::jets::methods(&ctx, d, opts.runtime())?;
     derivative_methods.extend(jet_methods);
     let elastic_impl = match &d.jets.elastic {
-        Some(e) if e.unsupported.is_none() && opts.runtime() => quote! {
-            impl ::robodyn::elastic::ElasticInverseDynamics<NL, NE> for #tname {
-                fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4) }
+        Some(e) if e.unsupported.is_none() && opts.runtime() => {
+            let control = if robot.elastic().len() == e.links {
+                quote! {
+                    impl ::robodyn::elastic::ElasticControl<NL, NQ> for #tname {
+                        fn stiffness(&self) -> SVector<#t, NL> { #tname::stiffness(self) }
+                    }
+                }
+            } else {
+                quote! {}
+            };
+            quote! {
+                impl ::robodyn::elastic::ElasticInverseDynamics<NL, NE> for #tname {
+                    fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4) }
+                }
+                #control
             }
-        },
+        }
         _ => quote! {},
     };
 
