@@ -4,6 +4,7 @@
 //! request; the message says what and where), 2 for command-line usage errors.
 
 mod consistent_fit;
+mod elastic_cmd;
 mod eval_cmd;
 mod evaluated_model;
 mod excite_cmd;
@@ -57,6 +58,9 @@ enum Command {
     /// Write a periodic excitation trajectory (Fourier series, at rest at both ends) optimized
     /// for identification within the model's limits, as CSV.
     Excite(excite_cmd::ExciteArgs),
+    /// Motor trajectory and motor torques that make the links of an elastic-joint robot follow a
+    /// link trajectory exactly (CSV in, CSV out).
+    Elastic(elastic_cmd::ElasticArgs),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +69,7 @@ fn main() -> ExitCode {
         None => show_cmd::run(&show_cmd::ShowArgs::default_model()),
         Some(Command::Show(args)) => show_cmd::run(args),
         Some(Command::Generate(args)) => generate_cmd::run(args),
+        Some(Command::Elastic(args)) => elastic_cmd::run(args),
         Some(Command::Eval(args)) => eval_cmd::run(args),
         Some(Command::Import(args)) => import_cmd::run(args),
         Some(Command::Interaction(args)) => interaction_cmd::run(args),

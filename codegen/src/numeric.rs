@@ -202,6 +202,25 @@ impl<'d> Evaluator<'d> {
             dqdd_dtau: block(2),
         })
     }
+    /// The program of the elastic inverse dynamics (outputs `θ, θ̇, θ̈` per elastic joint, then
+    /// `u` per joint; empty when the model has none).
+    pub fn elastic_program(&self) -> Program {
+        let outs: Vec<Id> = match &self.d.jets.elastic {
+            Some(e) if e.unsupported.is_none() => [&e.theta, &e.theta_dot, &e.theta_ddot, &e.u]
+                .into_iter()
+                .flatten()
+                .copied()
+                .collect(),
+            _ => Vec::new(),
+        };
+        Program::new(&self.d.arena, &outs)
+    }
+    /// Evaluates [`elastic_program`](Self::elastic_program) at the link-side jet
+    /// `[q, q̇, q̈, q⁽³⁾, q⁽⁴⁾]` (each one value per joint).
+    pub fn elastic_inverse_dynamics(&self, p: &Program, jet: &[&[f64]]) -> Vec<f64> {
+        let inputs: Vec<f64> = jet[3].iter().chain(jet[4]).copied().collect();
+        self.run_with(p, Set::Dynamic, jet[0], jet[1], jet[2], &inputs)
+    }
     /// `J̇(q, q̇)` of frame `k`, 6 × nq.
     pub fn jacobian_dot(&self, k: usize, q: &[f64], qd: &[f64]) -> Vec<Vec<f64>> {
         let outs = self.d.derivatives.frames[k].jacobian_dot.concat();

@@ -16,6 +16,7 @@ pub mod math;
 pub mod model;
 pub mod prelude;
 pub mod sns;
+pub mod trajectory;
 pub mod visual;
 
 pub use nalgebra;
