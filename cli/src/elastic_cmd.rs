@@ -44,7 +44,10 @@ pub fn run(args: &ElasticArgs) -> Result<(), String> {
         .as_ref()
         .ok_or_else(|| format!("{}: the model has no elastic joints", args.model))?;
     if let Some(why) = &e.unsupported {
-        return Err(format!("{}: no exact elastic inverse dynamics: {why}", args.model));
+        return Err(format!(
+            "{}: no exact elastic inverse dynamics: {why}",
+            args.model
+        ));
     }
     let params = model_arg::parameter_values(robot, &args.set)?;
     let ev = Evaluator::new(&d, params);
@@ -54,7 +57,11 @@ pub fn run(args: &ElasticArgs) -> Result<(), String> {
     let tr = Trajectory::from_csv(&args.trajectory, &text, &joints, ORDER)
         .map_err(|err| err.to_string())?;
     if !tr.fitted.is_empty() {
-        let names: Vec<String> = tr.fitted.iter().map(|&k| format!("{}.*", prefix(k))).collect();
+        let names: Vec<String> = tr
+            .fitted
+            .iter()
+            .map(|&k| format!("{}.*", prefix(k)))
+            .collect();
         eprintln!(
             "{}: {} computed from a local polynomial fit of the positions",
             args.trajectory,
@@ -74,7 +81,9 @@ pub fn run(args: &ElasticArgs) -> Result<(), String> {
     out.push('\n');
     let program = ev.elastic_program();
     for i in 0..tr.t.len() {
-        let jet: Vec<&[f64]> = (0..=ORDER).map(|k| tr.derivatives[k][i].as_slice()).collect();
+        let jet: Vec<&[f64]> = (0..=ORDER)
+            .map(|k| tr.derivatives[k][i].as_slice())
+            .collect();
         let v = ev.elastic_inverse_dynamics(&program, &jet);
         if let Some(k) = v.iter().position(|x| !x.is_finite()) {
             return Err(format!(

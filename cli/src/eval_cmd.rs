@@ -56,10 +56,12 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
     let (dtau_dq, dtau_dqd) = ev.inverse_dynamics_derivatives(&q, &qd, &qdd);
     let tau = ev.inverse_dynamics(&q, &qd, &qdd);
     // the forward dynamics' derivatives at τ = τ(q, q̇, q̈), where q̈ = FD(q, q̇, τ)
-    let fd = ev.forward_dynamics_derivatives(&q, &qd, &tau).ok_or_else(|| {
-        "the inertia matrix is not positive definite at this state: check masses and inertias"
-            .to_string()
-    })?;
+    let fd = ev
+        .forward_dynamics_derivatives(&q, &qd, &tau)
+        .ok_or_else(|| {
+            "the inertia matrix is not positive definite at this state: check masses and inertias"
+                .to_string()
+        })?;
     let out = json!({
         "model": robot.name,
         "coordinates": names,

@@ -18,9 +18,9 @@
 
 use crate::derivatives::{self, Derivatives};
 use crate::emit::stats;
-use crate::jets::{self, Jets};
 use crate::expr::transform::{Differentiator, Substitution};
 use crate::expr::{Arena, Id, Number, Var, eval::Program};
+use crate::jets::{self, Jets};
 use crate::mechanics::chain::Chain;
 use crate::mechanics::kinematics::{self, FrameKinematics};
 use crate::mechanics::rnea::{self, Terms};

@@ -235,14 +235,27 @@ pub fn counts(d: &crate::derivation::Derivation) -> Vec<(String, crate::emit::st
         ),
         ("forward_dynamics".into(), count(a, &fd)),
         ("forward_dynamics_derivatives".into(), count(a, &fdd)),
-        ("inverse_dynamics_jvp".into(), count(a, &x.inverse_dynamics_jvp)),
+        (
+            "inverse_dynamics_jvp".into(),
+            count(a, &x.inverse_dynamics_jvp),
+        ),
     ];
     let j = &d.jets;
-    out.push(("mass_matrix_dot".into(), count(a, &j.mass_matrix_dot.concat())));
-    out.push(("mass_matrix_ddot".into(), count(a, &j.mass_matrix_ddot.concat())));
+    out.push((
+        "mass_matrix_dot".into(),
+        count(a, &j.mass_matrix_dot.concat()),
+    ));
+    out.push((
+        "mass_matrix_ddot".into(),
+        count(a, &j.mass_matrix_ddot.concat()),
+    ));
     out.push(("gravity_dot".into(), count(a, &j.gravity_dot)));
     out.push(("gravity_ddot".into(), count(a, &j.gravity_ddot)));
-    let jet: Vec<Id> = [&j.tau, &j.tau_dot, &j.tau_ddot].into_iter().flatten().copied().collect();
+    let jet: Vec<Id> = [&j.tau, &j.tau_dot, &j.tau_ddot]
+        .into_iter()
+        .flatten()
+        .copied()
+        .collect();
     out.push(("inverse_dynamics_jet".into(), count(a, &jet)));
     if let Some(e) = j.elastic.as_ref().filter(|e| e.unsupported.is_none()) {
         let all: Vec<Id> = [&e.theta, &e.theta_dot, &e.theta_ddot, &e.u]

@@ -237,7 +237,10 @@ mod tests {
             for i in 0..n {
                 // M x = b
                 let r: f64 = (0..n).map(|j| mv[i * n + j] * xv[j]).sum();
-                assert!((r - (i as f64 + 1.0) / 3.0).abs() < 1e-12, "n {n} row {i}: {r}");
+                assert!(
+                    (r - (i as f64 + 1.0) / 3.0).abs() < 1e-12,
+                    "n {n} row {i}: {r}"
+                );
                 // M M⁻¹ = I
                 for j in 0..n {
                     let e: f64 = (0..n).map(|k| mv[i * n + k] * iv[k * n + j]).sum();

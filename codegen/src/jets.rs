@@ -69,12 +69,7 @@ pub struct ElasticInverse {
 
 /// `(d/dt x, d²/dt² x)` of each expression along the jet of the first `n` coordinates, with
 /// `q⁽³⁾_i = Input(i)` and `q⁽⁴⁾_i = Input(chunk + i)`.
-pub fn time_derivatives(
-    a: &mut Arena,
-    exprs: &[Id],
-    n: usize,
-    chunk: usize,
-) -> (Vec<Id>, Vec<Id>) {
+pub fn time_derivatives(a: &mut Arena, exprs: &[Id], n: usize, chunk: usize) -> (Vec<Id>, Vec<Id>) {
     let mut first = Vec::new();
     for i in 0..n as u32 {
         first.push((Var::Q(i), a.var(Var::Qd(i))));
@@ -167,7 +162,10 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
     let mut theta_ddot = Vec::new();
     for (k, &j) in elastic.iter().enumerate() {
         let Some(inv) = a.recip(stiffness[k]) else {
-            return empty(format!("joint `{}` has zero stiffness", robot.joints[j].name));
+            return empty(format!(
+                "joint `{}` has zero stiffness",
+                robot.joints[j].name
+            ));
         };
         for (out, base, tl) in [
             (&mut theta, Var::Q(j as u32), link_rows[k]),

@@ -159,7 +159,13 @@ impl<'d> Evaluator<'d> {
         let x = &self.d.derivatives;
         let n = self.d.robot.dof();
         let outs = [x.dtau_dq.concat(), x.dtau_dqd.concat()].concat();
-        let v = self.run(&Program::new(&self.d.arena, &outs), Set::Dynamic, q, qd, qdd);
+        let v = self.run(
+            &Program::new(&self.d.arena, &outs),
+            Set::Dynamic,
+            q,
+            qd,
+            qdd,
+        );
         let (a, b) = v.split_at(n * n);
         (Self::rows(a.to_vec(), n), Self::rows(b.to_vec(), n))
     }
@@ -170,7 +176,10 @@ impl<'d> Evaluator<'d> {
     }
     /// `M(q)⁻¹` (the generated factorization), row-major.
     pub fn mass_matrix_inverse(&self, q: &[f64]) -> Vec<Vec<f64>> {
-        let p = Program::new(&self.d.arena, &self.d.derivatives.mass_matrix_inverse.concat());
+        let p = Program::new(
+            &self.d.arena,
+            &self.d.derivatives.mass_matrix_inverse.concat(),
+        );
         Self::rows(self.run(&p, Set::Inertial, q, &[], &[]), self.d.robot.dof())
     }
     /// The generated forward dynamics and its derivatives at `(q, q̇, τ)`:
@@ -194,7 +203,8 @@ impl<'d> Evaluator<'d> {
         if !v[..n].iter().all(|&d| d > 0.0 && d.is_finite()) || !v.iter().all(|x| x.is_finite()) {
             return None;
         }
-        let block = |k: usize| Self::rows(v[2 * n + k * n * n..2 * n + (k + 1) * n * n].to_vec(), n);
+        let block =
+            |k: usize| Self::rows(v[2 * n + k * n * n..2 * n + (k + 1) * n * n].to_vec(), n);
         Some(ForwardValues {
             qdd: v[n..2 * n].to_vec(),
             dqdd_dq: block(0),

@@ -5,6 +5,8 @@
 //!   this package's `build.rs`, with checks of its generated model against closed forms.
 //! - [`elastic_2r`]: the seed's elastic 2R under PD control of the motor angles, integrated with
 //!   [`integrate::rk4_step`], with energy bookkeeping.
+//! - [`elastic_circle`]: the elastic 2R (reduced rotor model) with its tip on a circle, feedback
+//!   linearization against a rigid motor PD.
 //! - [`sns_path`]: SNS at the acceleration level on the seed's 4R along a Cartesian circle.
 //! - [`plot`]: the SVG figures (plotters, SVG backend only).
 //!
@@ -14,9 +16,11 @@
 // allowed inside them.
 robodyn::include_model!("planar_2r_elastic");
 robodyn::include_model!("planar_4r");
+robodyn::include_model!("planar_2r_elastic_simplified");
 robodyn::include_model!("scara_elastic");
 
 pub mod elastic_2r;
+pub mod elastic_circle;
 pub mod error;
 pub mod integrate;
 pub mod plot;

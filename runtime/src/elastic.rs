@@ -41,7 +41,10 @@ pub trait ElasticControl<const L: usize, const N: usize>: Dynamics<N> + TimeDeri
     fn stiffness(&self) -> SVector<f64, L>;
 }
 
-fn stack<const L: usize, const N: usize>(link: &SVector<f64, L>, motor: &SVector<f64, L>) -> SVector<f64, N> {
+fn stack<const L: usize, const N: usize>(
+    link: &SVector<f64, L>,
+    motor: &SVector<f64, L>,
+) -> SVector<f64, N> {
     let mut v = SVector::<f64, N>::zeros();
     v.fixed_rows_mut::<L>(0).copy_from(link);
     v.fixed_rows_mut::<L>(L).copy_from(motor);
@@ -66,7 +69,11 @@ pub fn linearizing_state<R, const L: usize, const N: usize>(
 where
     R: ElasticControl<L, N> + ?Sized,
 {
-    assert_eq!(N, 2 * L, "an all-elastic robot has twice as many coordinates as joints");
+    assert_eq!(
+        N,
+        2 * L,
+        "an all-elastic robot has twice as many coordinates as joints"
+    );
     let x = stack::<L, N>(q, theta);
     let v = stack::<L, N>(qd, theta_dot);
     let acc = r.forward_dynamics(&x, &v, &SVector::zeros())?;

@@ -97,13 +97,19 @@ impl std::fmt::Display for TrajectoryError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             TrajectoryError::Empty { source_name } => {
-                write!(f, "{source_name}: no header line (expected `t,q.<joint>,...`)")
+                write!(
+                    f,
+                    "{source_name}: no header line (expected `t,q.<joint>,...`)"
+                )
             }
             TrajectoryError::MissingColumn {
                 source_name,
                 column,
                 detail,
-            } => write!(f, "{source_name}: line 1: missing column `{column}`{detail}"),
+            } => write!(
+                f,
+                "{source_name}: line 1: missing column `{column}`{detail}"
+            ),
             TrajectoryError::BadValue {
                 source_name,
                 line,
@@ -166,9 +172,7 @@ impl Trajectory {
             .enumerate()
             .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
         let Some((_, header)) = lines.next() else {
-            return Err(TrajectoryError::Empty {
-                source_name: src(),
-            });
+            return Err(TrajectoryError::Empty { source_name: src() });
         };
         let names: Vec<&str> = header.split(',').map(str::trim).collect();
         let find = |c: &str| names.iter().position(|n| *n == c);
@@ -180,7 +184,10 @@ impl Trajectory {
         // columns per derivative order: Some(columns) when given for every joint
         let mut cols: Vec<Option<Vec<usize>>> = Vec::new();
         for k in 0..=order {
-            let wanted: Vec<String> = joints.iter().map(|j| format!("{}.{j}", prefix(k))).collect();
+            let wanted: Vec<String> = joints
+                .iter()
+                .map(|j| format!("{}.{j}", prefix(k)))
+                .collect();
             let found: Vec<Option<usize>> = wanted.iter().map(|w| find(w)).collect();
             if found.iter().all(Option::is_some) {
                 cols.push(Some(found.into_iter().flatten().collect()));
@@ -324,11 +331,15 @@ fn fit_derivatives(t: &[f64], q: &[Vec<f64>], order: usize, degree: usize) -> Ve
             .map(|&k| (t[k] - t[i]).abs())
             .fold(0.0f64, f64::max)
             .max(f64::MIN_POSITIVE);
-        let a = DMatrix::from_fn(w, degree + 1, |r, c| ((t[idx[r]] - t[i]) / scale).powi(c as i32));
+        let a = DMatrix::from_fn(w, degree + 1, |r, c| {
+            ((t[idx[r]] - t[i]) / scale).powi(c as i32)
+        });
         let svd = a.svd(true, true);
         for j in 0..joints {
             let b = DVector::from_iterator(w, idx.iter().map(|&k| q[k][j]));
-            let Ok(c) = svd.solve(&b, 1e-13) else { continue };
+            let Ok(c) = svd.solve(&b, 1e-13) else {
+                continue;
+            };
             let mut fact = 1.0;
             for k in 0..=order {
                 if k > 0 {
@@ -370,7 +381,11 @@ mod tests {
             for k in 0..=4 {
                 let tol = [1e-12, 1e-9, 1e-6, 1e-3, 0.3][k];
                 let got = tr.derivatives[k][i][0];
-                assert!((got - want[k]).abs() < tol, "order {k} at t = {t}: {got} vs {}", want[k]);
+                assert!(
+                    (got - want[k]).abs() < tol,
+                    "order {k} at t = {t}: {got} vs {}",
+                    want[k]
+                );
             }
         }
     }
@@ -385,7 +400,13 @@ mod tests {
     #[test]
     fn a_jump_in_the_acceleration_is_refused_with_its_line() {
         // q = t² / 2 for t < 0.2, then a straight line: q̈ jumps from 1 to 0 at line 202
-        let text = csv(400, 1e-3, |t| if t < 0.2 { 0.5 * t * t } else { 0.02 + 0.2 * (t - 0.2) });
+        let text = csv(400, 1e-3, |t| {
+            if t < 0.2 {
+                0.5 * t * t
+            } else {
+                0.02 + 0.2 * (t - 0.2)
+            }
+        });
         match Trajectory::from_csv("x.csv", &text, &["a".into()], 4) {
             Err(TrajectoryError::NotSmooth { line, order: 4, .. }) => {
                 assert!((195..=210).contains(&line), "line {line}")
@@ -415,6 +436,9 @@ mod tests {
         ));
         let two = ["a".to_string(), "b".to_string()];
         let e = Trajectory::from_csv("x.csv", "t,q.a,q.b,qd.a\n0,1,2,3\n", &two, 1).unwrap_err();
-        assert!(e.to_string().contains("qd.b") && e.to_string().contains("some joints only"), "{e}");
+        assert!(
+            e.to_string().contains("qd.b") && e.to_string().contains("some joints only"),
+            "{e}"
+        );
     }
 }

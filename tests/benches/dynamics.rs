@@ -1,8 +1,13 @@
 //! Cost of every generated function of `panda`, `ur5` and the seed's robots (`planar_2r_elastic`,
 //! `planar_4r`) at nominal parameters: `mass_matrix`, `inverse_dynamics`, `gravity`, `coriolis`,
 //! `coriolis_matrix`, `joint_forces`, `forward_dynamics`, `regressor`, `inertial_regressor`, and
-//! the pose, Jacobian and `J̇q̇` of the first named frame, cycling through a fixed set of 64 seeded
-//! random states (inputs behind `black_box`). Criterion reports the time per call.
+//! the derivatives (`inverse_dynamics_derivatives`, `gravity_derivative`, `mass_matrix_inverse`,
+//! `forward_dynamics_derivatives`, `inverse_dynamics_jvp`, `mass_matrix_dot`,
+//! `inverse_dynamics_jet`), the generic Cholesky forward dynamics that the generated one
+//! replaced, the pose, Jacobian, `J̇q̇`, `J̇` and acceleration derivatives of the first named
+//! frame, and the elastic Panda's `elastic_inverse_dynamics` beside its `inverse_dynamics`,
+//! cycling through a fixed set of 64 seeded random states (inputs behind `black_box`).
+//! Criterion reports the time per call.
 //!
 //! Run: `cargo bench -p robodyn-tests --bench dynamics` (add `RUSTFLAGS="-C target-cpu=native"`
 //! for FMA and wide vectors, as in `benches/pinocchio/run.sh`).
@@ -15,7 +20,7 @@ use nalgebra::SVector;
 use robodyn::model::Kinematics;
 use robodyn_tests::oracle::load_robot;
 use robodyn_tests::sampling::{draw_state, nominal_parameters, rng};
-use robodyn_tests::{GeneratedModel, panda, planar_2r_elastic, planar_4r, ur5};
+use robodyn_tests::{GeneratedModel, panda, panda_elastic, planar_2r_elastic, planar_4r, ur5};
 
 type States<const N: usize> = Vec<(SVector<f64, N>, SVector<f64, N>, SVector<f64, N>)>;
 
@@ -92,6 +97,114 @@ fn bench_model<R: GeneratedModel<N, P, PM>, const N: usize, const P: usize, cons
             r.forward_dynamics(black_box(q), black_box(qd), black_box(tau))
         })
     });
+    // the generic path that the generated forward dynamics replaced: M, c, g, τ_j and a
+    // run-time Cholesky solve
+    group.bench_function("forward_dynamics_generic_cholesky", |b| {
+        b.iter(|| {
+            let (q, qd, tau) = &s[next()];
+            let (q, qd) = (black_box(q), black_box(qd));
+            let rhs = black_box(tau) - r.coriolis(q, qd) - r.gravity(q) - r.joint_forces(q, qd);
+            robodyn::model::solve_forward(r.mass_matrix(q), rhs)
+        })
+    });
+    group.bench_function("inverse_dynamics_derivatives", |b| {
+        b.iter(|| {
+            let (q, qd, qdd) = &s[next()];
+            r.inverse_dynamics_derivatives(black_box(q), black_box(qd), black_box(qdd))
+        })
+    });
+    group.bench_function("gravity_derivative", |b| {
+        b.iter(|| r.gravity_derivative(black_box(&s[next()].0)))
+    });
+    group.bench_function("mass_matrix_inverse", |b| {
+        b.iter(|| r.mass_matrix_inverse(black_box(&s[next()].0)))
+    });
+    group.bench_function("forward_dynamics_derivatives", |b| {
+        b.iter(|| {
+            let (q, qd, tau) = &s[next()];
+            r.forward_dynamics_derivatives(black_box(q), black_box(qd), black_box(tau))
+        })
+    });
+    group.bench_function("inverse_dynamics_jvp", |b| {
+        b.iter(|| {
+            let (q, qd, qdd) = &s[next()];
+            let (dq, dqd, dqdd) = &s[next()];
+            r.inverse_dynamics_jvp(
+                black_box(q),
+                black_box(qd),
+                black_box(qdd),
+                black_box(dq),
+                black_box(dqd),
+                black_box(dqdd),
+            )
+        })
+    });
+    group.bench_function("mass_matrix_dot", |b| {
+        b.iter(|| {
+            let (q, qd, _) = &s[next()];
+            r.mass_matrix_dot(black_box(q), black_box(qd))
+        })
+    });
+    group.bench_function("inverse_dynamics_jet", |b| {
+        b.iter(|| {
+            let (q, qd, qdd) = &s[next()];
+            let (_, q3, q4) = &s[next()];
+            r.inverse_dynamics_jet(
+                black_box(q),
+                black_box(qd),
+                black_box(qdd),
+                black_box(q3),
+                black_box(q4),
+            )
+        })
+    });
+    group.finish();
+}
+
+/// `elastic_inverse_dynamics` of an elastic model beside its `inverse_dynamics`.
+fn bench_elastic<
+    R,
+    const N: usize,
+    const P: usize,
+    const PM: usize,
+    const L: usize,
+    const E: usize,
+>(
+    c: &mut Criterion,
+) where
+    R: GeneratedModel<N, P, PM> + robodyn::elastic::ElasticInverseDynamics<L, E>,
+{
+    let (r, s) = states::<R, N, P, PM>();
+    let link = |v: &SVector<f64, N>| SVector::<f64, L>::from_fn(|i, _| v[i]);
+    let l: Vec<[SVector<f64, L>; 3]> = s
+        .iter()
+        .map(|(q, qd, qdd)| [link(q), link(qd), link(qdd)])
+        .collect();
+    let mut group = c.benchmark_group(format!("{}/elastic", R::NAME));
+    let mut k = 0usize;
+    let mut next = move || {
+        k = (k + 1) & 63;
+        k
+    };
+    group.bench_function("inverse_dynamics", |b| {
+        b.iter(|| {
+            let (q, qd, qdd) = &s[next()];
+            r.inverse_dynamics(black_box(q), black_box(qd), black_box(qdd))
+        })
+    });
+    group.bench_function("elastic_inverse_dynamics", |b| {
+        b.iter(|| {
+            let [q, qd, qdd] = &l[next()];
+            let [_, q3, q4] = &l[next()];
+            r.elastic_inverse_dynamics(
+                black_box(q),
+                black_box(qd),
+                black_box(qdd),
+                black_box(q3),
+                black_box(q4),
+            )
+        })
+    });
     group.finish();
 }
 
@@ -120,6 +233,18 @@ fn bench_frame<R, const N: usize, const P: usize, const PM: usize>(
         b.iter(|| {
             let (q, qd, _) = &s[next()];
             r.jacobian_dot_qdot(frame, black_box(q), black_box(qd))
+        })
+    });
+    group.bench_function("jacobian_dot", |b| {
+        b.iter(|| {
+            let (q, qd, _) = &s[next()];
+            r.jacobian_dot(frame, black_box(q), black_box(qd))
+        })
+    });
+    group.bench_function("acceleration_derivatives", |b| {
+        b.iter(|| {
+            let (q, qd, qdd) = &s[next()];
+            r.acceleration_derivatives(frame, black_box(q), black_box(qd), black_box(qdd))
         })
     });
     group.finish();
@@ -157,6 +282,14 @@ fn dynamics(c: &mut Criterion) {
         { planar_4r::P },
         { planar_4r::P_INERTIAL },
     >(c, planar_4r::Frame::ALL[0]);
+    bench_elastic::<
+        panda_elastic::PandaElastic,
+        { panda_elastic::NQ },
+        { panda_elastic::P },
+        { panda_elastic::P_INERTIAL },
+        { panda_elastic::NL },
+        { panda_elastic::NE },
+    >(c);
 }
 
 criterion_group!(benches, dynamics);

@@ -82,22 +82,43 @@ where
         close(&dmat(&dq), &tau_q, 1e-7, &format!("dtau/dq, {at}"));
         close(&dmat(&dqd), &tau_qd, 1e-7, &format!("dtau/dqd, {at}"));
         let g_q = fd_jacobian(|x| dvec(&r.gravity(x)), &q);
-        close(&dmat(&r.gravity_derivative(&q)), &g_q, 1e-7, &format!("dg/dq, {at}"));
+        close(
+            &dmat(&r.gravity_derivative(&q)),
+            &g_q,
+            1e-7,
+            &format!("dg/dq, {at}"),
+        );
 
         // M⁻¹
         let m = r.mass_matrix(&q);
         let minv = r.mass_matrix_inverse(&q);
         let cond = m.amax() * minv.amax() * N as f64;
         let id = m * minv - SMatrix::<f64, N, N>::identity();
-        assert!(id.amax() <= 1e-13 * cond, "M Minv - I = {:e}, {at}", id.amax());
+        assert!(
+            id.amax() <= 1e-13 * cond,
+            "M Minv - I = {:e}, {at}",
+            id.amax()
+        );
 
         // forward dynamics
         let tau = r.inverse_dynamics(&q, &qd, &qdd);
-        let fd = r.forward_dynamics(&q, &qd, &tau).expect("positive definite");
+        let fd = r
+            .forward_dynamics(&q, &qd, &tau)
+            .expect("positive definite");
         let rhs = tau - r.coriolis(&q, &qd) - r.gravity(&q) - r.joint_forces(&q, &qd);
         let generic = robodyn::model::solve_forward(m, rhs).expect("positive definite");
-        vclose(&dvec(&fd), &dvec(&generic), 1e-11 * cond, &format!("FD vs Cholesky, {at}"));
-        vclose(&dvec(&fd), &dvec(&qdd), 1e-11 * cond, &format!("FD(ID(qdd)), {at}"));
+        vclose(
+            &dvec(&fd),
+            &dvec(&generic),
+            1e-11 * cond,
+            &format!("FD vs Cholesky, {at}"),
+        );
+        vclose(
+            &dvec(&fd),
+            &dvec(&qdd),
+            1e-11 * cond,
+            &format!("FD(ID(qdd)), {at}"),
+        );
 
         // forward dynamics derivatives
         let (aq, aqd, atau) = r
@@ -106,23 +127,58 @@ where
         let fwd = |x: &SVector<f64, N>, v: &SVector<f64, N>| {
             dvec(&r.forward_dynamics(x, v, &tau).expect("positive definite"))
         };
-        close(&dmat(&aq), &fd_jacobian(|x| fwd(x, &qd), &q), 1e-7, &format!("dqdd/dq, {at}"));
-        close(&dmat(&aqd), &fd_jacobian(|v| fwd(&q, v), &qd), 1e-7, &format!("dqdd/dqd, {at}"));
-        close(&dmat(&atau), &dmat(&minv), 1e-12 * cond, &format!("dqdd/dtau, {at}"));
+        close(
+            &dmat(&aq),
+            &fd_jacobian(|x| fwd(x, &qd), &q),
+            1e-7,
+            &format!("dqdd/dq, {at}"),
+        );
+        close(
+            &dmat(&aqd),
+            &fd_jacobian(|v| fwd(&q, v), &qd),
+            1e-7,
+            &format!("dqdd/dqd, {at}"),
+        );
+        close(
+            &dmat(&atau),
+            &dmat(&minv),
+            1e-12 * cond,
+            &format!("dqdd/dtau, {at}"),
+        );
         let (dq_fd, dqd_fd) = r.inverse_dynamics_derivatives(&q, &qd, &fd);
-        close(&dmat(&aq), &dmat(&(-minv * dq_fd)), 1e-11 * cond, &format!("-Minv dtau/dq, {at}"));
-        close(&dmat(&aqd), &dmat(&(-minv * dqd_fd)), 1e-11 * cond, &format!("-Minv dtau/dqd, {at}"));
+        close(
+            &dmat(&aq),
+            &dmat(&(-minv * dq_fd)),
+            1e-11 * cond,
+            &format!("-Minv dtau/dq, {at}"),
+        );
+        close(
+            &dmat(&aqd),
+            &dmat(&(-minv * dqd_fd)),
+            1e-11 * cond,
+            &format!("-Minv dtau/dqd, {at}"),
+        );
 
         // JVP
         let [d1, d2, d3] = state::<N>(&draw_state(&robot, &mut rng));
         let jvp = r.inverse_dynamics_jvp(&q, &qd, &qdd, &d1, &d2, &d3);
         let lin = dq * d1 + dqd * d2 + m * d3;
-        vclose(&dvec(&jvp), &dvec(&lin), 1e-12, &format!("jvp vs Jacobians, {at}"));
+        vclose(
+            &dvec(&jvp),
+            &dvec(&lin),
+            1e-12,
+            &format!("jvp vs Jacobians, {at}"),
+        );
         let along = derivative(
             |t| dvec(&r.inverse_dynamics(&(q + d1 * t), &(qd + d2 * t), &(qdd + d3 * t))),
             H,
         );
-        vclose(&dvec(&jvp), &along, 1e-7, &format!("jvp vs differences, {at}"));
+        vclose(
+            &dvec(&jvp),
+            &along,
+            1e-7,
+            &format!("jvp vs differences, {at}"),
+        );
 
         // frames
         for &f in R::FRAMES {
@@ -130,14 +186,34 @@ where
             let j_t = derivative(|t| dmat(&r.jacobian(f, &(q + qd * t))), H);
             close(&dmat(&jd), &j_t, 1e-7, &format!("Jdot, {at}"));
             let drift = r.jacobian_dot_qdot(f, &q, &qd);
-            vclose(&dvec(&(jd * qd)), &dvec(&drift), 1e-12, &format!("Jdot qd, {at}"));
+            vclose(
+                &dvec(&(jd * qd)),
+                &dvec(&drift),
+                1e-12,
+                &format!("Jdot qd, {at}"),
+            );
             let acc = |x: &SVector<f64, N>, v: &SVector<f64, N>, w: &SVector<f64, N>| {
                 dvec(&(r.jacobian(f, x) * w + r.jacobian_dot_qdot(f, x, v)))
             };
             let (a_q, a_qd, a_qdd) = r.acceleration_derivatives(f, &q, &qd, &qdd);
-            close(&dmat(&a_q), &fd_jacobian(|x| acc(x, &qd, &qdd), &q), 1e-7, &format!("da/dq, {at}"));
-            close(&dmat(&a_qd), &fd_jacobian(|v| acc(&q, v, &qdd), &qd), 1e-7, &format!("da/dqd, {at}"));
-            close(&dmat(&a_qdd), &dmat(&r.jacobian(f, &q)), 0.0, &format!("da/dqdd, {at}"));
+            close(
+                &dmat(&a_q),
+                &fd_jacobian(|x| acc(x, &qd, &qdd), &q),
+                1e-7,
+                &format!("da/dq, {at}"),
+            );
+            close(
+                &dmat(&a_qd),
+                &fd_jacobian(|v| acc(&q, v, &qdd), &qd),
+                1e-7,
+                &format!("da/dqd, {at}"),
+            );
+            close(
+                &dmat(&a_qdd),
+                &dmat(&r.jacobian(f, &q)),
+                0.0,
+                &format!("da/dqdd, {at}"),
+            );
         }
     }
 
@@ -147,7 +223,9 @@ where
     let mut bad = qd;
     bad[N - 1] = f64::NAN;
     match r.forward_dynamics_derivatives(&q, &bad, &SVector::zeros()) {
-        Err(DynamicsError::NonFinite { input: "qd", index, .. }) => assert_eq!(index, N - 1),
+        Err(DynamicsError::NonFinite {
+            input: "qd", index, ..
+        }) => assert_eq!(index, N - 1),
         other => panic!("{}: NaN velocity gave {other:?}", R::NAME),
     }
     match r.forward_dynamics(&q, &qd, &bad) {

@@ -14,29 +14,49 @@
 #![allow(clippy::needless_range_loop)]
 
 use nalgebra::SVector;
-use robodyn::elastic::{ElasticControl, GainError, Tracking, feedback_linearization, linearizing_state};
+use robodyn::elastic::{
+    ElasticControl, GainError, Tracking, feedback_linearization, linearizing_state,
+};
 use robodyn_tests::finite_difference::derivative;
 
-fn stack<const L: usize, const N: usize>(a: &SVector<f64, L>, b: &SVector<f64, L>) -> SVector<f64, N> {
+fn stack<const L: usize, const N: usize>(
+    a: &SVector<f64, L>,
+    b: &SVector<f64, L>,
+) -> SVector<f64, N> {
     let mut v = SVector::<f64, N>::zeros();
     v.fixed_rows_mut::<L>(0).copy_from(a);
     v.fixed_rows_mut::<L>(L).copy_from(b);
     v
 }
 
-fn split<const L: usize, const N: usize>(x: &SVector<f64, N>) -> (SVector<f64, L>, SVector<f64, L>) {
-    (x.fixed_rows::<L>(0).into_owned(), x.fixed_rows::<L>(L).into_owned())
+fn split<const L: usize, const N: usize>(
+    x: &SVector<f64, N>,
+) -> (SVector<f64, L>, SVector<f64, L>) {
+    (
+        x.fixed_rows::<L>(0).into_owned(),
+        x.fixed_rows::<L>(L).into_owned(),
+    )
 }
 
-fn assert_close<const L: usize>(got: &SVector<f64, L>, want: &SVector<f64, L>, tol: f64, what: &str) {
+fn assert_close<const L: usize>(
+    got: &SVector<f64, L>,
+    want: &SVector<f64, L>,
+    tol: f64,
+    what: &str,
+) {
     let err = (got - want).amax();
     let scale = got.amax() + want.amax();
-    assert!(err <= tol * scale + 1e-12, "{what}: error {err:e} (scale {scale:e})\n got {got}\nwant {want}");
+    assert!(
+        err <= tol * scale + 1e-12,
+        "{what}: error {err:e} (scale {scale:e})\n got {got}\nwant {want}"
+    );
 }
 
 /// A deterministic pseudo-random vector in [−a, a].
 fn vector<const L: usize>(seed: u64, a: f64) -> SVector<f64, L> {
-    SVector::<f64, L>::from_fn(|i, _| a * ((seed as f64 * 12.9898 + i as f64 * 78.233).sin() * 43758.5453).fract())
+    SVector::<f64, L>::from_fn(|i, _| {
+        a * ((seed as f64 * 12.9898 + i as f64 * 78.233).sin() * 43758.5453).fract()
+    })
 }
 
 fn check<R, const L: usize, const N: usize>(r: &R, name: &str)
@@ -49,12 +69,15 @@ where
         let theta = q + vector::<L>(30 + trial, 0.01);
         let theta_dot = qd + vector::<L>(40 + trial, 0.05);
         let v = vector::<L>(50 + trial, 20.0);
-        let (qdd, q3) = linearizing_state::<R, L, N>(r, &q, &qd, &theta, &theta_dot).expect("state");
+        let (qdd, q3) =
+            linearizing_state::<R, L, N>(r, &q, &qd, &theta, &theta_dot).expect("state");
         let u = feedback_linearization::<R, L, N>(r, &q, &qd, &theta, &theta_dot, &v).expect("u");
         let tau = stack::<L, N>(&SVector::zeros(), &u);
         let x = stack::<L, N>(&q, &theta);
         let vel = stack::<L, N>(&qd, &theta_dot);
-        let acc = r.forward_dynamics(&x, &vel, &tau).expect("forward dynamics");
+        let acc = r
+            .forward_dynamics(&x, &vel, &tau)
+            .expect("forward dynamics");
         let (qdd_fd, _) = split::<L, N>(&acc);
         assert_close(&qdd, &qdd_fd, 1e-12, &format!("{name}: qdd"));
         // along the motion x(t) = x + t ẋ, ẋ(t) = ẋ + t ẍ (first order is all a first
@@ -65,11 +88,21 @@ where
             linearizing_state::<R, L, N>(r, &q, &qd, &th, &thd).expect("state")
         };
         let h = 1e-4;
-        assert_close(&q3, &derivative(|t| along(t).0, h), 1e-7, &format!("{name}: q3"));
+        assert_close(
+            &q3,
+            &derivative(|t| along(t).0, h),
+            1e-7,
+            &format!("{name}: q3"),
+        );
         // second order path for q⁽⁴⁾: q3 depends on (x, ẋ) and ẋ's rate is the acceleration
         // under u
         let q4 = derivative(|t| along(t).1, h);
-        assert_close(&q4, &v, 1e-6, &format!("{name} trial {trial}: closed loop q4 = v"));
+        assert_close(
+            &q4,
+            &v,
+            1e-6,
+            &format!("{name} trial {trial}: closed loop q4 = v"),
+        );
     }
 
     // tracking from a perturbed initial state
@@ -98,13 +131,21 @@ where
     let e0 = e[0].amax();
     let k = ctrl.gains;
     let lin = |e: &[SVector<f64, L>; 4]| -> [SVector<f64, L>; 4] {
-        [e[1], e[2], e[3], -(e[3] * k[3] + e[2] * k[2] + e[1] * k[1] + e[0] * k[0])]
+        [
+            e[1],
+            e[2],
+            e[3],
+            -(e[3] * k[3] + e[2] * k[2] + e[1] * k[1] + e[0] * k[0]),
+        ]
     };
     let f = |t: f64, x: &SVector<f64, N>, v: &SVector<f64, N>| -> SVector<f64, N> {
         let (q, th) = split::<L, N>(x);
         let (qd, thd) = split::<L, N>(v);
-        let u = ctrl.torque::<R, L, N>(r, &desired(t), &q, &qd, &th, &thd).expect("torque");
-        r.forward_dynamics(x, v, &stack::<L, N>(&SVector::zeros(), &u)).expect("forward dynamics")
+        let u = ctrl
+            .torque::<R, L, N>(r, &desired(t), &q, &qd, &th, &thd)
+            .expect("torque");
+        r.forward_dynamics(x, v, &stack::<L, N>(&SVector::zeros(), &u))
+            .expect("forward dynamics")
     };
     let dt = 1e-3;
     let mut worst: f64 = 0.0;
@@ -121,9 +162,15 @@ where
         x += (v + v2 * 2.0 + v3 * 2.0 + v4) * (dt / 6.0);
         v += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (dt / 6.0);
         // the linear error dynamics, same RK4 step
-        let add = |a: &[SVector<f64, L>; 4], b: &[SVector<f64, L>; 4], s: f64| -> [SVector<f64, L>; 4] {
-            [a[0] + b[0] * s, a[1] + b[1] * s, a[2] + b[2] * s, a[3] + b[3] * s]
-        };
+        let add =
+            |a: &[SVector<f64, L>; 4], b: &[SVector<f64, L>; 4], s: f64| -> [SVector<f64, L>; 4] {
+                [
+                    a[0] + b[0] * s,
+                    a[1] + b[1] * s,
+                    a[2] + b[2] * s,
+                    a[3] + b[3] * s,
+                ]
+            };
         let k1 = lin(&e);
         let k2 = lin(&add(&e, &k1, dt / 2.0));
         let k3 = lin(&add(&e, &k2, dt / 2.0));
@@ -138,15 +185,26 @@ where
     }
     let (q, _) = split::<L, N>(&x);
     let final_err = (desired(2.0)[0] - q).amax();
-    eprintln!("{name}: tracking error {e0:.2e} (peak {peak:.2e}) -> {final_err:.2e} rad in 2 s; deviation from the linear error dynamics {worst:.2e} rad");
-    assert!(worst < 1e-7, "{name}: closed loop deviates from the linear error dynamics by {worst:e}");
-    assert!(final_err < 1e-2 * peak, "{name}: error peak {peak:e} -> {final_err:e}");
+    eprintln!(
+        "{name}: tracking error {e0:.2e} (peak {peak:.2e}) -> {final_err:.2e} rad in 2 s; deviation from the linear error dynamics {worst:.2e} rad"
+    );
+    assert!(
+        worst < 1e-7,
+        "{name}: closed loop deviates from the linear error dynamics by {worst:e}"
+    );
+    assert!(
+        final_err < 1e-2 * peak,
+        "{name}: error peak {peak:e} -> {final_err:e}"
+    );
 }
 
 #[test]
 fn planar_2r_elastic_is_linearized_exactly() {
     use robodyn_tests::planar_2r_elastic_simplified as m;
-    check::<_, 2, 4>(&m::Planar2rElasticSimplified::default(), "planar_2r_elastic_simplified");
+    check::<_, 2, 4>(
+        &m::Planar2rElasticSimplified::default(),
+        "planar_2r_elastic_simplified",
+    );
 }
 
 #[test]
@@ -157,7 +215,10 @@ fn elastic_panda_is_linearized_exactly() {
 
 #[test]
 fn unstable_poles_are_refused() {
-    assert_eq!(Tracking::from_poles([-1.0, -2.0, 0.5, -3.0]), Err(GainError::UnstablePole(0.5)));
+    assert_eq!(
+        Tracking::from_poles([-1.0, -2.0, 0.5, -3.0]),
+        Err(GainError::UnstablePole(0.5))
+    );
     assert!(Tracking::from_poles([-1.0, f64::NAN, -2.0, -3.0]).is_err());
     // (s + 1)(s + 2)(s + 3)(s + 4) = s⁴ + 10 s³ + 35 s² + 50 s + 24
     let t = Tracking::from_poles([-1.0, -2.0, -3.0, -4.0]).expect("stable");

@@ -67,13 +67,29 @@ where
         let pairs: Vec<(&str, DMatrix<f64>, DMatrix<f64>)> = vec![
             ("dtau_dq", dmat(&dq), matrix(&st["dtau_dq"])),
             ("dtau_dqd", dmat(&dqd), matrix(&st["dtau_dqd"])),
-            ("dg_dq", dmat(&r.gravity_derivative(&q)), matrix(&st["dg_dq"])),
-            ("Minv", dmat(&r.mass_matrix_inverse(&q)), matrix(&st["Minv"])),
-            ("qdd_forward", col(dvec(&fd)), col(vector(&st["qdd_forward"]))),
+            (
+                "dg_dq",
+                dmat(&r.gravity_derivative(&q)),
+                matrix(&st["dg_dq"]),
+            ),
+            (
+                "Minv",
+                dmat(&r.mass_matrix_inverse(&q)),
+                matrix(&st["Minv"]),
+            ),
+            (
+                "qdd_forward",
+                col(dvec(&fd)),
+                col(vector(&st["qdd_forward"])),
+            ),
             ("dqdd_dq", dmat(&aq), matrix(&st["dqdd_dq"])),
             ("dqdd_dqd", dmat(&aqd), matrix(&st["dqdd_dqd"])),
             ("dqdd_dtau", dmat(&atau), matrix(&st["dqdd_dtau"])),
-            ("Jdot", dmat(&r.jacobian_dot(tool, &q, &qd)), matrix(&st["Jdot"])),
+            (
+                "Jdot",
+                dmat(&r.jacobian_dot(tool, &q, &qd)),
+                matrix(&st["Jdot"]),
+            ),
             ("da_dq", dmat(&a_q), matrix(&st["da_dq"])),
             ("da_dqd", dmat(&a_qd), matrix(&st["da_dqd"])),
             ("da_dqdd", dmat(&a_qdd), matrix(&st["da_dqdd"])),
@@ -92,7 +108,11 @@ where
         }
     }
     let summary: Vec<String> = worst.iter().map(|(n, e)| format!("{n} {e:.1e}")).collect();
-    eprintln!("{}: worst relative error vs Pinocchio: {}", R::NAME, summary.join(", "));
+    eprintln!(
+        "{}: worst relative error vs Pinocchio: {}",
+        R::NAME,
+        summary.join(", ")
+    );
 }
 
 #[test]

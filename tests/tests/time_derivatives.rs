@@ -83,7 +83,12 @@ where
 
         let md = r.mass_matrix_dot(&q, &qd);
         let c = r.coriolis_matrix(&q, &qd);
-        close(&dmat(&md), &dmat(&(c + c.transpose())), 1e-12, &format!("Mdot = C + C^T, {at}"));
+        close(
+            &dmat(&md),
+            &dmat(&(c + c.transpose())),
+            1e-12,
+            &format!("Mdot = C + C^T, {at}"),
+        );
         let fd = derivative(|t| dmat(&r.mass_matrix(&traj.at(t)[0])), H);
         close(&dmat(&md), &fd, 1e-7, &format!("Mdot, {at}"));
         let fd = derivative(
@@ -93,9 +98,19 @@ where
             },
             H,
         );
-        close(&dmat(&r.mass_matrix_ddot(&q, &qd, &qdd)), &fd, 1e-7, &format!("Mddot, {at}"));
+        close(
+            &dmat(&r.mass_matrix_ddot(&q, &qd, &qdd)),
+            &fd,
+            1e-7,
+            &format!("Mddot, {at}"),
+        );
         let fd = derivative(|t| dvec(&r.gravity(&traj.at(t)[0])), H);
-        vclose(&dvec(&r.gravity_dot(&q, &qd)), &fd, 1e-7, &format!("gdot, {at}"));
+        vclose(
+            &dvec(&r.gravity_dot(&q, &qd)),
+            &fd,
+            1e-7,
+            &format!("gdot, {at}"),
+        );
         let fd = derivative(
             |t| {
                 let [q, qd, ..] = traj.at(t);
@@ -103,7 +118,12 @@ where
             },
             H,
         );
-        vclose(&dvec(&r.gravity_ddot(&q, &qd, &qdd)), &fd, 1e-7, &format!("gddot, {at}"));
+        vclose(
+            &dvec(&r.gravity_ddot(&q, &qd, &qdd)),
+            &fd,
+            1e-7,
+            &format!("gddot, {at}"),
+        );
 
         let rigid = |t: f64| {
             let [q, qd, qdd, ..] = traj.at(t);
@@ -111,7 +131,12 @@ where
         };
         let (tau, tau_d, tau_dd) = r.inverse_dynamics_jet(&q, &qd, &qdd, &q3, &q4);
         vclose(&dvec(&tau), &rigid(0.0), 1e-13, &format!("jet tau, {at}"));
-        vclose(&dvec(&tau_d), &derivative(rigid, H), 1e-7, &format!("jet tau_dot, {at}"));
+        vclose(
+            &dvec(&tau_d),
+            &derivative(rigid, H),
+            1e-7,
+            &format!("jet tau_dot, {at}"),
+        );
         let fd = derivative(
             |t| {
                 let [q, qd, qdd, q3, q4] = traj.at(t);
@@ -130,7 +155,12 @@ where
         let s = 1e-3 / qdd.amax().max(1.0);
         let jf_qd = dvec(&(r.joint_forces(&q, &(qd + qdd * s)) - r.joint_forces(&q, &qd))) / s;
         let chain = dvec(&(dq * qd + dqd * qdd + r.mass_matrix(&q) * q3)) - jf_q - jf_qd;
-        vclose(&dvec(&tau_d), &chain, 1e-9, &format!("jet tau_dot chain rule, {at}"));
+        vclose(
+            &dvec(&tau_d),
+            &chain,
+            1e-9,
+            &format!("jet tau_dot chain rule, {at}"),
+        );
     }
 }
 
@@ -206,7 +236,8 @@ fn simulate<R, const N: usize, const P: usize, const PM: usize, const L: usize, 
         let mut x = full(&q0, &r0.theta);
         let mut v = full(&qd0, &r0.theta_dot);
         let f = |t: f64, x: &SVector<f64, N>, v: &SVector<f64, N>| {
-            r.forward_dynamics(x, v, &feed(t)).expect("forward dynamics")
+            r.forward_dynamics(x, v, &feed(t))
+                .expect("forward dynamics")
         };
         let mut worst: f64 = 0.0;
         for k in 0..steps {
@@ -229,10 +260,18 @@ fn simulate<R, const N: usize, const P: usize, const PM: usize, const L: usize, 
     // rigid feedforward: the motors at the link angles, u = (M + B) q̈ + n
     let rigid = run(&|t| {
         let [q, qd, qdd, ..] = desired(t);
-        let tau = r.inverse_dynamics(&full(&q, &q_motor(&q, &elastic)), &full(&qd, &q_motor(&qd, &elastic)), &full(&qdd, &q_motor(&qdd, &elastic)));
+        let tau = r.inverse_dynamics(
+            &full(&q, &q_motor(&q, &elastic)),
+            &full(&qd, &q_motor(&qd, &elastic)),
+            &full(&qdd, &q_motor(&qdd, &elastic)),
+        );
         let mut u = SVector::<f64, L>::zeros();
         for j in 0..L {
-            u[j] = tau[j] + elastic.iter().position(|&e| e == j).map_or(0.0, |k| tau[L + k]);
+            u[j] = tau[j]
+                + elastic
+                    .iter()
+                    .position(|&e| e == j)
+                    .map_or(0.0, |k| tau[L + k]);
         }
         torque(&u)
     });
@@ -241,11 +280,18 @@ fn simulate<R, const N: usize, const P: usize, const PM: usize, const L: usize, 
         R::NAME
     );
     assert!(exact < 1e-8, "{}: link error {exact:e} rad", R::NAME);
-    assert!(rigid > 1e3 * exact, "{}: rigid feedforward error {rigid:e}", R::NAME);
+    assert!(
+        rigid > 1e3 * exact,
+        "{}: rigid feedforward error {rigid:e}",
+        R::NAME
+    );
 }
 
 /// The motor coordinates at the link values (`θ = q` on every elastic joint).
-fn q_motor<const L: usize, const E: usize>(q: &SVector<f64, L>, elastic: &[usize]) -> SVector<f64, E> {
+fn q_motor<const L: usize, const E: usize>(
+    q: &SVector<f64, L>,
+    elastic: &[usize],
+) -> SVector<f64, E> {
     SVector::<f64, E>::from_iterator(elastic.iter().map(|&j| q[j]))
 }
 

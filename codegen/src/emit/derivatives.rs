@@ -4,7 +4,7 @@
 //! function returning several matrices computes their common subexpressions once.
 
 use super::code::{self, Lowered};
-use super::module::{Coefs, Ctx, doc_attrs, idx, ident};
+use super::module::{Coefs, Ctx, doc_attrs, ident, idx};
 use crate::derivation::Derivation;
 use crate::expr::{Id, Var};
 use proc_macro2::TokenStream;
@@ -15,7 +15,13 @@ pub(crate) struct Inputs<'n>(pub(crate) &'n [&'n str]);
 
 impl Ctx<'_> {
     /// Lowers `outputs` with extra named inputs (see [`Inputs`]), `nq` entries each.
-    pub(crate) fn lower_with(&self, outputs: &[Id], coefs: Coefs, inputs: &Inputs<'_>, nq: usize) -> Lowered {
+    pub(crate) fn lower_with(
+        &self,
+        outputs: &[Id],
+        coefs: Coefs,
+        inputs: &Inputs<'_>,
+        nq: usize,
+    ) -> Lowered {
         let base = self.leaf(coefs);
         let leaf = move |v: Var| match v {
             Var::Input(k) if nq > 0 && (k as usize) < inputs.0.len() * nq => {
@@ -71,7 +77,11 @@ impl Ctx<'_> {
 }
 
 /// The robot type's derivative methods (inside its `impl` block).
-pub(crate) fn methods(ctx: &Ctx<'_>, d: &Derivation, runtime: bool) -> syn::Result<Vec<TokenStream>> {
+pub(crate) fn methods(
+    ctx: &Ctx<'_>,
+    d: &Derivation,
+    runtime: bool,
+) -> syn::Result<Vec<TokenStream>> {
     let t = ctx.flavor.t.clone();
     let nq = d.robot.dof();
     let x = &d.derivatives;
