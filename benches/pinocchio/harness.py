@@ -67,7 +67,34 @@ ROBOTS = [
         locks={},
         seed=2003,
     ),
+    # KUKA LBR iiwa 14 from PyPI's pybullet (pybullet_data/kuka_iiwa/model.urdf), the arm of
+    # the published CppADCodeGen timings of Pinocchio (1.4 us for the inverse-dynamics gradient,
+    # 2.5 us for the forward-dynamics gradient, 3.8 GHz); tests/models/iiwa.toml was imported
+    # from it.
+    dict(
+        key="iiwa",
+        urdf="pybullet_data:kuka_iiwa/model.urdf",
+        base="lbr_iiwa_link_0",
+        tip="lbr_iiwa_link_7",
+        locks={},
+        seed=2004,
+    ),
 ]
+
+
+def urdf_path(robot, root):
+    """The robot's URDF: a path under the repository, or `package:path` inside an installed
+    Python package (pybullet_data)."""
+    spec = robot["urdf"]
+    if ":" in spec:
+        package, rel = spec.split(":", 1)
+        import importlib.util
+
+        found = importlib.util.find_spec(package)
+        if found is None or not found.submodule_search_locations:
+            sys.exit(f"{robot['key']}: Python package {package} not installed (run.sh installs it)")
+        return pathlib.Path(list(found.submodule_search_locations)[0]) / rel
+    return root / spec
 
 # (Pinocchio timing key, robodyn timing key, label, target ratio)
 FUNCTIONS = [
@@ -104,7 +131,7 @@ def reduced_model(urdf, locks):
 
 
 def write_states(robot, root, out_dir):
-    model = reduced_model(str(root / robot["urdf"]), robot["locks"])
+    model = reduced_model(str(urdf_path(robot, root)), robot["locks"])
     if model.nq != model.nv:
         sys.exit(f"{robot['key']}: nq != nv (continuous joints would need (cos, sin))")
     lo = np.maximum(model.lowerPositionLimit, -np.pi)

@@ -26,7 +26,7 @@ if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
 "$venv/bin/pip" install --quiet --disable-pip-version-check \
-  pin==4.1.0 numpy==2.4.6 cmeel-eigen==3.4.1
+  pin==4.1.0 numpy==2.4.6 cmeel-eigen==3.4.1 pybullet==3.2.7
 
 # Header directories and the library directory inside the wheels' cmeel prefix.
 read -r prefix < <("$venv/bin/python" - <<'EOF'

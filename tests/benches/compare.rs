@@ -8,7 +8,7 @@
 //! are reported. Inputs and outputs pass through `std::hint::black_box`.
 //!
 //! Environment (all optional; `cargo bench -p robodyn-tests --bench compare` runs standalone):
-//! - `ROBODYN_COMPARE_STATES`: directory with `panda.txt`, `ur5.txt` and `xarm7.txt` written by
+//! - `ROBODYN_COMPARE_STATES`: directory with `panda.txt`, `ur5.txt`, `xarm7.txt` and `iiwa.txt` written by
 //!   `benches/pinocchio/harness.py`; without it, 64 random states per robot (fixed seed).
 //! - `ROBODYN_COMPARE_JSON`: write timings and the values at every state to this file.
 //! - `ROBODYN_COMPARE_PANDA_RS`: write the generated Panda module source to this file.
@@ -18,7 +18,7 @@
 use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use robodyn_tests::{panda, ur5, xarm7};
+use robodyn_tests::{iiwa, panda, ur5, xarm7};
 use serde_json::{Value, json};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
@@ -183,6 +183,7 @@ macro_rules! forward_timed {
 forward_timed!(panda::Panda);
 forward_timed!(ur5::Ur5);
 forward_timed!(xarm7::Xarm7);
+forward_timed!(iiwa::Iiwa);
 
 /// Run settings read from the environment.
 struct Settings {
@@ -541,6 +542,7 @@ fn run() -> Result<(), String> {
         bench_robot("panda", &panda::Panda::default(), 11, &settings)?,
         bench_robot("ur5", &ur5::Ur5::default(), 12, &settings)?,
         bench_robot("xarm7", &xarm7::Xarm7::default(), 13, &settings)?,
+        bench_robot("iiwa", &iiwa::Iiwa::default(), 14, &settings)?,
     ];
     let generation = time_generation(&settings)?;
     if let Some(path) = &settings.panda_rs_out {

@@ -17,7 +17,9 @@ pub struct EmitOptions {
     /// Use `f32` instead of `f64`.
     pub float32: bool,
     /// Generate `no_std` code: only `nalgebra` (no default features) and `libm` are used; the
-    /// runtime traits, `forward_dynamics` and `Pose` (which need the runtime crate) are left out.
+    /// runtime traits, `forward_dynamics`, `forward_dynamics_derivatives`,
+    /// `elastic_inverse_dynamics`, the feedback linearization and `Pose` (which need the runtime
+    /// crate) are left out.
     pub no_std: bool,
 }
 
