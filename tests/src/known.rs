@@ -6,9 +6,17 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// `(model, check, what is wrong)`.
-/// Empty: the discrepancies this suite found (the rotor position of motorised prismatic DH
-/// joints, and UR5's non-minimal coefficient set) were fixed in the generator.
-pub const KNOWN_DISCREPANCIES: &[(&str, &str, &str)] = &[];
+/// Earlier discrepancies this suite found (the rotor position of motorised prismatic DH joints,
+/// and UR5's non-minimal coefficient set) were fixed in the generator.
+pub const KNOWN_DISCREPANCIES: &[(&str, &str, &str)] = &[(
+    "iiwa",
+    "base_parameters",
+    "the iiwa's last link has ixx = iyy with its centre of mass on the axis, so the grouped \
+     parameter XX7 - YY7 is exactly zero in the numeric model and the generator drops it (28 \
+     full / 25 inertial coefficients), while the standard regressor counts that direction \
+     (rank 29 / 26): the set is minimal for this model's values, not for identifying a real \
+     iiwa whose XX7 and YY7 differ",
+)];
 
 /// The reason `check` is known to fail for `model`, if it is.
 pub fn known_discrepancy(model: &str, check: &str) -> Option<&'static str> {
