@@ -324,7 +324,7 @@ impl Derivation {
             &derivatives::Sources {
                 nq,
                 tau: &inverse_dynamics,
-                tau_jacobians: Some((rows(dq, nq), rows(dqd, nq))),
+                tau_jacobians: (rows(dq, nq), rows(dqd, nq)),
                 gravity: &gravity,
                 mass_matrix: &mass_matrix,
                 mass_matrix_dynamic: &rows(&mass_matrix_dynamic, nq),

@@ -49,6 +49,26 @@ pub struct Derivatives {
     pub frames: Vec<FrameDerivatives>,
 }
 
+impl Derivatives {
+    /// The outputs of the generated `forward_dynamics`: `q̈`, then the pivots it checks.
+    pub fn forward_outputs(&self) -> Vec<Id> {
+        [&self.forward_dynamics, &self.pivots]
+            .into_iter()
+            .flatten()
+            .copied()
+            .collect()
+    }
+    /// The outputs of the generated `forward_dynamics_derivatives`: the pivots, then
+    /// `∂q̈/∂q`, `∂q̈/∂q̇`, `∂q̈/∂τ` (row-major).
+    pub fn forward_derivative_outputs(&self) -> Vec<Id> {
+        let mut v = self.pivots.clone();
+        for m in [&self.dqdd_dq, &self.dqdd_dqd, &self.dqdd_dtau] {
+            v.extend(m.concat());
+        }
+        v
+    }
+}
+
 /// Derivatives of one frame's kinematics (base-frame coordinates, rows linear then angular).
 #[derive(Debug, Clone)]
 pub struct FrameDerivatives {
@@ -71,9 +91,9 @@ pub struct Sources<'s> {
     pub nq: usize,
     /// `τ(q, q̇, q̈)` (dynamic coefficients, everything included).
     pub tau: &'s [Id],
-    /// `[∂τ/∂q, ∂τ/∂q̇]` (row-major, each `n × n`) if already built (in the cheaper of the two
-    /// formulations); `None`: differentiate `tau`.
-    pub tau_jacobians: Option<(Matrix, Matrix)>,
+    /// `(∂τ/∂q, ∂τ/∂q̇)` (row-major, each `n × n`), built in the cheaper of the two
+    /// formulations (see [`jacobian`]).
+    pub tau_jacobians: (Matrix, Matrix),
     /// `g(q)` (dynamic coefficients).
     pub gravity: &'s [Id],
     /// `M(q)` in the inertial coefficients (for `M⁻¹`).
@@ -100,13 +120,7 @@ pub fn jacobian(a: &mut Arena, outs: &[Id], var: fn(u32) -> Var, n: usize) -> Ve
 /// Builds every derivative of [`Derivatives`] from `src`.
 pub fn derive(a: &mut Arena, src: &Sources<'_>) -> Derivatives {
     let n = src.nq;
-    let (dtau_dq, dtau_dqd) = match &src.tau_jacobians {
-        Some((dq, dqd)) => (dq.clone(), dqd.clone()),
-        None => (
-            jacobian(a, src.tau, Var::Q, n),
-            jacobian(a, src.tau, Var::Qd, n),
-        ),
-    };
+    let (dtau_dq, dtau_dqd) = src.tau_jacobians.clone();
     let dg_dq = jacobian(a, src.gravity, Var::Q, n);
     let mass_matrix_inverse = factor::ltdl(a, src.mass_matrix).inverse(a);
 
@@ -123,8 +137,8 @@ pub fn derive(a: &mut Arena, src: &Sources<'_>) -> Derivatives {
             a.sub(t, hi)
         })
         .collect();
+    // each entry of a solve is already a shared temporary
     let qdd = f.solve(a, &rhs);
-    let qdd: Vec<Id> = qdd.iter().map(|&x| a.share(x)).collect();
 
     // ∂q̈/∂(q, q̇) = −M⁻¹ ∂τ/∂(q, q̇) at q̈ = FD(q, q̇, τ)
     let at_qdd = |_: &mut Arena, v: Var| match v {
@@ -219,10 +233,6 @@ pub fn counts(d: &crate::derivation::Derivation) -> Vec<(String, crate::emit::st
     let x = &d.derivatives;
     let a = &d.arena;
     let cat = |ms: &[&Vec<Vec<Id>>]| -> Vec<Id> { ms.iter().flat_map(|m| m.concat()).collect() };
-    let mut fd: Vec<Id> = x.forward_dynamics.clone();
-    fd.extend(&x.pivots);
-    let mut fdd = cat(&[&x.dqdd_dq, &x.dqdd_dqd, &x.dqdd_dtau]);
-    fdd.extend(&x.pivots);
     let mut out = vec![
         (
             "inverse_dynamics_derivatives".to_string(),
@@ -233,8 +243,11 @@ pub fn counts(d: &crate::derivation::Derivation) -> Vec<(String, crate::emit::st
             "mass_matrix_inverse".into(),
             count(a, &x.mass_matrix_inverse.concat()),
         ),
-        ("forward_dynamics".into(), count(a, &fd)),
-        ("forward_dynamics_derivatives".into(), count(a, &fdd)),
+        ("forward_dynamics".into(), count(a, &x.forward_outputs())),
+        (
+            "forward_dynamics_derivatives".into(),
+            count(a, &x.forward_derivative_outputs()),
+        ),
         (
             "inverse_dynamics_jvp".into(),
             count(a, &x.inverse_dynamics_jvp),
@@ -251,19 +264,9 @@ pub fn counts(d: &crate::derivation::Derivation) -> Vec<(String, crate::emit::st
     ));
     out.push(("gravity_dot".into(), count(a, &j.gravity_dot)));
     out.push(("gravity_ddot".into(), count(a, &j.gravity_ddot)));
-    let jet: Vec<Id> = [&j.tau, &j.tau_dot, &j.tau_ddot]
-        .into_iter()
-        .flatten()
-        .copied()
-        .collect();
-    out.push(("inverse_dynamics_jet".into(), count(a, &jet)));
+    out.push(("inverse_dynamics_jet".into(), count(a, &j.jet_outputs())));
     if let Some(e) = j.elastic.as_ref().filter(|e| e.unsupported.is_none()) {
-        let all: Vec<Id> = [&e.theta, &e.theta_dot, &e.theta_ddot, &e.u]
-            .into_iter()
-            .flatten()
-            .copied()
-            .collect();
-        out.push(("elastic_inverse_dynamics".into(), count(a, &all)));
+        out.push(("elastic_inverse_dynamics".into(), count(a, &e.outputs())));
     }
     for (f, fd) in d.frames.iter().zip(&x.frames) {
         out.push((

@@ -67,6 +67,29 @@ pub struct ElasticInverse {
     pub unsupported: Option<String>,
 }
 
+impl Jets {
+    /// The outputs of the generated `inverse_dynamics_jet`: `τ_r`, `τ̇_r`, `τ̈_r`.
+    pub fn jet_outputs(&self) -> Vec<Id> {
+        [&self.tau, &self.tau_dot, &self.tau_ddot]
+            .into_iter()
+            .flatten()
+            .copied()
+            .collect()
+    }
+}
+
+impl ElasticInverse {
+    /// The outputs of the generated `elastic_inverse_dynamics`: `θ`, `θ̇`, `θ̈` (one per elastic
+    /// joint each), then `u` (one per joint).
+    pub fn outputs(&self) -> Vec<Id> {
+        [&self.theta, &self.theta_dot, &self.theta_ddot, &self.u]
+            .into_iter()
+            .flatten()
+            .copied()
+            .collect()
+    }
+}
+
 /// `(d/dt x, d²/dt² x)` of each expression along the jet of the first `n` coordinates, with
 /// `q⁽³⁾_i = Input(i)` and `q⁽⁴⁾_i = Input(chunk + i)`.
 pub fn time_derivatives(a: &mut Arena, exprs: &[Id], n: usize, chunk: usize) -> (Vec<Id>, Vec<Id>) {

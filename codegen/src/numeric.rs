@@ -193,20 +193,19 @@ impl<'d> Evaluator<'d> {
     ) -> Option<ForwardValues> {
         let x = &self.d.derivatives;
         let n = self.d.robot.dof();
-        let mut outs = x.pivots.clone();
-        outs.extend(&x.forward_dynamics);
-        for m in [&x.dqdd_dq, &x.dqdd_dqd, &x.dqdd_dtau] {
-            outs.extend(m.concat());
-        }
+        // [q̈, pivots] then [pivots, ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ]
+        let mut outs = x.forward_outputs();
+        outs.extend(x.forward_derivative_outputs());
         let p = Program::new(&self.d.arena, &outs);
         let v = self.run_with(&p, Set::Dynamic, q, qd, &[], tau);
-        if !v[..n].iter().all(|&d| d > 0.0 && d.is_finite()) || !v.iter().all(|x| x.is_finite()) {
+        let pivots = &v[n..2 * n];
+        if !pivots.iter().all(|&d| d > 0.0 && d.is_finite()) || !v.iter().all(|x| x.is_finite()) {
             return None;
         }
         let block =
-            |k: usize| Self::rows(v[2 * n + k * n * n..2 * n + (k + 1) * n * n].to_vec(), n);
+            |k: usize| Self::rows(v[3 * n + k * n * n..3 * n + (k + 1) * n * n].to_vec(), n);
         Some(ForwardValues {
-            qdd: v[n..2 * n].to_vec(),
+            qdd: v[..n].to_vec(),
             dqdd_dq: block(0),
             dqdd_dqd: block(1),
             dqdd_dtau: block(2),
@@ -216,11 +215,7 @@ impl<'d> Evaluator<'d> {
     /// `u` per joint; empty when the model has none).
     pub fn elastic_program(&self) -> Program {
         let outs: Vec<Id> = match &self.d.jets.elastic {
-            Some(e) if e.unsupported.is_none() => [&e.theta, &e.theta_dot, &e.theta_ddot, &e.u]
-                .into_iter()
-                .flatten()
-                .copied()
-                .collect(),
+            Some(e) if e.unsupported.is_none() => e.outputs(),
             _ => Vec::new(),
         };
         Program::new(&self.d.arena, &outs)

@@ -107,20 +107,41 @@ where
     R: ElasticControl<L, N> + ?Sized,
 {
     let (qdd, q3) = linearizing_state::<R, L, N>(r, q, qd, theta, theta_dot)?;
-    let x = stack::<L, N>(q, theta);
-    let vel = stack::<L, N>(qd, theta_dot);
+    Ok(motor_torque::<R, L, N>(
+        r,
+        &stack::<L, N>(q, theta),
+        &stack::<L, N>(qd, theta_dot),
+        &qdd,
+        &q3,
+        v,
+    ))
+}
+
+/// The motor torques of [`feedback_linearization`] at the state `(x, ẋ)` whose link
+/// acceleration and jerk `(q̈, q⁽³⁾)` are already known.
+fn motor_torque<R, const L: usize, const N: usize>(
+    r: &R,
+    x: &SVector<f64, N>,
+    vel: &SVector<f64, N>,
+    qdd: &SVector<f64, L>,
+    q3: &SVector<f64, L>,
+    v: &SVector<f64, L>,
+) -> SVector<f64, L>
+where
+    R: ElasticControl<L, N> + ?Sized,
+{
     let zero = SVector::<f64, L>::zeros();
     let (_, _, tau_ddot) = r.inverse_dynamics_jet(
-        &x,
-        &vel,
-        &stack::<L, N>(&qdd, &zero),
-        &stack::<L, N>(&q3, &zero),
+        x,
+        vel,
+        &stack::<L, N>(qdd, &zero),
+        &stack::<L, N>(q3, &zero),
         &stack::<L, N>(v, &zero),
     );
     let k = r.stiffness();
     let theta_ddot = qdd + tau_ddot.fixed_rows::<L>(0).component_div(&k);
-    let tau = r.inverse_dynamics(&x, &vel, &stack::<L, N>(&qdd, &theta_ddot));
-    Ok(tau.fixed_rows::<L>(L).into_owned())
+    let tau = r.inverse_dynamics(x, vel, &stack::<L, N>(qdd, &theta_ddot));
+    tau.fixed_rows::<L>(L).into_owned()
 }
 
 /// Why a [`Tracking`] controller cannot be built.
@@ -189,7 +210,7 @@ impl Tracking {
     }
 
     /// The motor torques that track `desired` from the measured link and motor states
-    /// (`linearizing_state`, then `command`, then `feedback_linearization`).
+    /// (`linearizing_state` once, then `command`, then the torque of `feedback_linearization`).
     pub fn torque<R, const L: usize, const N: usize>(
         &self,
         r: &R,
@@ -204,6 +225,13 @@ impl Tracking {
     {
         let (qdd, q3) = linearizing_state::<R, L, N>(r, q, qd, theta, theta_dot)?;
         let v = self.command(desired, &[*q, *qd, qdd, q3]);
-        feedback_linearization::<R, L, N>(r, q, qd, theta, theta_dot, &v)
+        Ok(motor_torque::<R, L, N>(
+            r,
+            &stack::<L, N>(q, theta),
+            &stack::<L, N>(qd, theta_dot),
+            &qdd,
+            &q3,
+            &v,
+        ))
     }
 }

@@ -107,3 +107,21 @@ pub fn dmat<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) ->
 pub fn svec<const N: usize>(v: &[f64]) -> nalgebra::SVector<f64, N> {
     nalgebra::SVector::<f64, N>::from_column_slice(v)
 }
+
+/// Asserts `max|got − want| ≤ tol (max|want| + max|got|) + 1e-12`: entrywise agreement relative
+/// to the size of the matrices, for derivatives whose entries span many magnitudes.
+pub fn assert_entries_close(got: &DMatrix<f64>, want: &DMatrix<f64>, tol: f64, what: &str) {
+    assert_eq!(got.shape(), want.shape(), "{what}: shapes");
+    let err = (got - want).amax();
+    let scale = want.amax() + got.amax();
+    assert!(
+        err <= tol * scale + 1e-12,
+        "{what}: error {err:e} (scale {scale:e})\ngot {got}\nwant {want}"
+    );
+}
+
+/// [`assert_entries_close`] for vectors.
+pub fn assert_components_close(got: &DVector<f64>, want: &DVector<f64>, tol: f64, what: &str) {
+    let m = |v: &DVector<f64>| DMatrix::from_column_slice(v.len(), 1, v.as_slice());
+    assert_entries_close(&m(got), &m(want), tol, what);
+}

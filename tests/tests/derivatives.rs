@@ -15,29 +15,12 @@
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use robodyn::model::DynamicsError;
 use robodyn_tests::GeneratedModel;
-use robodyn_tests::compare::{dmat, dvec, svec};
+use robodyn_tests::compare::{assert_components_close, assert_entries_close, dmat, dvec, svec};
 use robodyn_tests::finite_difference::derivative;
 use robodyn_tests::oracle::load_robot;
 use robodyn_tests::sampling::{State, draw_parameters, draw_state, rng, seed_for};
 
 const H: f64 = 1e-4;
-
-/// `|got − want|max ≤ tol (|want|max + |got|max) + 1e-12`.
-fn close(got: &DMatrix<f64>, want: &DMatrix<f64>, tol: f64, what: &str) {
-    assert_eq!(got.shape(), want.shape(), "{what}: shapes");
-    let err = (got - want).amax();
-    let scale = want.amax() + got.amax();
-    assert!(
-        err <= tol * scale + 1e-12,
-        "{what}: error {err:e} (scale {scale:e})\ngot {got}\nwant {want}"
-    );
-}
-
-/// [`close`] for vectors.
-fn vclose(got: &DVector<f64>, want: &DVector<f64>, tol: f64, what: &str) {
-    let m = |v: &DVector<f64>| DMatrix::from_column_slice(v.len(), 1, v.as_slice());
-    close(&m(got), &m(want), tol, what);
-}
 
 /// Jacobian of `f` at `x` by columns of central differences.
 fn fd_jacobian<const N: usize>(
@@ -79,10 +62,10 @@ where
         let (dq, dqd) = r.inverse_dynamics_derivatives(&q, &qd, &qdd);
         let tau_q = fd_jacobian(|x| dvec(&r.inverse_dynamics(x, &qd, &qdd)), &q);
         let tau_qd = fd_jacobian(|x| dvec(&r.inverse_dynamics(&q, x, &qdd)), &qd);
-        close(&dmat(&dq), &tau_q, 1e-7, &format!("dtau/dq, {at}"));
-        close(&dmat(&dqd), &tau_qd, 1e-7, &format!("dtau/dqd, {at}"));
+        assert_entries_close(&dmat(&dq), &tau_q, 1e-7, &format!("dtau/dq, {at}"));
+        assert_entries_close(&dmat(&dqd), &tau_qd, 1e-7, &format!("dtau/dqd, {at}"));
         let g_q = fd_jacobian(|x| dvec(&r.gravity(x)), &q);
-        close(
+        assert_entries_close(
             &dmat(&r.gravity_derivative(&q)),
             &g_q,
             1e-7,
@@ -107,13 +90,13 @@ where
             .expect("positive definite");
         let rhs = tau - r.coriolis(&q, &qd) - r.gravity(&q) - r.joint_forces(&q, &qd);
         let generic = robodyn::model::solve_forward(m, rhs).expect("positive definite");
-        vclose(
+        assert_components_close(
             &dvec(&fd),
             &dvec(&generic),
             1e-11 * cond,
             &format!("FD vs Cholesky, {at}"),
         );
-        vclose(
+        assert_components_close(
             &dvec(&fd),
             &dvec(&qdd),
             1e-11 * cond,
@@ -127,32 +110,32 @@ where
         let fwd = |x: &SVector<f64, N>, v: &SVector<f64, N>| {
             dvec(&r.forward_dynamics(x, v, &tau).expect("positive definite"))
         };
-        close(
+        assert_entries_close(
             &dmat(&aq),
             &fd_jacobian(|x| fwd(x, &qd), &q),
             1e-7,
             &format!("dqdd/dq, {at}"),
         );
-        close(
+        assert_entries_close(
             &dmat(&aqd),
             &fd_jacobian(|v| fwd(&q, v), &qd),
             1e-7,
             &format!("dqdd/dqd, {at}"),
         );
-        close(
+        assert_entries_close(
             &dmat(&atau),
             &dmat(&minv),
             1e-12 * cond,
             &format!("dqdd/dtau, {at}"),
         );
         let (dq_fd, dqd_fd) = r.inverse_dynamics_derivatives(&q, &qd, &fd);
-        close(
+        assert_entries_close(
             &dmat(&aq),
             &dmat(&(-minv * dq_fd)),
             1e-11 * cond,
             &format!("-Minv dtau/dq, {at}"),
         );
-        close(
+        assert_entries_close(
             &dmat(&aqd),
             &dmat(&(-minv * dqd_fd)),
             1e-11 * cond,
@@ -163,7 +146,7 @@ where
         let [d1, d2, d3] = state::<N>(&draw_state(&robot, &mut rng));
         let jvp = r.inverse_dynamics_jvp(&q, &qd, &qdd, &d1, &d2, &d3);
         let lin = dq * d1 + dqd * d2 + m * d3;
-        vclose(
+        assert_components_close(
             &dvec(&jvp),
             &dvec(&lin),
             1e-12,
@@ -173,7 +156,7 @@ where
             |t| dvec(&r.inverse_dynamics(&(q + d1 * t), &(qd + d2 * t), &(qdd + d3 * t))),
             H,
         );
-        vclose(
+        assert_components_close(
             &dvec(&jvp),
             &along,
             1e-7,
@@ -184,9 +167,9 @@ where
         for &f in R::FRAMES {
             let jd = r.jacobian_dot(f, &q, &qd);
             let j_t = derivative(|t| dmat(&r.jacobian(f, &(q + qd * t))), H);
-            close(&dmat(&jd), &j_t, 1e-7, &format!("Jdot, {at}"));
+            assert_entries_close(&dmat(&jd), &j_t, 1e-7, &format!("Jdot, {at}"));
             let drift = r.jacobian_dot_qdot(f, &q, &qd);
-            vclose(
+            assert_components_close(
                 &dvec(&(jd * qd)),
                 &dvec(&drift),
                 1e-12,
@@ -196,19 +179,19 @@ where
                 dvec(&(r.jacobian(f, x) * w + r.jacobian_dot_qdot(f, x, v)))
             };
             let (a_q, a_qd, a_qdd) = r.acceleration_derivatives(f, &q, &qd, &qdd);
-            close(
+            assert_entries_close(
                 &dmat(&a_q),
                 &fd_jacobian(|x| acc(x, &qd, &qdd), &q),
                 1e-7,
                 &format!("da/dq, {at}"),
             );
-            close(
+            assert_entries_close(
                 &dmat(&a_qd),
                 &fd_jacobian(|v| acc(&q, v, &qdd), &qd),
                 1e-7,
                 &format!("da/dqd, {at}"),
             );
-            close(
+            assert_entries_close(
                 &dmat(&a_qdd),
                 &dmat(&r.jacobian(f, &q)),
                 0.0,

@@ -1,7 +1,7 @@
 //! Feedback linearization of the all-elastic reduced-model robots (the seed's 2R and the elastic
 //! Panda), by independent routes:
-//! - `linearizing_state`'s `q̈` against the link rows of the generated forward dynamics, and its
-//!   `q⁽³⁾` against a central difference of that `q̈` along the motion;
+//! - `linearizing_state`'s `q̈` against the link rows of the inverse dynamics (they vanish), and
+//!   its `q⁽³⁾` against a central difference of that `q̈` along the motion;
 //! - the closed loop is `q⁽⁴⁾ = v`: under the torque of `feedback_linearization`, a central
 //!   difference of `q⁽³⁾` along the motion that the forward dynamics produces equals `v`;
 //! - tracking from a perturbed state: the simulated link error (RK4 on the full elastic model)
@@ -78,8 +78,15 @@ where
         let acc = r
             .forward_dynamics(&x, &vel, &tau)
             .expect("forward dynamics");
-        let (qdd_fd, _) = split::<L, N>(&acc);
-        assert_close(&qdd, &qdd_fd, 1e-12, &format!("{name}: qdd"));
+        // q̈ solves the link equations of the inverse dynamics (a different program from the
+        // forward dynamics that produced it): their rows vanish at (x, ẋ, (q̈, θ̈)) for any θ̈
+        let link_rows = r.inverse_dynamics(&x, &vel, &stack::<L, N>(&qdd, &SVector::zeros()));
+        let scale = 1.0 + r.joint_forces(&x, &vel).amax();
+        let residual = link_rows.fixed_rows::<L>(0).amax();
+        assert!(
+            residual <= 1e-12 * scale,
+            "{name}: link equations at linearizing_state's qdd: residual {residual:e} (scale {scale:e})"
+        );
         // along the motion x(t) = x + t ẋ, ẋ(t) = ẋ + t ẍ (first order is all a first
         // derivative needs)
         let along = |t: f64| {

@@ -12,35 +12,17 @@ use nalgebra::{DMatrix, DVector};
 use robodyn::model::MassMatrix;
 use robodyn_tests::GeneratedModel;
 use robodyn_tests::compare::{dmat, dvec, svec};
-use serde_json::Value;
+mod common;
+
+use common::{matrix, pinocchio_fixture, vector};
 
 const TOL: f64 = 1e-9;
-
-fn fixture(name: &str) -> Value {
-    let path = format!(
-        "{}/fixtures/pinocchio/derivatives/{name}.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-fn vector(v: &Value) -> DVector<f64> {
-    let a = v.as_array().expect("array");
-    DVector::from_iterator(a.len(), a.iter().map(|x| x.as_f64().expect("number")))
-}
-
-fn matrix(v: &Value) -> DMatrix<f64> {
-    let rows = v.as_array().expect("array of rows");
-    let m = rows[0].as_array().expect("row").len();
-    DMatrix::from_fn(rows.len(), m, |i, j| rows[i][j].as_f64().expect("number"))
-}
 
 fn check<R, const N: usize, const P: usize, const PM: usize>(tool: R::Frame)
 where
     R: GeneratedModel<N, P, PM>,
 {
-    let fx = fixture(R::NAME);
+    let fx = pinocchio_fixture(&format!("derivatives/{}", R::NAME));
     let names: Vec<&str> = fx["joint_names"]
         .as_array()
         .expect("joint_names")

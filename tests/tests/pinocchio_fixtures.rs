@@ -14,30 +14,11 @@ use robodyn_tests::compare::{dmat, dvec, svec};
 use robodyn_tests::oracle::{Oracle, load_robot};
 use robodyn_tests::rank::{numerical_rank, stack};
 use robodyn_tests::sampling::{draw_state, rng};
-use serde_json::Value;
+mod common;
+
+use common::{matrix, pinocchio_fixture, vector};
 
 const TOL: f64 = 1e-9;
-
-fn fixture(name: &str) -> Value {
-    let path = format!(
-        "{}/fixtures/pinocchio/{name}.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-fn vector(v: &Value) -> DVector<f64> {
-    let a = v.as_array().expect("array");
-    DVector::from_iterator(a.len(), a.iter().map(|x| x.as_f64().expect("number")))
-}
-
-fn matrix(v: &Value) -> DMatrix<f64> {
-    let rows = v.as_array().expect("array of rows");
-    let n = rows.len();
-    let m = rows[0].as_array().expect("row").len();
-    DMatrix::from_fn(n, m, |i, j| rows[i][j].as_f64().expect("number"))
-}
 
 fn rel(got: &DMatrix<f64>, want: &DMatrix<f64>) -> f64 {
     (got - want).norm() / want.norm()
@@ -47,7 +28,7 @@ fn check<R, const N: usize, const P: usize, const PM: usize>()
 where
     R: GeneratedModel<N, P, PM>,
 {
-    let fx = fixture(R::NAME);
+    let fx = pinocchio_fixture(R::NAME);
     let robot = load_robot(R::MODEL_FILE);
     assert!(
         robot.symbols.is_empty(),

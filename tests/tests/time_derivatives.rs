@@ -11,28 +11,14 @@
 //!   smooth trajectory to 1e-8 rad over 2 s, where the rigid feedforward `(M + B) q̈ + n` leaves
 //!   an error orders of magnitude larger; the link rows of `τ` at the reference state vanish.
 
-use nalgebra::{DMatrix, DVector, SVector};
+use nalgebra::SVector;
 use robodyn_tests::GeneratedModel;
-use robodyn_tests::compare::{dmat, dvec, svec};
+use robodyn_tests::compare::{assert_components_close, assert_entries_close, dmat, dvec, svec};
 use robodyn_tests::finite_difference::derivative;
 use robodyn_tests::oracle::load_robot;
 use robodyn_tests::sampling::{draw_parameters, draw_state, rng, seed_for};
 
 const H: f64 = 1e-3;
-
-fn close(got: &DMatrix<f64>, want: &DMatrix<f64>, tol: f64, what: &str) {
-    let err = (got - want).amax();
-    let scale = want.amax() + got.amax();
-    assert!(
-        err <= tol * scale + 1e-12,
-        "{what}: error {err:e} (scale {scale:e})\ngot {got}\nwant {want}"
-    );
-}
-
-fn vclose(got: &DVector<f64>, want: &DVector<f64>, tol: f64, what: &str) {
-    let m = |v: &DVector<f64>| DMatrix::from_column_slice(v.len(), 1, v.as_slice());
-    close(&m(got), &m(want), tol, what);
-}
 
 /// A quartic trajectory `q(t) = Σ c_k t^k / k!` and its first four derivatives at `t`.
 struct Quartic<const N: usize>([SVector<f64, N>; 5]);
@@ -83,14 +69,14 @@ where
 
         let md = r.mass_matrix_dot(&q, &qd);
         let c = r.coriolis_matrix(&q, &qd);
-        close(
+        assert_entries_close(
             &dmat(&md),
             &dmat(&(c + c.transpose())),
             1e-12,
             &format!("Mdot = C + C^T, {at}"),
         );
         let fd = derivative(|t| dmat(&r.mass_matrix(&traj.at(t)[0])), H);
-        close(&dmat(&md), &fd, 1e-7, &format!("Mdot, {at}"));
+        assert_entries_close(&dmat(&md), &fd, 1e-7, &format!("Mdot, {at}"));
         let fd = derivative(
             |t| {
                 let [q, qd, ..] = traj.at(t);
@@ -98,14 +84,14 @@ where
             },
             H,
         );
-        close(
+        assert_entries_close(
             &dmat(&r.mass_matrix_ddot(&q, &qd, &qdd)),
             &fd,
             1e-7,
             &format!("Mddot, {at}"),
         );
         let fd = derivative(|t| dvec(&r.gravity(&traj.at(t)[0])), H);
-        vclose(
+        assert_components_close(
             &dvec(&r.gravity_dot(&q, &qd)),
             &fd,
             1e-7,
@@ -118,7 +104,7 @@ where
             },
             H,
         );
-        vclose(
+        assert_components_close(
             &dvec(&r.gravity_ddot(&q, &qd, &qdd)),
             &fd,
             1e-7,
@@ -130,8 +116,8 @@ where
             dvec(&(r.inverse_dynamics(&q, &qd, &qdd) - r.joint_forces(&q, &qd)))
         };
         let (tau, tau_d, tau_dd) = r.inverse_dynamics_jet(&q, &qd, &qdd, &q3, &q4);
-        vclose(&dvec(&tau), &rigid(0.0), 1e-13, &format!("jet tau, {at}"));
-        vclose(
+        assert_components_close(&dvec(&tau), &rigid(0.0), 1e-13, &format!("jet tau, {at}"));
+        assert_components_close(
             &dvec(&tau_d),
             &derivative(rigid, H),
             1e-7,
@@ -144,7 +130,7 @@ where
             },
             H,
         );
-        vclose(&dvec(&tau_dd), &fd, 1e-7, &format!("jet tau_ddot, {at}"));
+        assert_components_close(&dvec(&tau_dd), &fd, 1e-7, &format!("jet tau_ddot, {at}"));
         // chain rule with the generated partial derivatives. The joint forces are affine in q
         // (springs), so a unit step along q̇ gives ∂τ_j/∂q q̇ exactly (the friction part, equal
         // in both terms, cancels bit for bit); in q̇ they are affine plus a sign that is constant
@@ -155,7 +141,7 @@ where
         let s = 1e-3 / qdd.amax().max(1.0);
         let jf_qd = dvec(&(r.joint_forces(&q, &(qd + qdd * s)) - r.joint_forces(&q, &qd))) / s;
         let chain = dvec(&(dq * qd + dqd * qdd + r.mass_matrix(&q) * q3)) - jf_q - jf_qd;
-        vclose(
+        assert_components_close(
             &dvec(&tau_d),
             &chain,
             1e-9,

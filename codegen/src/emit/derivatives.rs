@@ -141,9 +141,13 @@ pub(crate) fn methods(
 
     if runtime {
         let tau = Inputs(&["tau"]);
-        let mut outs = x.forward_dynamics.clone();
-        outs.extend(&x.pivots);
-        let Lowered { stmts, outputs } = ctx.lower_with(&outs, Coefs::Dynamic, &tau, nq);
+        let finite = quote! {
+            ::robodyn::model::check_finite("q", q)?;
+            ::robodyn::model::check_finite("qd", qd)?;
+            ::robodyn::model::check_finite("tau", tau)?;
+        };
+        let Lowered { stmts, outputs } =
+            ctx.lower_with(&x.forward_outputs(), Coefs::Dynamic, &tau, nq);
         let (qdd, piv) = outputs.split_at(nq);
         out.push(ctx.method(
             quote! {
@@ -153,9 +157,7 @@ pub(crate) fn methods(
                 pub fn forward_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<SVector<#t, NQ>, ::robodyn::model::DynamicsError>
             },
             quote! {
-                ::robodyn::model::check_finite("q", q)?;
-                ::robodyn::model::check_finite("qd", qd)?;
-                ::robodyn::model::check_finite("tau", tau)?;
+                #finite
                 #(#stmts)*
                 let pivots: [#t; NQ] = [#(#piv),*];
                 let qdd = #na::SVector::<#t, NQ>::from_array_storage(#na::ArrayStorage([[#(#qdd),*]]));
@@ -163,11 +165,8 @@ pub(crate) fn methods(
             },
         )?);
 
-        let mut outs: Vec<Id> = x.pivots.clone();
-        for m in [&x.dqdd_dq, &x.dqdd_dqd, &x.dqdd_dtau] {
-            outs.extend(m.concat());
-        }
-        let Lowered { stmts, outputs } = ctx.lower_with(&outs, Coefs::Dynamic, &tau, nq);
+        let Lowered { stmts, outputs } =
+            ctx.lower_with(&x.forward_derivative_outputs(), Coefs::Dynamic, &tau, nq);
         let (piv, rest) = outputs.split_at(nq);
         let ms = ctx.matrices(rest, &[(nq, nq), (nq, nq), (nq, nq)]);
         out.push(ctx.method(
@@ -179,9 +178,7 @@ pub(crate) fn methods(
                 pub fn forward_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<(SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>), ::robodyn::model::DynamicsError>
             },
             quote! {
-                ::robodyn::model::check_finite("q", q)?;
-                ::robodyn::model::check_finite("qd", qd)?;
-                ::robodyn::model::check_finite("tau", tau)?;
+                #finite
                 #(#stmts)*
                 let pivots: [#t; NQ] = [#(#piv),*];
                 ::robodyn::model::checked_pivots(&pivots)?;

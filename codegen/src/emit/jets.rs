@@ -64,10 +64,7 @@ pub(crate) fn methods(
     )?);
 
     let jet_in = Inputs(&["q3", "q4"]);
-    let mut outs = j.tau.clone();
-    outs.extend(&j.tau_dot);
-    outs.extend(&j.tau_ddot);
-    let Lowered { stmts, outputs } = ctx.lower_with(&outs, Coefs::Dynamic, &jet_in, nq);
+    let Lowered { stmts, outputs } = ctx.lower_with(&j.jet_outputs(), Coefs::Dynamic, &jet_in, nq);
     let vecs = outputs.chunks(nq.max(1)).map(|c| {
         quote! { #na::SVector::<#t, NQ>::from_array_storage(#na::ArrayStorage([[#(#c),*]])) }
     });
@@ -127,12 +124,8 @@ pub(crate) fn methods(
         }
         match (&e.unsupported, runtime) {
             (None, true) => {
-                let mut outs = e.theta.clone();
-                outs.extend(&e.theta_dot);
-                outs.extend(&e.theta_ddot);
-                outs.extend(&e.u);
                 let Lowered { stmts, outputs } =
-                    ctx.lower_with(&outs, Coefs::Dynamic, &jet_in, e.links);
+                    ctx.lower_with(&e.outputs(), Coefs::Dynamic, &jet_in, e.links);
                 let ne_n = d.robot.elastic().len();
                 let (th, rest) = outputs.split_at(ne_n);
                 let (thd, rest) = rest.split_at(ne_n);
