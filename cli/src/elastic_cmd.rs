@@ -2,8 +2,9 @@
 //! motor torques that make the links of an elastic-joint robot follow a link trajectory (the
 //! generated `elastic_inverse_dynamics`, evaluated from the derivation).
 //!
-//! Input: `t`, `q.<joint>` per joint, optionally `qd.`, `qdd.`, `q3.`, `q4.` columns
-//! ([`robodyn::trajectory`]); missing derivatives come from a local polynomial fit. Output, per
+//! Input: `t`, `q.<joint>` per joint, optionally `qd.`, `qdd.`, `q3.`, `q4.`, … columns up to
+//! the order the model needs (4 under the reduced rotor model, more under the complete one;
+//! [`robodyn::trajectory`]); missing derivatives come from a local polynomial fit. Output, per
 //! sample: `t`, `theta.<joint>`, `theta_dot.<joint>`, `theta_ddot.<joint>` for the elastic joints
 //! (motor angles reflected through the gear) and `u.<joint>` for every joint (motor torque of an
 //! elastic joint, joint torque of a rigid one).
@@ -18,9 +19,9 @@ use robodyn_codegen::numeric::Evaluator;
     after_help = "Example:\n  robodyn elastic tests/models/planar_2r_elastic_simplified.toml --trajectory traj.csv -o ref.csv"
 )]
 pub struct ElasticArgs {
-    /// Model file with elastic joints (reduced rotor model: `simplified_rotors = true`).
+    /// Model file with elastic joints (either rotor model).
     pub model: String,
-    /// Link trajectory (CSV: `t`, `q.<joint>`, optional `qd.`, `qdd.`, `q3.`, `q4.` columns).
+    /// Link trajectory (CSV: `t`, `q.<joint>`, optional `qd.`, `qdd.`, `q3.`, `q4.`, … columns).
     #[arg(long)]
     pub trajectory: String,
     /// Where to write the reference (CSV).
@@ -30,9 +31,6 @@ pub struct ElasticArgs {
     #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
 }
-
-/// Derivative order of the link trajectory that the reduced model's inverse dynamics needs.
-const ORDER: usize = 4;
 
 /// Runs the subcommand.
 pub fn run(args: &ElasticArgs) -> Result<(), String> {
@@ -49,12 +47,13 @@ pub fn run(args: &ElasticArgs) -> Result<(), String> {
             args.model
         ));
     }
+    let order = e.order;
     let params = model_arg::parameter_values(robot, &args.set)?;
     let ev = Evaluator::new(&d, params);
     let joints: Vec<String> = robot.joints.iter().map(|j| j.name.clone()).collect();
     let text = std::fs::read_to_string(&args.trajectory)
         .map_err(|err| format!("{}: {err}", args.trajectory))?;
-    let tr = Trajectory::from_csv(&args.trajectory, &text, &joints, ORDER)
+    let tr = Trajectory::from_csv(&args.trajectory, &text, &joints, order)
         .map_err(|err| err.to_string())?;
     if !tr.fitted.is_empty() {
         let names: Vec<String> = tr
@@ -81,7 +80,7 @@ pub fn run(args: &ElasticArgs) -> Result<(), String> {
     out.push('\n');
     let program = ev.elastic_program();
     for i in 0..tr.t.len() {
-        let jet: Vec<&[f64]> = (0..=ORDER)
+        let jet: Vec<&[f64]> = (0..=order)
             .map(|k| tr.derivatives[k][i].as_slice())
             .collect();
         let v = ev.elastic_inverse_dynamics(&program, &jet);

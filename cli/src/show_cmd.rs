@@ -238,6 +238,18 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
                 }
             ),
         );
+        if let Some(e) = &d.jets.elastic {
+            line(
+                &mut out,
+                match &e.unsupported {
+                    None => format!(
+                        "elastic inverse dynamics: from the link jet up to q^({})",
+                        e.order
+                    ),
+                    Some(why) => format!("elastic inverse dynamics: not generated: {why}"),
+                },
+            );
+        }
         line(&mut out, "parameters:".into());
         for s in &r.symbols {
             line(

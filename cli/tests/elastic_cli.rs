@@ -22,37 +22,42 @@ fn dir() -> std::path::PathBuf {
     d
 }
 
-/// q_i(t) = a_i sin(w_i t + p_i) + c_i and its derivatives.
-fn jet(t: f64) -> [[f64; 2]; 5] {
+/// q_i(t) = a_i sin(w_i t + p_i) + c_i and its derivatives up to the sixth.
+fn jet(t: f64) -> [[f64; 2]; 7] {
     let (a, w, p, c) = ([0.4, 0.3], [2.0, 3.0], [0.2, 1.1], [0.3, -0.4]);
-    let mut out = [[0.0; 2]; 5];
-    for i in 0..2 {
-        let (s, co) = (w[i] * t + p[i]).sin_cos();
-        out[0][i] = c[i] + a[i] * s;
-        out[1][i] = a[i] * w[i] * co;
-        out[2][i] = -a[i] * w[i] * w[i] * s;
-        out[3][i] = -a[i] * w[i].powi(3) * co;
-        out[4][i] = a[i] * w[i].powi(4) * s;
+    let mut out = [[0.0; 2]; 7];
+    for (k, o) in out.iter_mut().enumerate() {
+        for i in 0..2 {
+            let arg = w[i] * t + p[i] + k as f64 * std::f64::consts::FRAC_PI_2;
+            o[i] = a[i] * w[i].powi(k as i32) * arg.sin() + if k == 0 { c[i] } else { 0.0 };
+        }
     }
     out
 }
 
-fn write_trajectory(path: &std::path::Path, rows: usize, h: f64, derivatives: bool) {
-    let mut s = String::from("t,q.theta1,q.theta2");
-    if derivatives {
-        s.push_str(
-            ",qd.theta1,qd.theta2,qdd.theta1,qdd.theta2,q3.theta1,q3.theta2,q4.theta1,q4.theta2",
-        );
+/// Column prefix of the `k`-th derivative.
+fn prefix(k: usize) -> String {
+    match k {
+        0 => "q".into(),
+        1 => "qd".into(),
+        2 => "qdd".into(),
+        k => format!("q{k}"),
+    }
+}
+
+/// Writes `rows` samples at step `h` with the derivatives up to `order` (0: positions only).
+fn write_trajectory(path: &std::path::Path, rows: usize, h: f64, order: usize) {
+    let mut s = String::from("t");
+    for k in 0..=order {
+        s.push_str(&format!(",{p}.theta1,{p}.theta2", p = prefix(k)));
     }
     s.push('\n');
     for r in 0..rows {
         let t = r as f64 * h;
         let j = jet(t);
         s.push_str(&format!("{t}"));
-        for (k, d) in j.iter().enumerate() {
-            if k == 0 || derivatives {
-                s.push_str(&format!(",{:e},{:e}", d[0], d[1]));
-            }
+        for d in &j[..=order] {
+            s.push_str(&format!(",{:e},{:e}", d[0], d[1]));
         }
         s.push('\n');
     }
@@ -87,17 +92,27 @@ fn col(header: &[String], name: &str) -> usize {
 
 #[test]
 fn the_reference_satisfies_the_full_dynamics() {
+    reference_satisfies_the_full_dynamics(MODEL, 4, "reduced");
+}
+
+/// The seed's 2R under the complete rotor model needs the jet up to `q⁽⁶⁾`.
+#[test]
+fn the_complete_rotor_reference_satisfies_the_full_dynamics() {
+    reference_satisfies_the_full_dynamics("models/planar_2r_elastic.toml", 6, "complete");
+}
+
+fn reference_satisfies_the_full_dynamics(model: &str, order: usize, tag: &str) {
     let d = dir();
-    let traj = d.join("full.csv");
-    let out = d.join("ref.csv");
-    write_trajectory(&traj, 50, 0.02, true);
+    let traj = d.join(format!("full-{tag}.csv"));
+    let out = d.join(format!("ref-{tag}.csv"));
+    write_trajectory(&traj, 50, 0.02, order);
     let o = robodyn(&[
         "elastic",
-        MODEL,
+        model,
         "--trajectory",
-        traj.to_str().unwrap(),
+        traj.to_str().expect("utf-8 path"),
         "-o",
-        out.to_str().unwrap(),
+        out.to_str().expect("utf-8 path"),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (h, rows) = read_csv(&out);
@@ -127,7 +142,7 @@ fn the_reference_satisfies_the_full_dynamics() {
         };
         let o = robodyn(&[
             "eval",
-            MODEL,
+            model,
             &format!("--q={}", v(0, "theta")),
             &format!("--qd={}", v(1, "theta_dot")),
             &format!("--qdd={}", v(2, "theta_ddot")),
@@ -158,8 +173,8 @@ fn fitted_derivatives_reproduce_the_analytic_reference() {
     let d = dir();
     let (full, pos) = (d.join("a.csv"), d.join("p.csv"));
     let (ra, rp) = (d.join("ra.csv"), d.join("rp.csv"));
-    write_trajectory(&full, 1000, 1e-3, true);
-    write_trajectory(&pos, 1000, 1e-3, false);
+    write_trajectory(&full, 1000, 1e-3, 4);
+    write_trajectory(&pos, 1000, 1e-3, 0);
     for (t, r) in [(&full, &ra), (&pos, &rp)] {
         let o = robodyn(&[
             "elastic",
@@ -192,22 +207,13 @@ fn bad_input_is_named() {
     let out = d.join("bad-out.csv");
     let o_str = out.to_str().unwrap();
     let t = d.join("t.csv");
-    write_trajectory(&t, 50, 0.01, true);
+    write_trajectory(&t, 50, 0.01, 4);
     let t_str = t.to_str().unwrap();
     let err = |args: &[&str]| -> String {
         let o = robodyn(args);
         assert!(!o.status.success(), "{args:?} succeeded");
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
-    let e = err(&[
-        "elastic",
-        "models/planar_2r_elastic.toml",
-        "--trajectory",
-        t_str,
-        "-o",
-        o_str,
-    ]);
-    assert!(e.contains("simplified_rotors"), "{e}");
     let e = err(&[
         "elastic",
         "models/planar_4r.toml",
@@ -232,7 +238,7 @@ fn bad_input_is_named() {
         "{e}"
     );
     let short = d.join("short.csv");
-    write_trajectory(&short, 5, 0.01, false);
+    write_trajectory(&short, 5, 0.01, 0);
     let e = err(&[
         "elastic",
         MODEL,

@@ -12,10 +12,12 @@
 //! reflected through the gear), so a link trajectory fixes `θ = q + K⁻¹ τ_L`, its derivatives
 //! `θ̇ = q̇ + K⁻¹ τ̇_L`, `θ̈ = q̈ + K⁻¹ τ̈_L`, and the motor torques `u` are the motor rows of the
 //! full inverse dynamics at that state (`B θ̈ + K (θ − q)` plus motor friction). The complete
-//! model (rotor–link coupling in `M`) couples `θ̈` into the link equations and needs higher
-//! derivatives of `q`; it is not generated (see [`ElasticInverse::unsupported`]).
+//! model (rotor–link coupling in `M`) puts the rates and accelerations of the motors carried
+//! further out into the link equations; solving them outermost first still gives `θ` in closed
+//! form, as a function of a longer link jet (the seed's 2R needs `q⁽⁶⁾`; see
+//! [`ElasticInverse::order`]).
 //!
-//! Extra inputs are [`Var::Input`]: `q⁽³⁾_i = Input(i)`, `q⁽⁴⁾_i = Input(n + i)`, with `n` the
+//! Extra inputs are [`Var::Input`]: `q⁽ᵏ⁾_i = Input((k − 3) n + i)` for `k ≥ 3`, with `n` the
 //! number of coordinates the function takes.
 
 use crate::derivatives::Matrix;
@@ -45,12 +47,19 @@ pub struct Jets {
 }
 
 /// Motor trajectory and torques that make the links of an elastic robot follow a trajectory
-/// exactly. Inputs: link coordinates only (`Q`, `Qd`, `Qdd` below `links`, `q⁽³⁾ = Input(0..L)`,
-/// `q⁽⁴⁾ = Input(L..2L)`).
+/// exactly. Inputs: link coordinates only (`Q`, `Qd`, `Qdd` below `links`, and
+/// `q⁽ᵏ⁾ = Input((k − 3) L..(k − 2) L)` for `3 ≤ k ≤ order`).
 #[derive(Debug, Clone)]
 pub struct ElasticInverse {
     /// Number of link coordinates `L`.
     pub links: usize,
+    /// The highest derivative of the link trajectory the function takes (4 for the reduced
+    /// rotor model; more under the complete one, whose motor accelerations enter the link
+    /// equations).
+    pub order: usize,
+    /// Whether the link equations involve no motor coordinate (the reduced rotor model's
+    /// structure, which the feedback linearization relies on).
+    pub decoupled: bool,
     /// `θ` (one per elastic joint, in joint order).
     pub theta: Vec<Id>,
     /// `θ̇`.
@@ -150,18 +159,84 @@ pub fn derive(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> Jets {
     }
 }
 
+/// The highest derivative of the link trajectory the generator derives an elastic inverse
+/// dynamics for; a model that needs more (a long chain under the complete rotor model) gets no
+/// `elastic_inverse_dynamics`, with a message naming the order.
+pub const MAX_ELASTIC_ORDER: usize = 10;
+
+/// Nodes the elastic inverse dynamics may add to the arena before its derivation stops (a
+/// generated function of that size would not be worth compiling).
+const NODE_BUDGET: usize = 600_000;
+
+/// `(motor index, level)` for each motor coordinate in `x`: level 2 if its acceleration occurs,
+/// 1 its rate, 0 its angle only.
+fn motor_levels(a: &Arena, x: Id, links: usize) -> Vec<(usize, usize)> {
+    let mut levels: Vec<(usize, usize)> = Vec::new();
+    for id in a.reachable(&[x]) {
+        let crate::expr::Node::Var(v) = a.node(id) else {
+            continue;
+        };
+        let (i, level) = match *v {
+            Var::Q(i) => (i as usize, 0),
+            Var::Qd(i) => (i as usize, 1),
+            Var::Qdd(i) => (i as usize, 2),
+            _ => continue,
+        };
+        let Some(m) = i.checked_sub(links) else {
+            continue;
+        };
+        match levels.iter_mut().find(|(k, _)| *k == m) {
+            Some(e) => e.1 = e.1.max(level),
+            None => levels.push((m, level)),
+        }
+    }
+    levels.sort_unstable();
+    levels
+}
+
+/// `⁽ᵏ⁾` for the `k`-th derivative.
+pub fn superscript(k: usize) -> String {
+    const DIGITS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    let digits: String = k
+        .to_string()
+        .bytes()
+        .map(|b| DIGITS[(b - b'0') as usize])
+        .collect();
+    format!("⁽{digits}⁾")
+}
+
+/// `1st`, `2nd`, `3rd`, `4th`, ...
+fn ordinal(k: usize) -> String {
+    let suffix = match (k % 10, k % 100) {
+        (1, n) if n != 11 => "st",
+        (2, n) if n != 12 => "nd",
+        (3, n) if n != 13 => "rd",
+        _ => "th",
+    };
+    format!("{k}{suffix}")
+}
+
+/// The elastic inverse dynamics. The link equation of elastic joint `j` is
+/// `τ_L,j + K_j (q_j − θ_j) = 0`, where `τ_L,j` (links and rotors, no springs) involves the link
+/// jet and, under the complete rotor model, the rates and accelerations of the motors carried
+/// further out along the chain. Solving each equation for `θ_j` once the motors it involves are
+/// known (outermost first) gives `θ_j = q_j + K_j⁻¹ τ_L,j` as a function of the link jet, whose
+/// order grows by two with each motor acceleration it goes through; `θ̇_j` and `θ̈_j` are its
+/// total time derivatives, and `u` is the inverse dynamics at the resulting state.
 fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
     let links = robot.joints.len();
     let elastic = robot.elastic();
+    let ne = elastic.len();
     let mut stiffness = Vec::new();
     for &j in &elastic {
         // K_j = ∂τ_j/∂q_j of the elastic force k_j (q_j − θ_j) on the link row
         let mut d = Differentiator::new(Var::Q(j as u32));
         stiffness.push(d.diff(a, src.joint_forces[j]));
     }
-    let motor = |v: Var| matches!(v, Var::Q(i) | Var::Qd(i) | Var::Qdd(i) if i as usize >= links);
-    let empty = |why: String| ElasticInverse {
+    let empty = |why: String, order: usize| ElasticInverse {
         links,
+        order,
+        decoupled: false,
         theta: Vec::new(),
         theta_dot: Vec::new(),
         theta_ddot: Vec::new(),
@@ -169,38 +244,123 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
         stiffness: stiffness.clone(),
         unsupported: Some(why),
     };
-    // the link rows of the elastic joints must not involve the motors (reduced model)
-    for &j in &elastic {
-        if a.depends_on(src.tau_rigid[j], motor) {
-            return empty(format!(
-                "the link equation of joint `{}` involves the motor coordinates (complete rotor model: the inverse dynamics needs derivatives of q beyond the fourth); set `simplified_rotors = true` for the reduced model",
-                robot.joints[j].name
-            ));
-        }
-    }
+    let name = |k: usize| robot.joints[elastic[k]].name.clone();
     let link_rows: Vec<Id> = elastic.iter().map(|&j| src.tau_rigid[j]).collect();
-    let (d1, d2) = time_derivatives(a, &link_rows, links, links);
-    let mut theta = Vec::new();
-    let mut theta_dot = Vec::new();
-    let mut theta_ddot = Vec::new();
-    for (k, &j) in elastic.iter().enumerate() {
-        let Some(inv) = a.recip(stiffness[k]) else {
-            return empty(format!(
-                "joint `{}` has zero stiffness",
-                robot.joints[j].name
-            ));
+    let deps: Vec<Vec<(usize, usize)>> = link_rows
+        .iter()
+        .map(|&x| motor_levels(a, x, links))
+        .collect();
+    // order[k]: the highest derivative of q in θ_k; solved outermost first
+    let mut order: Vec<Option<usize>> = vec![None; ne];
+    let mut sequence = Vec::new();
+    while sequence.len() < ne {
+        let ready = (0..ne).find(|&k| {
+            order[k].is_none() && deps[k].iter().all(|&(m, _)| m != k && order[m].is_some())
+        });
+        let Some(k) = ready else {
+            let stuck: Vec<String> = (0..ne)
+                .filter(|&k| order[k].is_none())
+                .map(|k| format!("`{}`", name(k)))
+                .collect();
+            return empty(
+                format!(
+                    "the link equations of joints {} involve their own motors' motion (a loop), so they cannot be solved for the motor angles",
+                    stuck.join(", ")
+                ),
+                0,
+            );
         };
-        for (out, base, tl) in [
-            (&mut theta, Var::Q(j as u32), link_rows[k]),
-            (&mut theta_dot, Var::Qd(j as u32), d1[k]),
-            (&mut theta_ddot, Var::Qdd(j as u32), d2[k]),
-        ] {
-            let b = a.var(base);
-            let p = a.mul2(inv, tl);
-            let s = a.add2(b, p);
-            out.push(a.share(s));
+        let o = deps[k]
+            .iter()
+            .map(|&(m, level)| order[m].unwrap_or(0) + level)
+            .fold(2, usize::max);
+        order[k] = Some(o);
+        sequence.push(k);
+    }
+    let order: Vec<usize> = order.into_iter().map(|o| o.unwrap_or(0)).collect();
+    let rows: Vec<Id> = (0..links)
+        .map(|j| match elastic.iter().position(|&e| e == j) {
+            Some(k) => src.tau[links + k],
+            None => src.tau[j],
+        })
+        .collect();
+    let needed = rows
+        .iter()
+        .flat_map(|&x| motor_levels(a, x, links))
+        .map(|(m, level)| order[m] + level)
+        .chain(order.iter().map(|&o| o + 2))
+        .fold(4, usize::max);
+    let too_high = |what: &str| {
+        format!(
+            "it needs the link trajectory up to its {} derivative (q{}: each motor acceleration in a link equation adds two orders under the complete rotor model) and {what}; set `simplified_rotors = true` for the reduced model, which needs the 4th",
+            ordinal(needed),
+            superscript(needed)
+        )
+    };
+    if needed > MAX_ELASTIC_ORDER {
+        return empty(
+            too_high(&format!(
+                "the generator derives at most the {}",
+                ordinal(MAX_ELASTIC_ORDER)
+            )),
+            needed,
+        );
+    }
+    // the total time derivative along the link jet: q⁽ᵏ⁾ = Input((k − 3) L + i) for k ≥ 3
+    let input = |k: usize, i: usize| Var::Input(((k - 3) * links + i) as u32);
+    let mut seeds = Vec::new();
+    for i in 0..links {
+        seeds.push((Var::Q(i as u32), a.var(Var::Qd(i as u32))));
+        seeds.push((Var::Qd(i as u32), a.var(Var::Qdd(i as u32))));
+        seeds.push((Var::Qdd(i as u32), a.var(input(3, i))));
+        for k in 3..needed {
+            seeds.push((input(k, i), a.var(input(k + 1, i))));
         }
     }
+    let mut dt = Differentiator::along(seeds);
+    let start = a.len();
+    let mut motion: Vec<Option<[Id; 3]>> = vec![None; ne];
+    for &k in &sequence {
+        let Some(inv) = a.recip(stiffness[k]) else {
+            return empty(format!("joint `{}` has zero stiffness", name(k)), needed);
+        };
+        let tl = substitute_motors(a, link_rows[k], links, &motion);
+        let j = Var::Q(elastic[k] as u32);
+        let b = a.var(j);
+        let p = a.mul2(inv, tl);
+        let s = a.add2(b, p);
+        let theta = a.share(s);
+        let theta_dot = dt.diff(a, theta);
+        let theta_ddot = dt.diff(a, theta_dot);
+        motion[k] = Some([theta, theta_dot, theta_ddot]);
+        if a.len() - start > NODE_BUDGET {
+            return empty(
+                too_high("its expressions outgrow the generator's size budget"),
+                needed,
+            );
+        }
+    }
+    let u: Vec<Id> = rows
+        .iter()
+        .map(|&x| substitute_motors(a, x, links, &motion))
+        .collect();
+    let pick = |w: usize| -> Vec<Id> { motion.iter().flatten().map(|m| m[w]).collect() };
+    ElasticInverse {
+        links,
+        order: needed,
+        decoupled: deps.iter().all(Vec::is_empty),
+        theta: pick(0),
+        theta_dot: pick(1),
+        theta_ddot: pick(2),
+        u,
+        stiffness,
+        unsupported: None,
+    }
+}
+
+/// `x` with the motor coordinates (`Q`, `Qd`, `Qdd` from `links` on) replaced by the motor
+/// motion found so far (`[θ, θ̇, θ̈]` per elastic joint).
+fn substitute_motors(a: &mut Arena, x: Id, links: usize, motion: &[Option<[Id; 3]>]) -> Id {
     let map = |_: &mut Arena, v: Var| -> Option<Id> {
         let (i, which) = match v {
             Var::Q(i) => (i as usize, 0),
@@ -209,22 +369,7 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
             _ => return None,
         };
         let k = i.checked_sub(links)?;
-        Some([&theta, &theta_dot, &theta_ddot][which][k])
+        motion.get(k).copied().flatten().map(|m| m[which])
     };
-    let mut s = Substitution::new(&map);
-    let u = (0..links)
-        .map(|j| match elastic.iter().position(|&e| e == j) {
-            Some(k) => s.apply(a, src.tau[links + k]),
-            None => s.apply(a, src.tau[j]),
-        })
-        .collect();
-    ElasticInverse {
-        links,
-        theta,
-        theta_dot,
-        theta_ddot,
-        u,
-        stiffness,
-        unsupported: None,
-    }
+    Substitution::new(&map).apply(a, x)
 }

@@ -221,9 +221,10 @@ impl<'d> Evaluator<'d> {
         Program::new(&self.d.arena, &outs)
     }
     /// Evaluates [`elastic_program`](Self::elastic_program) at the link-side jet
-    /// `[q, q̇, q̈, q⁽³⁾, q⁽⁴⁾]` (each one value per joint).
+    /// `[q, q̇, q̈, q⁽³⁾, …]` up to the order the model needs
+    /// ([`crate::jets::ElasticInverse::order`]; each entry one value per joint).
     pub fn elastic_inverse_dynamics(&self, p: &Program, jet: &[&[f64]]) -> Vec<f64> {
-        let inputs: Vec<f64> = jet[3].iter().chain(jet[4]).copied().collect();
+        let inputs: Vec<f64> = jet[3..].iter().flat_map(|d| d.iter()).copied().collect();
         self.run_with(p, Set::Dynamic, jet[0], jet[1], jet[2], &inputs)
     }
     /// `J̇(q, q̇)` of frame `k`, 6 × nq.

@@ -20,7 +20,8 @@ pub struct ElasticReference<const L: usize, const E: usize> {
     pub u: SVector<f64, L>,
 }
 
-/// A generated elastic-joint robot with an exact inverse dynamics.
+/// A generated elastic-joint robot with an exact inverse dynamics from the jet up to `q⁽⁴⁾`
+/// (the reduced rotor model, or a complete one that needs no more).
 pub trait ElasticInverseDynamics<const L: usize, const E: usize> {
     /// See [`ElasticReference`]: from the link-side jet `(q, q̇, q̈, q⁽³⁾, q⁽⁴⁾)`.
     fn elastic_inverse_dynamics(
@@ -31,6 +32,15 @@ pub trait ElasticInverseDynamics<const L: usize, const E: usize> {
         q3: &SVector<f64, L>,
         q4: &SVector<f64, L>,
     ) -> ElasticReference<L, E>;
+}
+
+/// A generated elastic-joint robot with an exact inverse dynamics, whatever the rotor model:
+/// `J` is the length of the link-side jet `[q, q̇, q̈, q⁽³⁾, …]` it takes (the generated
+/// module's `ELASTIC_INVERSE_ORDER + 1`: 5 for the reduced rotor model, more for the complete
+/// one).
+pub trait ElasticInverseJet<const L: usize, const E: usize, const J: usize> {
+    /// See [`ElasticReference`]: from the link-side jet `jet[k] = q⁽ᵏ⁾`.
+    fn elastic_inverse_jet(&self, jet: &[SVector<f64, L>; J]) -> ElasticReference<L, E>;
 }
 
 /// An elastic-joint robot with every joint elastic under the reduced rotor model (`L` joints,

@@ -6,7 +6,7 @@
 //!   the scale;
 //! - `τ_r` of the jet against `τ − τ_j` (inverse dynamics minus joint forces), and `τ̇_r` against
 //!   `(∂τ/∂q − ∂τ_j/∂q) q̇ + (∂τ/∂q̇ − ∂τ_j/∂q̇) q̈ + M q⁽³⁾` with the generated derivatives;
-//! - simulation: under the open-loop torques of `elastic_inverse_dynamics`, the generated
+//! - simulation (both rotor models): under the open-loop torques of `elastic_inverse_dynamics`, the generated
 //!   forward dynamics integrated by RK4 from the reference's initial state keeps the links on a
 //!   smooth trajectory to 1e-8 rad over 2 s, where the rigid feedforward `(M + B) q̈ + n` leaves
 //!   an error orders of magnitude larger; the link rows of `τ` at the reference state vanish.
@@ -150,38 +150,40 @@ where
     }
 }
 
-/// Open-loop tracking of a smooth link trajectory by the elastic inverse dynamics.
-fn simulate<R, const N: usize, const P: usize, const PM: usize, const L: usize, const E: usize>(
+/// Open-loop tracking of a smooth link trajectory by the elastic inverse dynamics, from the
+/// link jet `[q, q̇, …, q⁽ᴶ⁻¹⁾]` the model needs.
+fn simulate<
+    R,
+    const N: usize,
+    const P: usize,
+    const PM: usize,
+    const L: usize,
+    const E: usize,
+    const J: usize,
+>(
     r: &R,
 ) where
-    R: GeneratedModel<N, P, PM> + robodyn::elastic::ElasticInverseDynamics<L, E>,
+    R: GeneratedModel<N, P, PM> + robodyn::elastic::ElasticInverseJet<L, E, J>,
 {
     assert_eq!(N, L + E);
     let robot = load_robot(R::MODEL_FILE);
     let elastic = robot.elastic();
-    // q_d,i(t) = c_i + a_i sin(w_i t + p_i): derivatives in closed form
+    // q_d,i(t) = c_i + a_i sin(w_i t + p_i): the k-th derivative is a_i w_i^k sin(w_i t + p_i + k π/2)
     let c: Vec<f64> = (0..L).map(|i| 0.4 * (1.3 * i as f64 + 0.5).sin()).collect();
     let amp: Vec<f64> = (0..L).map(|i| 0.25 + 0.05 * (i % 3) as f64).collect();
     let w: Vec<f64> = (0..L).map(|i| 2.0 + 0.37 * i as f64).collect();
     let ph: Vec<f64> = (0..L).map(|i| 0.1 + 0.6 * i as f64).collect();
-    let desired = |t: f64| -> [SVector<f64, L>; 5] {
-        let mut out = [SVector::<f64, L>::zeros(); 5];
-        for i in 0..L {
-            let (s, co) = (w[i] * t + ph[i]).sin_cos();
-            let a = amp[i];
-            let wi = w[i];
-            out[0][i] = c[i] + a * s;
-            out[1][i] = a * wi * co;
-            out[2][i] = -a * wi * wi * s;
-            out[3][i] = -a * wi.powi(3) * co;
-            out[4][i] = a * wi.powi(4) * s;
+    let desired = |t: f64| -> [SVector<f64, L>; J] {
+        let mut out = [SVector::<f64, L>::zeros(); J];
+        for (k, o) in out.iter_mut().enumerate() {
+            for i in 0..L {
+                let arg = w[i] * t + ph[i] + k as f64 * std::f64::consts::FRAC_PI_2;
+                o[i] = amp[i] * w[i].powi(k as i32) * arg.sin() + if k == 0 { c[i] } else { 0.0 };
+            }
         }
         out
     };
-    let reference = |t: f64| {
-        let [q, qd, qdd, q3, q4] = desired(t);
-        r.elastic_inverse_dynamics(&q, &qd, &qdd, &q3, &q4)
-    };
+    let reference = |t: f64| r.elastic_inverse_jet(&desired(t));
     let full = |link: &SVector<f64, L>, motor: &SVector<f64, E>| -> SVector<f64, N> {
         let mut v = SVector::<f64, N>::zeros();
         v.fixed_rows_mut::<L>(0).copy_from(link);
@@ -199,7 +201,8 @@ fn simulate<R, const N: usize, const P: usize, const PM: usize, const L: usize, 
         tau
     };
     // the reference state solves the link equations: link rows of the elastic joints vanish
-    let [q0, qd0, qdd0, ..] = desired(0.0);
+    let d0 = desired(0.0);
+    let (q0, qd0, qdd0) = (d0[0], d0[1], d0[2]);
     let r0 = reference(0.0);
     let tau0 = r.inverse_dynamics(
         &full(&q0, &r0.theta),
@@ -245,7 +248,8 @@ fn simulate<R, const N: usize, const P: usize, const PM: usize, const L: usize, 
     let exact = run(&|t| torque(&reference(t).u));
     // rigid feedforward: the motors at the link angles, u = (M + B) q̈ + n
     let rigid = run(&|t| {
-        let [q, qd, qdd, ..] = desired(t);
+        let d = desired(t);
+        let (q, qd, qdd) = (d[0], d[1], d[2]);
         let tau = r.inverse_dynamics(
             &full(&q, &q_motor(&q, &elastic)),
             &full(&qd, &q_motor(&qd, &elastic)),
@@ -295,25 +299,46 @@ robodyn_tests::for_each_model!(instantiate);
 #[test]
 fn elastic_planar_2r_tracks_exactly() {
     use robodyn_tests::planar_2r_elastic_simplified as m;
-    simulate::<_, 4, { m::P }, { m::P_INERTIAL }, 2, 2>(&m::Planar2rElasticSimplified::default());
+    simulate::<_, 4, { m::P }, { m::P_INERTIAL }, 2, 2, 5>(&m::Planar2rElasticSimplified::default());
 }
 
 #[test]
 fn elastic_spatial_4r_tracks_exactly() {
     use robodyn_tests::mdh_4r_elastic_simplified as m;
-    simulate::<_, 6, { m::P }, { m::P_INERTIAL }, 4, 2>(&m::Mdh4rElasticSimplified::default());
+    simulate::<_, 6, { m::P }, { m::P_INERTIAL }, 4, 2, 5>(&m::Mdh4rElasticSimplified::default());
 }
 
 #[test]
 fn elastic_panda_tracks_exactly() {
     use robodyn_tests::panda_elastic as m;
-    simulate::<_, 14, { m::P }, { m::P_INERTIAL }, 7, 7>(&m::PandaElastic::default());
+    simulate::<_, 14, { m::P }, { m::P_INERTIAL }, 7, 7, 5>(&m::PandaElastic::default());
 }
 
-/// The complete rotor model is refused by name (the generator says why in the module docs).
+/// The complete rotor model of the seed's 2R: the acceleration of motor 2 enters the link
+/// equation of joint 1, so `θ₁` needs `q⁽⁴⁾` and `u₁` the sixth derivative.
 #[test]
-fn the_complete_rotor_model_has_no_closed_form_elastic_inverse() {
-    const { assert!(!robodyn_tests::planar_2r_elastic::ELASTIC_INVERSE_DYNAMICS) };
-    const { assert!(!robodyn_tests::mdh_4r_elastic::ELASTIC_INVERSE_DYNAMICS) };
-    const { assert!(robodyn_tests::planar_2r_elastic_simplified::ELASTIC_INVERSE_DYNAMICS) };
+fn elastic_planar_2r_complete_rotors_tracks_exactly() {
+    use robodyn_tests::planar_2r_elastic as m;
+    const { assert!(m::ELASTIC_INVERSE_ORDER == 6) };
+    simulate::<_, 4, { m::P }, { m::P_INERTIAL }, 2, 2, { m::ELASTIC_INVERSE_ORDER + 1 }>(
+        &m::Planar2rElastic::default(),
+    );
+}
+
+/// Complete rotor model on a spatial chain with rigid and elastic joints: motor 3 enters the
+/// link equations of joints 1 and 2, motor 2 that of joint 1.
+#[test]
+fn elastic_spatial_4r_complete_rotors_tracks_exactly() {
+    use robodyn_tests::mdh_4r_elastic as m;
+    simulate::<_, 6, { m::P }, { m::P_INERTIAL }, 4, 2, { m::ELASTIC_INVERSE_ORDER + 1 }>(
+        &m::Mdh4rElastic::default(),
+    );
+}
+
+/// The reduced rotor model needs the jet up to `q⁽⁴⁾` and keeps the five-argument form.
+#[test]
+fn the_reduced_rotor_model_needs_the_fourth_derivative() {
+    const { assert!(robodyn_tests::planar_2r_elastic_simplified::ELASTIC_INVERSE_ORDER == 4) };
+    const { assert!(robodyn_tests::mdh_4r_elastic_simplified::ELASTIC_INVERSE_ORDER == 4) };
+    const { assert!(robodyn_tests::panda_elastic::ELASTIC_INVERSE_ORDER == 4) };
 }

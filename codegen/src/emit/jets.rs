@@ -108,7 +108,7 @@ pub(crate) fn methods(
             },
         )?);
         let all_elastic = d.robot.elastic().len() == e.links;
-        if all_elastic && e.unsupported.is_none() && runtime {
+        if all_elastic && e.decoupled && e.unsupported.is_none() && runtime {
             out.push(quote! {
                 /// Link accelerations and jerks `(q̈, q⁽³⁾)` from the measured link and motor states
                 /// (see `robodyn::elastic::linearizing_state`).
@@ -123,35 +123,7 @@ pub(crate) fn methods(
             });
         }
         match (&e.unsupported, runtime) {
-            (None, true) => {
-                let Lowered { stmts, outputs } =
-                    ctx.lower_with(&e.outputs(), Coefs::Dynamic, &jet_in, e.links);
-                let ne_n = d.robot.elastic().len();
-                let (th, rest) = outputs.split_at(ne_n);
-                let (thd, rest) = rest.split_at(ne_n);
-                let (thdd, u) = rest.split_at(ne_n);
-                out.push(ctx.method(
-                    quote! {
-                        /// Exact inverse dynamics of the elastic joints (reduced rotor model): the
-                        /// motor trajectory `θ = q + K⁻¹ τ_L(q, q̇, q̈)`, `θ̇`, `θ̈` (motor angles
-                        /// reflected through the gear, one per elastic joint) and the actuator
-                        /// torques `u` (one per joint: the motor torque `B θ̈ + K (θ − q)` plus motor
-                        /// friction for an elastic joint, the joint torque for a rigid one) that make
-                        /// the links follow the trajectory with the link-side jet
-                        /// `(q, q̇, q̈, q⁽³⁾, q⁽⁴⁾)` exactly.
-                        pub fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE>
-                    },
-                    quote! {
-                        #(#stmts)*
-                        ::robodyn::elastic::ElasticReference {
-                            theta: #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#th),*]])),
-                            theta_dot: #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#thd),*]])),
-                            theta_ddot: #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#thdd),*]])),
-                            u: #na::SVector::<#t, NL>::from_array_storage(#na::ArrayStorage([[#(#u),*]])),
-                        }
-                    },
-                )?);
-            }
+            (None, true) => out.push(elastic_inverse(ctx, d, e)?),
             (Some(why), _) => {
                 let doc = doc_attrs(&format!(
                     "`elastic_inverse_dynamics` is not generated for this model: {why}."
@@ -165,12 +137,110 @@ pub(crate) fn methods(
             (None, false) => {}
         }
         if e.unsupported.is_none() {
+            let order = idx(e.order);
+            let doc = format!(
+                "The highest derivative of the link trajectory that `elastic_inverse_dynamics` takes: {} ({}).",
+                e.order,
+                if e.order == 4 {
+                    "the reduced rotor model's `q⁽⁴⁾`"
+                } else {
+                    "the complete rotor model: the motor accelerations in the link equations add two orders each"
+                }
+            );
             consts = quote! {
                 #consts
-                /// `elastic_inverse_dynamics` is generated (reduced rotor model).
+                /// `elastic_inverse_dynamics` is generated.
                 pub const ELASTIC_INVERSE_DYNAMICS: bool = true;
+                #[doc = #doc]
+                pub const ELASTIC_INVERSE_ORDER: usize = #order;
             };
         }
     }
     Ok((out, consts))
+}
+
+/// Names of the link-jet entries `q`, `q̇`, `q̈`, `q⁽³⁾`, … up to `order`.
+fn jet_names(order: usize) -> Vec<String> {
+    let mut names: Vec<String> = ["q", "qd", "qdd"].map(String::from).to_vec();
+    names.extend((3..=order).map(|k| format!("q{k}")));
+    names
+}
+
+/// `elastic_inverse_dynamics`: with separate arguments `q … q4` when the model needs the 4th
+/// derivative (reduced rotor model), with the jet as one array otherwise.
+fn elastic_inverse(
+    ctx: &Ctx<'_>,
+    d: &Derivation,
+    e: &crate::jets::ElasticInverse,
+) -> syn::Result<TokenStream> {
+    let t = ctx.flavor.t.clone();
+    let na = ctx.flavor.na.clone();
+    let names = jet_names(e.order);
+    let extra: Vec<&str> = names[3..].iter().map(String::as_str).collect();
+    let outs = e.outputs();
+    let Lowered { stmts, outputs } =
+        ctx.lower_with(&outs, Coefs::Dynamic, &Inputs(&extra), e.links);
+    let ne_n = d.robot.elastic().len();
+    let (th, rest) = outputs.split_at(ne_n);
+    let (thd, rest) = rest.split_at(ne_n);
+    let (thdd, u) = rest.split_at(ne_n);
+    let body = quote! {
+        ::robodyn::elastic::ElasticReference {
+            theta: #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#th),*]])),
+            theta_dot: #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#thd),*]])),
+            theta_ddot: #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#thdd),*]])),
+            u: #na::SVector::<#t, NL>::from_array_storage(#na::ArrayStorage([[#(#u),*]])),
+        }
+    };
+    let what = "the actuator torques `u` (one per joint: the motor torque `B θ̈ + K (θ − q)` plus motor friction for an elastic joint, the joint torque for a rigid one)";
+    if e.order == 4 {
+        let doc = doc_attrs(&format!(
+            "Exact inverse dynamics of the elastic joints (reduced rotor model): the motor trajectory `θ = q + K⁻¹ τ_L(q, q̇, q̈)`, `θ̇`, `θ̈` (motor angles reflected through the gear, one per elastic joint) and {what} that make the links follow the trajectory with the link-side jet `(q, q̇, q̈, q⁽³⁾, q⁽⁴⁾)` exactly."
+        ));
+        return ctx.method(
+            quote! {
+                #doc
+                pub fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE>
+            },
+            quote! { #(#stmts)* #body },
+        );
+    }
+    // bind the jet's entries by name; those no output needs are bound as `_`
+    let a = &d.arena;
+    let used = |k: usize| -> bool {
+        let l = e.links;
+        outs.iter().any(|&x| {
+            a.depends_on(x, |v| match v {
+                crate::expr::Var::Q(i) => k == 0 && (i as usize) < l,
+                crate::expr::Var::Qd(i) => k == 1 && (i as usize) < l,
+                crate::expr::Var::Qdd(i) => k == 2 && (i as usize) < l,
+                crate::expr::Var::Input(i) => k >= 3 && (i as usize) / l == k - 3,
+                _ => false,
+            })
+        })
+    };
+    let binds = names.iter().enumerate().map(|(k, n)| {
+        if used(k) {
+            let id = proc_macro2::Ident::new(n, proc_macro2::Span::call_site());
+            quote! { #id }
+        } else {
+            quote! { _ }
+        }
+    });
+    let doc = doc_attrs(&format!(
+        "Exact inverse dynamics of the elastic joints (complete rotor model): the motor trajectory `θ`, `θ̇`, `θ̈` (motor angles reflected through the gear, one per elastic joint) and {what} that make the links follow the trajectory with the link-side jet `jet = [q, q̇, q̈, q⁽³⁾, …, q{sup}]` exactly (`{n}` = [`ELASTIC_INVERSE_ORDER`]). The link equation of each elastic joint, `τ_L + K (q − θ) = 0`, is solved for its motor angle outermost joint first: the rates and accelerations of the motors carried further out enter it through the rotor coupling, so each adds two derivatives of `q`.",
+        n = e.order,
+        sup = crate::jets::superscript(e.order)
+    ));
+    ctx.method(
+        quote! {
+            #doc
+            pub fn elastic_inverse_dynamics(&self, jet: &[SVector<#t, NL>; ELASTIC_INVERSE_ORDER + 1]) -> ::robodyn::elastic::ElasticReference<NL, NE>
+        },
+        quote! {
+            let [#(#binds),*] = jet;
+            #(#stmts)*
+            #body
+        },
+    )
 }

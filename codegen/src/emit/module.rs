@@ -74,7 +74,12 @@ pub fn doc_attrs(text: &str) -> TokenStream {
         let indent = if raw.starts_with("- ") { "  " } else { "" };
         let mut cur = String::new();
         for w in raw.split(' ') {
-            if !cur.is_empty() && cur.len() + 1 + w.len() > 96 {
+            // never break inside an inline code span, nor before a word that would start a
+            // Markdown list item on the next line
+            let in_span = cur.matches('`').count() % 2 == 1;
+            let marker = matches!(w, "+" | "-" | "*" | ">" | "#")
+                || (w.ends_with('.') && w[..w.len() - 1].chars().all(|c| c.is_ascii_digit()));
+            if !cur.is_empty() && cur.len() + 1 + w.len() > 96 && !in_span && !marker {
                 lines.push(std::mem::take(&mut cur));
                 cur.push_str(indent);
             }
@@ -409,7 +414,7 @@ pub fn module_with_progress(
     derivative_methods.extend(jet_methods);
     let elastic_impl = match &d.jets.elastic {
         Some(e) if e.unsupported.is_none() && opts.runtime() => {
-            let control = if robot.elastic().len() == e.links {
+            let control = if robot.elastic().len() == e.links && e.decoupled {
                 quote! {
                     impl ::robodyn::elastic::ElasticControl<NL, NQ> for #tname {
                         fn stiffness(&self) -> SVector<#t, NL> { #tname::stiffness(self) }
@@ -418,11 +423,26 @@ pub fn module_with_progress(
             } else {
                 quote! {}
             };
-            quote! {
-                impl ::robodyn::elastic::ElasticInverseDynamics<NL, NE> for #tname {
-                    fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4) }
+            if e.order == 4 {
+                quote! {
+                    impl ::robodyn::elastic::ElasticInverseDynamics<NL, NE> for #tname {
+                        fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4) }
+                    }
+                    impl ::robodyn::elastic::ElasticInverseJet<NL, NE, { ELASTIC_INVERSE_ORDER + 1 }> for #tname {
+                        fn elastic_inverse_jet(&self, jet: &[SVector<#t, NL>; ELASTIC_INVERSE_ORDER + 1]) -> ::robodyn::elastic::ElasticReference<NL, NE> {
+                            let [q, qd, qdd, q3, q4] = jet;
+                            #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4)
+                        }
+                    }
+                    #control
                 }
-                #control
+            } else {
+                quote! {
+                    impl ::robodyn::elastic::ElasticInverseJet<NL, NE, { ELASTIC_INVERSE_ORDER + 1 }> for #tname {
+                        fn elastic_inverse_jet(&self, jet: &[SVector<#t, NL>; ELASTIC_INVERSE_ORDER + 1]) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, jet) }
+                    }
+                    #control
+                }
             }
         }
         _ => quote! {},
