@@ -24,7 +24,7 @@ use crate::jets::{self, Jets};
 use crate::mechanics::chain::Chain;
 use crate::mechanics::kinematics::{self, FrameKinematics};
 use crate::mechanics::rnea::{self, Terms};
-use crate::mechanics::{bodies, crba};
+use crate::mechanics::{aba, bodies, crba};
 use crate::model::Robot;
 use crate::progress::Stage;
 use crate::regressor::base::{self, Basis, BasisError, SplitMix};
@@ -319,9 +319,24 @@ impl Derivation {
             [dq.concat(), dqd.concat()].concat()
         });
         let (dq, dqd) = tau_jacobians.split_at(nq * nq);
+        let articulated = aba::applies(&chain, sym).then(|| {
+            cheaper(
+                &mut a,
+                &chain,
+                &plain,
+                |a, ch| match aba::forward_dynamics(a, ch, sym) {
+                    Some((qdd, pivots)) => {
+                        sets.restrict(a, Coefs::Dynamic, &[qdd, pivots].concat(), true)
+                    }
+                    None => Vec::new(),
+                },
+            )
+        });
         let derivatives = derivatives::derive(
             &mut a,
             &derivatives::Sources {
+                articulated: articulated.filter(|v| v.len() == 2 * nq),
+                choice: robot.forward_dynamics,
                 nq,
                 tau: &inverse_dynamics,
                 tau_jacobians: (rows(dq, nq), rows(dqd, nq)),
@@ -520,8 +535,7 @@ fn rows(flat: &[Id], cols: usize) -> Vec<Vec<Id>> {
 /// How much a function costs to evaluate, for choosing between formulations: operations, with
 /// a sine/cosine pair as ten.
 fn cost(a: &Arena, outputs: &[Id]) -> usize {
-    let c = stats::count(a, outputs);
-    c.mul + c.add + 10 * c.trig + 4 * c.sqrt
+    stats::count(a, outputs).cost()
 }
 
 /// Of two formulations of the same outputs, the one that costs less (the first on a tie).

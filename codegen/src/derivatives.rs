@@ -33,8 +33,15 @@ pub struct Derivatives {
     pub mass_matrix_inverse: Vec<Vec<Id>>,
     /// `q̈(q, q̇, τ)` with `τ_i = Input(i)` (dynamic coefficients).
     pub forward_dynamics: Vec<Id>,
-    /// The pivots of the factorization that the forward dynamics uses: all positive exactly when
-    /// `M(q)` is positive definite.
+    /// The pivots that the generated forward dynamics checks (of the factorization, or the
+    /// articulated-body recursion's `D_j`, which are the same numbers in another order): all
+    /// positive exactly when `M(q)` is positive definite.
+    pub forward_pivots: Vec<Id>,
+    /// How the generated forward dynamics computes `q̈`.
+    pub forward_method: ForwardMethod,
+    /// The operation count of the formulation that was not kept, when there was a choice.
+    pub forward_alternative: Option<(ForwardMethod, crate::emit::stats::OpCount)>,
+    /// The pivots of the factorization that the forward-dynamics derivatives use.
     pub pivots: Vec<Id>,
     /// `∂q̈/∂q` of the forward dynamics (`τ_i = Input(i)`).
     pub dqdd_dq: Vec<Vec<Id>>,
@@ -49,10 +56,36 @@ pub struct Derivatives {
     pub frames: Vec<FrameDerivatives>,
 }
 
+/// The two formulations of the generated forward dynamics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForwardMethod {
+    /// `q̈ = M⁻¹ (τ − h)` through the symbolic `Lᵀ D L` factorization of `M`.
+    Factorization,
+    /// The articulated-body algorithm ([`crate::mechanics::aba`]).
+    ArticulatedBody,
+}
+
+impl ForwardMethod {
+    /// A short description for documentation and `--stats`.
+    pub fn describe(self) -> &'static str {
+        match self {
+            ForwardMethod::Factorization => "LᵀDL factorization of M",
+            ForwardMethod::ArticulatedBody => "articulated-body recursion",
+        }
+    }
+    /// `LTDL` or `ABA`.
+    pub fn short(self) -> &'static str {
+        match self {
+            ForwardMethod::Factorization => "LTDL",
+            ForwardMethod::ArticulatedBody => "ABA",
+        }
+    }
+}
+
 impl Derivatives {
     /// The outputs of the generated `forward_dynamics`: `q̈`, then the pivots it checks.
     pub fn forward_outputs(&self) -> Vec<Id> {
-        [&self.forward_dynamics, &self.pivots]
+        [&self.forward_dynamics, &self.forward_pivots]
             .into_iter()
             .flatten()
             .copied()
@@ -100,6 +133,11 @@ pub struct Sources<'s> {
     pub mass_matrix: &'s [Vec<Id>],
     /// `M(q)` in the dynamic coefficients (for the forward dynamics, which also reads `τ`).
     pub mass_matrix_dynamic: &'s [Vec<Id>],
+    /// The articulated-body forward dynamics `[q̈, D]` (dynamic coefficients, `τ_i =
+    /// Input(i)`), when the model is within its scope.
+    pub articulated: Option<Vec<Id>>,
+    /// The model's choice between the two (`[model] forward_dynamics`).
+    pub choice: crate::model::robot::ForwardDynamics,
     /// The frames' kinematics.
     pub frames: &'s [FrameKinematics],
 }
@@ -180,13 +218,48 @@ pub fn derive(a: &mut Arena, src: &Sources<'_>) -> Derivatives {
     let mut jvp = Differentiator::along(seeds);
     let inverse_dynamics_jvp = src.tau.iter().map(|&t| jvp.diff(a, t)).collect();
 
+    // the generated forward dynamics: the cheaper of the factorization and the recursion
+    let ltdl: Vec<Id> = qdd.iter().chain(&f.pivots).copied().collect();
+    let (forward, forward_method, forward_alternative) = match &src.articulated {
+        Some(aba) => {
+            let (cf, ca) = (
+                crate::emit::stats::count(a, &ltdl),
+                crate::emit::stats::count(a, aba),
+            );
+            use crate::model::robot::ForwardDynamics as Choice;
+            let articulated = match src.choice {
+                Choice::Auto => ca.cost() < cf.cost(),
+                Choice::ArticulatedBody => true,
+                Choice::Factorization => false,
+            };
+            if articulated {
+                (
+                    aba.clone(),
+                    ForwardMethod::ArticulatedBody,
+                    Some((ForwardMethod::Factorization, cf)),
+                )
+            } else {
+                (
+                    ltdl,
+                    ForwardMethod::Factorization,
+                    Some((ForwardMethod::ArticulatedBody, ca)),
+                )
+            }
+        }
+        None => (ltdl, ForwardMethod::Factorization, None),
+    };
+    let (forward_dynamics, forward_pivots) = (forward[..n].to_vec(), forward[n..].to_vec());
+
     let frames = src.frames.iter().map(|f| frame(a, f, n)).collect();
     Derivatives {
         dtau_dq,
         dtau_dqd,
         dg_dq,
         mass_matrix_inverse,
-        forward_dynamics: qdd,
+        forward_dynamics,
+        forward_pivots,
+        forward_method,
+        forward_alternative,
         pivots: f.pivots.clone(),
         dqdd_dq,
         dqdd_dqd,
@@ -243,7 +316,10 @@ pub fn counts(d: &crate::derivation::Derivation) -> Vec<(String, crate::emit::st
             "mass_matrix_inverse".into(),
             count(a, &x.mass_matrix_inverse.concat()),
         ),
-        ("forward_dynamics".into(), count(a, &x.forward_outputs())),
+        (
+            format!("forward_dynamics [{}]", x.forward_method.short()),
+            count(a, &x.forward_outputs()),
+        ),
         (
             "forward_dynamics_derivatives".into(),
             count(a, &x.forward_derivative_outputs()),
@@ -253,6 +329,10 @@ pub fn counts(d: &crate::derivation::Derivation) -> Vec<(String, crate::emit::st
             count(a, &x.inverse_dynamics_jvp),
         ),
     ];
+    if let Some((m, c)) = x.forward_alternative {
+        // the formulation measured and not kept
+        out.insert(4, (format!("  not kept: [{}]", m.short()), c));
+    }
     let j = &d.jets;
     out.push((
         "mass_matrix_dot".into(),

@@ -20,7 +20,9 @@ use nalgebra::SVector;
 use robodyn::model::Kinematics;
 use robodyn_tests::oracle::load_robot;
 use robodyn_tests::sampling::{draw_state, nominal_parameters, rng};
-use robodyn_tests::{GeneratedModel, panda, panda_elastic, planar_2r_elastic, planar_4r, ur5};
+use robodyn_tests::{
+    GeneratedModel, panda, panda_elastic, planar_2r_elastic, planar_4r, ur5, ur5_articulated,
+};
 
 type States<const N: usize> = Vec<(SVector<f64, N>, SVector<f64, N>, SVector<f64, N>)>;
 
@@ -250,7 +252,35 @@ fn bench_frame<R, const N: usize, const P: usize, const PM: usize>(
     group.finish();
 }
 
+/// The UR5's forward dynamics in both formulations, side by side: the `LᵀDL` factorization the
+/// generator keeps by default and the articulated-body recursion (`ur5_articulated`,
+/// `forward_dynamics = "articulated_body"`).
+fn bench_forward_formulations(c: &mut Criterion) {
+    let (r, s) = states::<ur5::Ur5, { ur5::NQ }, { ur5::P }, { ur5::P_INERTIAL }>();
+    let ra = ur5_articulated::Ur5Articulated::default();
+    let mut group = c.benchmark_group("ur5/forward_dynamics_formulation");
+    let mut k = 0usize;
+    let mut next = move || {
+        k = (k + 1) & 63;
+        k
+    };
+    group.bench_function("factorization", |b| {
+        b.iter(|| {
+            let (q, qd, tau) = &s[next()];
+            r.forward_dynamics(black_box(q), black_box(qd), black_box(tau))
+        })
+    });
+    group.bench_function("articulated_body", |b| {
+        b.iter(|| {
+            let (q, qd, tau) = &s[next()];
+            ra.forward_dynamics(black_box(q), black_box(qd), black_box(tau))
+        })
+    });
+    group.finish();
+}
+
 fn dynamics(c: &mut Criterion) {
+    bench_forward_formulations(c);
     bench_model::<panda::Panda, { panda::NQ }, { panda::P }, { panda::P_INERTIAL }>(c);
     bench_model::<ur5::Ur5, { ur5::NQ }, { ur5::P }, { ur5::P_INERTIAL }>(c);
     bench_model::<

@@ -149,11 +149,20 @@ pub(crate) fn methods(
         let Lowered { stmts, outputs } =
             ctx.lower_with(&x.forward_outputs(), Coefs::Dynamic, &tau, nq);
         let (qdd, piv) = outputs.split_at(nq);
+        let how = match x.forward_method {
+            crate::derivatives::ForwardMethod::Factorization => {
+                "solved with the `Lᵀ D L` factorization generated for this model (no run-time matrix factorization)"
+            }
+            crate::derivatives::ForwardMethod::ArticulatedBody => {
+                "computed by the articulated-body recursion generated for this model (its pivots `D_j` are those of `M`'s factorization)"
+            }
+        };
+        let doc = super::module::doc_attrs(&format!(
+            "Forward dynamics `q̈ = M(q)⁻¹ (τ − c − g − τ_j)`, {how}. Rejects non-finite inputs and a non-positive-definite `M` (a pivot ≤ 0)."
+        ));
         out.push(ctx.method(
             quote! {
-                /// Forward dynamics `q̈ = M(q)⁻¹ (τ − c − g − τ_j)`, solved with the `Lᵀ D L`
-                /// factorization generated for this model (no run-time matrix factorization).
-                /// Rejects non-finite inputs and a non-positive-definite `M` (a pivot ≤ 0).
+                #doc
                 pub fn forward_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<SVector<#t, NQ>, ::robodyn::model::DynamicsError>
             },
             quote! {

@@ -18,6 +18,14 @@ pub struct OpCount {
     pub sqrt: usize,
 }
 
+impl OpCount {
+    /// The generator's cost model for choosing between formulations: one per arithmetic
+    /// operation, 10 per sine or cosine, 4 per square root.
+    pub fn cost(&self) -> usize {
+        self.mul + self.add + 10 * self.trig + 4 * self.sqrt
+    }
+}
+
 /// Counts the operations needed to evaluate `outputs` as [`super::code::lower`] emits them.
 pub fn count(arena: &Arena, outputs: &[Id]) -> OpCount {
     StraightLine::new(arena, outputs).count()

@@ -1,8 +1,9 @@
 //! Mechanics, symbolically: the chain in body frames ([`chain`]), 3-D algebra ([`spatial`]),
 //! standard inertial parameters ([`inertia`]), the dynamic description of links and rotors
-//! ([`bodies`]), the inertia matrix ([`crba`]), inverse dynamics ([`rnea`]) and kinematics
-//! ([`kinematics`]), and what the numeric recursions cost on a model ([`reference`]).
+//! ([`bodies`]), the inertia matrix ([`crba`]), inverse dynamics ([`rnea`]), forward dynamics by
+//! the articulated-body algorithm ([`aba`]) and kinematics ([`kinematics`]), and what the numeric recursions cost on a model ([`reference`]).
 
+pub mod aba;
 pub mod bodies;
 pub mod chain;
 pub mod crba;

@@ -68,6 +68,11 @@ pub struct ModelSection {
     /// written, and the near-special ones reported.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub snap_angles: Option<bool>,
+    /// How the generated `forward_dynamics` computes `q̈`: `"auto"` (default: the cheaper in
+    /// operations), `"factorization"` (`LᵀDL` of `M`) or `"articulated_body"` (Featherstone's
+    /// recursion; chains without elastic joints or complete-model rotors).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forward_dynamics: Option<Spanned<super::robot::ForwardDynamics>>,
 }
 
 /// A parameter: a number (numeric constant, folded into generated code), a string (a derived

@@ -246,7 +246,37 @@ impl Resolver<'_> {
             joints,
             frames,
             snapped: Vec::new(),
+            forward_dynamics: raw
+                .model
+                .forward_dynamics
+                .as_ref()
+                .map_or(Default::default(), |f| *f.get_ref()),
         };
+        if let Some(f) = &raw.model.forward_dynamics {
+            if *f.get_ref() == super::robot::ForwardDynamics::ArticulatedBody {
+                let elastic = robot.joints.iter().any(|j| j.stiffness.is_some());
+                let coupled = !robot.simplified_rotors
+                    && robot.joints.iter().skip(1).any(|j| j.motor.is_some());
+                if elastic || coupled {
+                    self.err_help(
+                        f.span(),
+                        format!(
+                            "forward_dynamics = \"articulated_body\" needs a chain whose bodies form a tree: this model has {}",
+                            if elastic {
+                                "elastic joints (their motors are coordinates of their own)"
+                            } else {
+                                "rotors coupled with their carriers (complete rotor model)"
+                            }
+                        ),
+                        if elastic {
+                            "use \"auto\" or \"factorization\""
+                        } else {
+                            "use \"auto\" or \"factorization\", or `simplified_rotors = true`"
+                        },
+                    );
+                }
+            }
+        }
         if raw.model.snap_angles == Some(true) {
             robot.snapped = super::angles::snap(&mut robot);
         }

@@ -165,6 +165,22 @@ pub struct Robot {
     pub frames: Vec<Frame>,
     /// Angles replaced by exact multiples of π/4 (`[model] snap_angles = true`).
     pub snapped: Vec<super::angles::NearAngle>,
+    /// The formulation of the generated forward dynamics (`[model] forward_dynamics`).
+    pub forward_dynamics: ForwardDynamics,
+}
+
+/// `[model] forward_dynamics`: how the generated `forward_dynamics` computes `q̈`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForwardDynamics {
+    /// The cheaper of the two in operations (the default).
+    #[default]
+    Auto,
+    /// `q̈ = M⁻¹ (τ − h)` through the symbolic `Lᵀ D L` factorization of `M`.
+    Factorization,
+    /// The articulated-body algorithm (chains without elastic joints whose rotors, if any,
+    /// follow the simplified model or sit on the base).
+    ArticulatedBody,
 }
 
 impl Robot {

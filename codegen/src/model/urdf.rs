@@ -348,6 +348,7 @@ fn build_model(
             gravity: Some(vec3(&options.gravity)),
             simplified_rotors: None,
             snap_angles: options.snap_angles.then_some(true),
+            forward_dynamics: None,
         },
         parameters: params.map(|p| p.map).unwrap_or_default(),
         joints,
