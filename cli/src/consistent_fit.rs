@@ -4,11 +4,11 @@
 //!
 //! Estimated: the links whose mass, centre of mass and six inertia entries are each a bare
 //! parameter (as `robodyn import --symbolic-inertia` writes them), and the bare-parameter rotor
-//! inertias, stiffnesses and friction coefficients. Every other parameter (lengths...) keeps its
-//! value. The prior is the model's nominal values (after `--set`), or those of `--prior MODEL`
+//! inertias, stiffnesses and friction coefficients, all `≥ 0`, jointly with the fit's extra
+//! columns (its friction columns `≥ 0`, offsets free). Every other parameter (lengths...) keeps
+//! its value. The prior is the model's nominal values (after `--set`), or those of `--prior MODEL`
 //! for the parameters it names.
 
-use nalgebra::DMatrix;
 use robodyn::identification::consistent::{self, Consistent, Link};
 use robodyn::identification::estimate::Fit;
 use robodyn_codegen::derivation::Derivation;
@@ -30,8 +30,8 @@ pub struct Outcome {
     pub links: Vec<String>,
     /// Indices of the parameters that were estimated.
     pub estimated: Vec<usize>,
-    /// All coefficients (model and extra columns) for the consistent parameters, the extra
-    /// ones at their conditional least-squares values.
+    /// All coefficients (model and extra columns) for the consistent parameters; the extra
+    /// ones are estimated with them (friction columns `≥ 0`).
     pub all_coefficients: Vec<f64>,
 }
 
@@ -101,48 +101,54 @@ pub fn solve(
     free.sort_unstable();
     free.dedup();
     let pm = d.dynamic.len();
-    let cov = &fit.covariance;
-    let cmm = cov.view((0, 0), (pm, pm)).into_owned();
-    let info = cmm
+    let np = prior.len();
+    let p = fit.estimate.len();
+    // the fit's extra columns (friction, offsets) are estimated jointly with the parameters:
+    // they are appended to the parameter vector and are their own coefficients
+    let info = fit
+        .covariance
         .clone()
         .cholesky()
         .map(|c| c.inverse())
         .ok_or("the covariance of the estimate is not positive definite: --consistent needs a full-rank fit")?;
     // the closed forms compiled once (Derivation::coefficient_values compiles them per call)
     let program = Program::new(&d.arena, &d.dynamic.values);
-    let coefficients = |p: &[f64]| {
-        program.eval(&|v| match v {
-            Var::Param(i) => p[i as usize],
+    let coefficients = |x: &[f64]| {
+        let mut a = program.eval(&|v| match v {
+            Var::Param(i) => x[i as usize],
             _ => f64::NAN,
-        })
+        });
+        a.extend_from_slice(&x[np..]);
+        a
     };
+    let mut prior_all = prior;
+    prior_all.extend_from_slice(&fit.estimate[pm..]);
+    let extra: Vec<usize> = (np..np + p - pm).collect();
+    // physically non-negative: the model's rotor inertias, stiffnesses and friction
+    // coefficients, and the fit's friction columns (offsets may take either sign)
+    let mut nonnegative = free.clone();
+    nonnegative.extend(
+        extra
+            .iter()
+            .filter(|&&k| {
+                let name = &fit.names[pm + k - np];
+                name.starts_with("fv.") || name.starts_with("fc.")
+            })
+            .copied(),
+    );
     let problem = consistent::Problem {
         coefficients: &coefficients,
         links: links.clone(),
-        free: free.clone(),
-        prior,
-        estimate: fit.estimate[..pm].to_vec(),
-        information: info.clone(),
+        free: free.iter().chain(&extra).copied().collect(),
+        nonnegative,
+        prior: prior_all,
+        estimate: fit.estimate.clone(),
+        information: info,
         regularization,
     };
-    let solution = consistent::solve(&problem).map_err(|e| e.to_string())?;
-    // extra columns at their least-squares values given the model coefficients
-    let p = fit.estimate.len();
-    let mut all = solution.coefficients.clone();
-    if p > pm {
-        let cem = cov.view((pm, 0), (p - pm, pm)).into_owned();
-        let delta = DMatrix::from_iterator(
-            pm,
-            1,
-            solution
-                .coefficients
-                .iter()
-                .zip(&fit.estimate[..pm])
-                .map(|(a, e)| a - e),
-        );
-        let shift = cem * &info * delta;
-        all.extend((0..p - pm).map(|k| fit.estimate[pm + k] + shift[(k, 0)]));
-    }
+    let mut solution = consistent::solve(&problem).map_err(|e| e.to_string())?;
+    let all = solution.coefficients.clone();
+    solution.parameters.truncate(np);
     let mut estimated: Vec<usize> = links
         .iter()
         .flat_map(|l| std::iter::once(l.mass).chain(l.com).chain(l.inertia))

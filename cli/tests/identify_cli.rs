@@ -664,3 +664,82 @@ fn consistent_parameters_fit_the_data_with_positive_semidefinite_pseudo_inertias
         );
     }
 }
+
+/// Friction is non-negative in the consistent set: with the torque of wrist 2 lowered by twice
+/// its Coulomb friction (so that the data look like negative friction), the unconstrained
+/// `fc.wrist_2_joint` comes out negative and the consistent one is held at zero; every other
+/// friction coefficient stays non-negative.
+#[test]
+fn consistent_friction_is_not_negative() {
+    let (model, prior) = symbolic_ur5_and_prior();
+    let text = fixture("ur5_positions.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect("column");
+    let (q, tau) = (col("q.wrist_2_joint"), col("tau.wrist_2_joint"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().expect("number")).collect())
+        .collect();
+    let mut out = header.join(",") + "\n";
+    for (i, r) in rows.iter().enumerate() {
+        let (a, b) = (
+            rows[i.saturating_sub(1)][q],
+            rows[(i + 1).min(rows.len() - 1)][q],
+        );
+        let mut r = r.clone();
+        r[tau] -= 2.0 * 1.11 * (b - a).signum();
+        out.push_str(
+            &r.iter()
+                .map(|x| format!("{x:e}"))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        out.push('\n');
+    }
+    let data = scratch("ur5_negative_friction.csv");
+    std::fs::write(&data, out).expect("write");
+    let fit = scratch("ur5_negative_friction.json");
+    ok(&robodyn(&[
+        "identify",
+        s(&model),
+        "--data",
+        s(&data),
+        "--viscous",
+        "--coulomb",
+        "--offset",
+        "-o",
+        s(&fit),
+        "--consistent",
+        "--prior",
+        s(&prior),
+        "--quiet",
+    ]));
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit")).expect("JSON");
+    let get = |list: &Value, name: &str| {
+        num(&list
+            .as_array()
+            .expect("coefficients")
+            .iter()
+            .find(|c| c["name"] == name)
+            .expect("coefficient")["estimate"])
+    };
+    let free = get(&v["coefficients"], "fc.wrist_2_joint");
+    let held = get(&v["consistent"]["coefficients"], "fc.wrist_2_joint");
+    assert!(free < -0.5, "unconstrained fc.wrist_2_joint {free}");
+    assert!(
+        (0.0..1e-6).contains(&held),
+        "consistent fc.wrist_2_joint {held}"
+    );
+    for c in v["consistent"]["coefficients"].as_array().expect("list") {
+        let name = c["name"].as_str().expect("name");
+        if name.starts_with("fv.") || name.starts_with("fc.") {
+            assert!(num(&c["estimate"]) >= 0.0, "{name}: {}", c["estimate"]);
+        }
+    }
+    assert!(
+        num(&v["consistent"]["cost"]) > 1.0,
+        "{}",
+        v["consistent"]["cost"]
+    );
+}

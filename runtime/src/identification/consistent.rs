@@ -16,8 +16,10 @@
 //! least-squares cost of the coefficients in units of the noise) and `√λ (θ − θ_prior)`, the
 //! regularization towards a prior that also picks a point in the directions the data cannot
 //! see. Continuation in `λ`: it starts at the data cost at the prior and is divided by 100 per
-//! stage down to the requested value, each stage warm-started. Other parameters (rotor inertias, stiffnesses) stay free and unconstrained, regularized
-//! relative to their prior values. Jacobians by central differences.
+//! stage down to the requested value, each stage warm-started. Other parameters (rotor
+//! inertias, stiffnesses, friction) are estimated in units of their prior values, those marked
+//! `nonnegative` kept `≥ 0` by projecting each step on the bound. Jacobians by central
+//! differences.
 
 use super::error::IdentificationError;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Vector3};
@@ -44,8 +46,12 @@ pub struct Problem<'a> {
     pub coefficients: &'a dyn Fn(&[f64]) -> Vec<f64>,
     /// The links whose mass properties are estimated.
     pub links: Vec<Link>,
-    /// Other parameters estimated without constraint (rotor inertias, stiffnesses...).
+    /// Other parameters estimated without the pseudo-inertia constraint (rotor inertias,
+    /// stiffnesses, friction...).
     pub free: Vec<usize>,
+    /// Those of `free` that must stay `≥ 0` (friction coefficients, rotor inertias,
+    /// stiffnesses): a bound the Levenberg–Marquardt steps are projected on.
+    pub nonnegative: Vec<usize>,
     /// Prior parameter values (also the values of the parameters that are neither).
     pub prior: Vec<f64>,
     /// The unconstrained estimate `â` of the model coefficients.
@@ -205,6 +211,7 @@ fn levenberg_marquardt(
     mut x: Vec<f64>,
     m: usize,
     flat_tol: f64,
+    nonnegative: &[bool],
 ) -> (Vec<f64>, usize) {
     let n = x.len();
     let mut r = residual(&x);
@@ -219,7 +226,12 @@ fn levenberg_marquardt(
             let (mut xp, mut xm) = (x.clone(), x.clone());
             xp[k] += h;
             xm[k] -= h;
-            let col = (residual(&xp) - residual(&xm)) / (2.0 * h);
+            // one-sided at a bound, so that no residual is evaluated outside it
+            let col = if nonnegative[k] && xm[k] < 0.0 {
+                (residual(&xp) - &r) / h
+            } else {
+                (residual(&xp) - residual(&xm)) / (2.0 * h)
+            };
             jac.set_column(k, &col);
         }
         // Marquardt scaling by the column norms (floored). One SVD of the scaled Jacobian
@@ -257,7 +269,12 @@ fn levenberg_marquardt(
                 mu *= 4.0;
                 continue;
             }
-            let xn: Vec<f64> = x.iter().zip(step.iter()).map(|(x, s)| x - s).collect();
+            let xn: Vec<f64> = x
+                .iter()
+                .zip(step.iter())
+                .zip(nonnegative)
+                .map(|((x, s), &nn)| if nn { (x - s).max(0.0) } else { x - s })
+                .collect();
             let rn = residual(&xn);
             let cn = rn.norm_squared();
             if cn.is_finite() && cn < cost {
@@ -322,8 +339,21 @@ pub fn solve(problem: &Problem) -> Result<Consistent, IdentificationError> {
         })?);
     }
     for &i in &problem.free {
-        x0.push(problem.prior[i] / map.free_scale(i));
+        let x = problem.prior[i] / map.free_scale(i);
+        x0.push(if problem.nonnegative.contains(&i) {
+            x.max(0.0)
+        } else {
+            x
+        });
     }
+    let bounded: Vec<bool> = (0..n)
+        .map(|k| {
+            k >= 10 * problem.links.len()
+                && problem
+                    .nonnegative
+                    .contains(&problem.free[k - 10 * problem.links.len()])
+        })
+        .collect();
     let residual = |x: &[f64], lambda: f64| -> DVector<f64> {
         let a = (problem.coefficients)(&map.parameters(x));
         let d = DVector::from_iterator(pm, a.iter().zip(&problem.estimate).map(|(a, e)| a - e));
@@ -351,7 +381,13 @@ pub fn solve(problem: &Problem) -> Result<Consistent, IdentificationError> {
     for (k, &lambda) in stages.iter().enumerate() {
         // intermediate stages only need to get close; the last converges fully
         let flat_tol = if k + 1 == stages.len() { 1e-12 } else { 1e-6 };
-        let (xs, its) = levenberg_marquardt(&|x: &[f64]| residual(x, lambda), x, pm + n, flat_tol);
+        let (xs, its) = levenberg_marquardt(
+            &|x: &[f64]| residual(x, lambda),
+            x,
+            pm + n,
+            flat_tol,
+            &bounded,
+        );
         x = xs;
         iterations += its;
     }
@@ -443,6 +479,7 @@ mod tests {
             coefficients: &one_body,
             links: vec![link()],
             free: vec![],
+            nonnegative: vec![],
             prior,
             estimate: one_body(&truth),
             information: DMatrix::identity(3, 3) * 1e28,
@@ -455,6 +492,56 @@ mod tests {
         assert!(s.min_eigenvalue[0] >= -1e-9);
     }
 
+    /// One body and a viscous coefficient `fv` (parameter 10) seen directly as a coefficient.
+    fn body_and_friction(p: &[f64]) -> Vec<f64> {
+        let mut a = one_body(p);
+        a.push(p[10]);
+        a
+    }
+
+    #[test]
+    fn a_negative_friction_estimate_is_held_at_zero() {
+        let truth = [2.0, 0.1, 0.0, 0.0, 0.01, 0.012, 0.02, 0.0, 0.0, 0.0, 0.0];
+        let mut estimate = one_body(&truth);
+        // noise drove the friction estimate below zero; the body part is consistent
+        estimate.push(-0.03);
+        let problem = |nonnegative: Vec<usize>| Problem {
+            coefficients: &body_and_friction,
+            links: vec![link()],
+            free: vec![10],
+            nonnegative,
+            prior: {
+                let mut v = truth.to_vec();
+                v[10] = 0.05;
+                v
+            },
+            estimate: estimate.clone(),
+            information: DMatrix::identity(4, 4) * 1e6,
+            regularization: 1e-9,
+        };
+        let free = solve(&problem(vec![])).unwrap();
+        assert!(
+            (free.parameters[10] + 0.03).abs() < 1e-6,
+            "unconstrained: {}",
+            free.parameters[10]
+        );
+        let bounded = solve(&problem(vec![10])).unwrap();
+        assert!(
+            bounded.parameters[10] >= 0.0 && bounded.parameters[10] < 1e-6,
+            "bounded: {}",
+            bounded.parameters[10]
+        );
+        // the bound costs exactly the squared distance to it, in units of the noise
+        assert!(
+            (bounded.cost - 0.03f64.powi(2) * 1e6).abs() < 1e-3 * 900.0,
+            "{}",
+            bounded.cost
+        );
+        for (got, want) in bounded.coefficients[..3].iter().zip(one_body(&truth)) {
+            assert!((got - want).abs() < 1e-6 * want.abs(), "{got} vs {want}");
+        }
+    }
+
     #[test]
     fn inconsistent_estimate_is_projected_onto_consistent_bodies() {
         // estimate with negative mass: the fit keeps the mass at the boundary, J ⪰ 0
@@ -463,6 +550,7 @@ mod tests {
             coefficients: &one_body,
             links: vec![link()],
             free: vec![],
+            nonnegative: vec![],
             prior,
             estimate: vec![-0.5, 0.05, 0.02],
             information: DMatrix::identity(3, 3),
