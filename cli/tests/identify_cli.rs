@@ -506,6 +506,33 @@ fn symbolic_ur5_and_prior() -> (PathBuf, PathBuf) {
     )
 }
 
+/// `robodyn identify MODEL --data DATA --viscous --coulomb --offset --consistent --prior PRIOR`
+/// (and `extra` flags) into the scratch file `out`; its JSON.
+fn identify_consistent(
+    model: &std::path::Path,
+    data: &str,
+    prior: &std::path::Path,
+    out: &str,
+    extra: &[&str],
+) -> Value {
+    let fit = scratch(out);
+    let mut args = vec!["identify", s(model), "--data", data];
+    args.extend_from_slice(extra);
+    args.extend([
+        "--viscous",
+        "--coulomb",
+        "--offset",
+        "-o",
+        s(&fit),
+        "--consistent",
+        "--prior",
+        s(prior),
+        "--quiet",
+    ]);
+    ok(&robodyn(&args));
+    serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit")).expect("JSON")
+}
+
 #[test]
 fn noise_free_data_of_a_consistent_truth_gives_the_unconstrained_fit() {
     let (model, prior) = symbolic_model_and_prior(
@@ -522,26 +549,13 @@ fn noise_free_data_of_a_consistent_truth_gives_the_unconstrained_fit() {
             "panda_finger_joint2=0",
         ],
     );
-    let fit = scratch("panda_consistent.json");
-    let data = format!("{FIX}/panda_train.csv");
-    ok(&robodyn(&[
-        "identify",
-        s(&model),
-        "--data",
-        &data,
-        "--no-filter",
-        "--viscous",
-        "--coulomb",
-        "--offset",
-        "-o",
-        s(&fit),
-        "--consistent",
-        "--prior",
-        s(&prior),
-        "--quiet",
-    ]));
-    let v: Value =
-        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit")).expect("JSON");
+    let v = identify_consistent(
+        &model,
+        &format!("{FIX}/panda_train.csv"),
+        &prior,
+        "panda_consistent.json",
+        &["--no-filter"],
+    );
     let (free, constrained) = (
         v["coefficients"].as_array().expect("free"),
         v["consistent"]["coefficients"]
@@ -698,24 +712,7 @@ fn consistent_friction_is_not_negative() {
     }
     let data = scratch("ur5_negative_friction.csv");
     std::fs::write(&data, out).expect("write");
-    let fit = scratch("ur5_negative_friction.json");
-    ok(&robodyn(&[
-        "identify",
-        s(&model),
-        "--data",
-        s(&data),
-        "--viscous",
-        "--coulomb",
-        "--offset",
-        "-o",
-        s(&fit),
-        "--consistent",
-        "--prior",
-        s(&prior),
-        "--quiet",
-    ]));
-    let v: Value =
-        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit")).expect("JSON");
+    let v = identify_consistent(&model, s(&data), &prior, "ur5_negative_friction.json", &[]);
     let get = |list: &Value, name: &str| {
         num(&list
             .as_array()
