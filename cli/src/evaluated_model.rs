@@ -7,6 +7,7 @@ use indicatif::ProgressBar;
 use robodyn::identification::RegressorModel;
 use robodyn::identification::dataset::Layout;
 use robodyn_codegen::derivation::Derivation;
+use robodyn_codegen::expr::eval::Program;
 use robodyn_codegen::expr::print::{Style, render};
 use robodyn_codegen::expr::{Var, poly};
 use robodyn_codegen::numeric::Evaluator;
@@ -17,16 +18,42 @@ pub struct EvaluatedModel<'d> {
     ev: Evaluator<'d>,
     d: &'d Derivation,
     progress: Option<ProgressBar>,
+    /// The elastic inverse dynamics and the derivative order it needs, for elastic models.
+    elastic: Option<(Program, usize)>,
 }
 
 impl<'d> EvaluatedModel<'d> {
     /// The model `d` at parameter values `params`.
     pub fn new(d: &'d Derivation, params: Vec<f64>) -> Self {
+        let ev = Evaluator::new(d, params);
+        let elastic = d
+            .jets
+            .elastic
+            .as_ref()
+            .filter(|e| e.unsupported.is_none())
+            .map(|e| (ev.elastic_program(), e.order));
         EvaluatedModel {
-            ev: Evaluator::new(d, params),
+            ev,
             d,
             progress: None,
+            elastic,
         }
+    }
+
+    /// Every coordinate's `(q, q̇, q̈)` along the link jet `[q, q̇, q̈, …]` of an elastic model
+    /// (the motors' from the exact elastic inverse dynamics); the jet itself for a rigid one.
+    pub fn full_motion(&self, jet: &[Vec<f64>]) -> [Vec<f64>; 3] {
+        let Some((program, order)) = &self.elastic else {
+            return [jet[0].clone(), jet[1].clone(), jet[2].clone()];
+        };
+        let refs: Vec<&[f64]> = jet[..=*order].iter().map(Vec::as_slice).collect();
+        let v = self.ev.elastic_inverse_dynamics(program, &refs);
+        let e = self.d.robot.elastic().len();
+        std::array::from_fn(|k| {
+            let mut x = jet[k].clone();
+            x.extend_from_slice(&v[k * e..(k + 1) * e]);
+            x
+        })
     }
 
     /// Ticks `bar` once per regressor evaluation.
@@ -100,5 +127,18 @@ impl RegressorModel for EvaluatedModel<'_> {
         if let Some(bar) = &self.progress {
             bar.inc(1);
         }
+    }
+    fn prescribed(&self) -> usize {
+        match self.elastic {
+            Some(_) => self.d.robot.joints.len(),
+            None => self.d.robot.dof(),
+        }
+    }
+    fn jet_order(&self) -> usize {
+        self.elastic.as_ref().map_or(2, |e| e.1)
+    }
+    fn regressor_along(&self, jet: &[Vec<f64>], out: &mut [f64]) {
+        let [q, qd, qdd] = self.full_motion(jet);
+        self.regressor(&q, &qd, &qdd, out);
     }
 }

@@ -3,12 +3,16 @@
 //! well-conditioned observation matrix of the model's minimal coefficients within its position,
 //! velocity and acceleration `limits` (see `robodyn::identification::excitation`). Writes the
 //! trajectory as CSV (`t`, `q.`, `qd.`, `qdd.` columns, the convention of `robodyn identify`) and
-//! prints the achieved condition number and the largest fraction of each limit used.
+//! prints the achieved condition number and the largest fraction of each limit used. For an
+//! elastic robot the series prescribes the links; the motor columns are the exact motor motion
+//! that makes the links follow it (the generated `elastic_inverse_dynamics`), and the
+//! observation matrix has the rows of every coordinate.
 
 use crate::evaluated_model::EvaluatedModel;
 use crate::model_arg;
 use crate::svg_plot::{self, Curve, Panel};
 use indicatif::{ProgressBar, ProgressStyle};
+use robodyn::identification::RegressorModel as _;
 use robodyn::identification::excitation::{self, Criterion, Limits};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -83,9 +87,9 @@ fn fraction(x: f64) -> String {
 /// Runs the subcommand.
 pub fn run(args: &ExciteArgs) -> Result<(), String> {
     let d = model_arg::derive(&args.model)?;
-    if !d.robot.elastic().is_empty() {
+    if let Some(why) = d.jets.elastic.as_ref().and_then(|e| e.unsupported.as_ref()) {
         return Err(format!(
-            "{}: excite designs trajectories of rigid joints; the model has elastic joints, whose motor positions follow from the dynamics",
+            "{}: excite prescribes the link motion of an elastic robot and takes the motors' from its exact inverse dynamics, which this model lacks: {why}",
             d.robot.path
         ));
     }
@@ -168,7 +172,7 @@ pub fn run(args: &ExciteArgs) -> Result<(), String> {
     let mut series = vec![Vec::new(); names.len()];
     for i in 0..=rows {
         let t = i as f64 / args.rate;
-        let (q, qd, qdd) = e.trajectory.at(t);
+        let [q, qd, qdd] = model.full_motion(&e.trajectory.jet(t, model.jet_order().max(2)));
         let _ = write!(csv, "{t}");
         for v in q.iter().chain(&qd).chain(&qdd) {
             let _ = write!(csv, ",{v:e}");

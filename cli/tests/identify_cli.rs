@@ -325,10 +325,72 @@ fn excite_writes_a_trajectory_at_rest_at_both_ends_within_the_limits() {
     );
 }
 
+/// Elastic robots: the series prescribes the links, the motor columns follow. Checked through
+/// `robodyn eval`'s inverse dynamics (another program than the elastic inverse dynamics that
+/// wrote them): at sampled rows the link rows of τ vanish, so the written motor motion is the
+/// one that makes the links move so without link-side torque; the whole robot (motors too)
+/// starts and ends at rest. Both rotor models of the seed's 2R (jets up to q⁽⁴⁾ and q⁽⁶⁾).
 #[test]
-fn excite_refuses_elastic_models() {
-    let err = failure(&robodyn(&["excite", "default", "-o", s(&scratch("e.csv"))]));
-    assert!(err.contains("elastic joints"), "{err}");
+fn excite_elastic_models_prescribes_links_and_moves_motors_exactly() {
+    for (model, tag) in [
+        ("tests/models/planar_2r_elastic_simplified.toml", "reduced"),
+        ("models/planar_2r_elastic.toml", "complete"),
+    ] {
+        let csv = scratch(&format!("elastic_{tag}.csv"));
+        ok(&robodyn(&[
+            "excite",
+            model,
+            "-o",
+            s(&csv),
+            "--iterations",
+            "30",
+            "--rate",
+            "20",
+            "--quiet",
+        ]));
+        let text = std::fs::read_to_string(&csv).expect("traj.csv");
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+        assert_eq!(
+            header[1..5],
+            ["q.theta1", "q.theta2", "q.thetam1", "q.thetam2"],
+            "{tag}"
+        );
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
+            .collect();
+        for row in [&rows[0], &rows[rows.len() - 1]] {
+            assert!(
+                row[5..].iter().all(|v| v.abs() < 1e-9),
+                "{tag}: not at rest: {row:?}"
+            );
+        }
+        for r in [3, rows.len() / 3, rows.len() / 2 + 7] {
+            let row = &rows[r];
+            let join = |k: usize| {
+                row[1 + 4 * k..5 + 4 * k]
+                    .iter()
+                    .map(|v| format!("{v:e}"))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            };
+            let out = ok(&robodyn(&[
+                "eval",
+                model,
+                &format!("--q={}", join(0)),
+                &format!("--qd={}", join(1)),
+                &format!("--qdd={}", join(2)),
+            ]));
+            let v: Value = serde_json::from_str(&out).expect("eval JSON");
+            let tau: Vec<f64> = v["tau"].as_array().expect("tau").iter().map(num).collect();
+            let scale = 1.0 + tau[2].abs() + tau[3].abs();
+            assert!(
+                tau[0].abs() < 1e-9 * scale && tau[1].abs() < 1e-9 * scale,
+                "{tag} row {r}: link rows of tau {tau:?}"
+            );
+            assert!(tau[2].abs() + tau[3].abs() > 1e-6, "{tag} row {r}: {tau:?}");
+        }
+    }
 }
 
 #[test]

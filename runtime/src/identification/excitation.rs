@@ -5,6 +5,8 @@
 //! starting and ending at rest (`Σ_l a_jl = 0` gives `q̇(0) = 0`, `Σ_l l b_jl = 0` gives
 //! `q̈(0) = 0`; the series is periodic, so every period ends as it starts). The free
 //! coefficients are `a_jl, b_jl` for `l ≥ 2`; `a_j1` and `b_j1` follow from the rest conditions.
+//! A model whose regressor needs a longer jet (an elastic robot) also gets `q⁽ᵏ⁾(0) = 0` up to
+//! that order, from as many of the first harmonics.
 //!
 //! Limits hold by construction: each coordinate's series is scaled so that its range of motion,
 //! its largest speed and its largest acceleration (on the sampling grid) use at most
@@ -13,6 +15,10 @@
 //! 1/5 success rule, seeded) then improves the chosen criterion of the observation matrix
 //! stacked over one period: the condition number of its column-scaled form, or the
 //! log-determinant of `WᵀW/m`.
+//!
+//! For an elastic robot the series prescribes the link coordinates only
+//! ([`RegressorModel::prescribed`]); the motors follow from the dynamics along the link jet,
+//! and the observation matrix has the rows of every coordinate.
 
 use super::RegressorModel;
 use super::error::IdentificationError;
@@ -92,6 +98,27 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    /// The derivatives `0..=order` at time `t` (`[k][coordinate]`).
+    pub fn jet(&self, t: f64, order: usize) -> Vec<Vec<f64>> {
+        let w = 2.0 * std::f64::consts::PI * self.base_frequency;
+        let n = self.offset.len();
+        let mut out = vec![vec![0.0; n]; order + 1];
+        out[0].clone_from(&self.offset);
+        for j in 0..n {
+            for (l, (a, b)) in self.a[j].iter().zip(&self.b[j]).enumerate() {
+                let wl = w * (l + 1) as f64;
+                // q = (a sin − b cos)/ωl: the k-th derivative shifts the phase by k π/2
+                let mut f = 1.0 / wl;
+                for (k, o) in out.iter_mut().enumerate() {
+                    let (s, c) = (wl * t + k as f64 * std::f64::consts::FRAC_PI_2).sin_cos();
+                    o[j] += f * (a * s - b * c);
+                    f *= wl;
+                }
+            }
+        }
+        out
+    }
+
     /// Position, velocity and acceleration at time `t`.
     pub fn at(&self, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let w = 2.0 * std::f64::consts::PI * self.base_frequency;
@@ -150,26 +177,48 @@ struct Problem<'a> {
 }
 
 impl Problem<'_> {
-    /// The trajectory of free coefficients `x` (`n · 2(L − 1)`), scaled into the limits.
+    /// Rest conditions on the sine and the cosine coefficients: `q⁽ᵏ⁾(0) = 0` for
+    /// `k = 1 … order` (`order` the model's [`RegressorModel::jet_order`]: 2 for a rigid robot,
+    /// more for an elastic one, whose motors are at rest only when the links' higher
+    /// derivatives vanish too). The `k`-th derivative at 0 is `±Σ_l (ωl)^(k−1) a_l` for odd
+    /// `k` and `±Σ_l (ωl)^(k−1) b_l` for even `k`.
+    fn rest_conditions(&self) -> (usize, usize) {
+        let order = self.model.jet_order().max(2);
+        (order.div_ceil(2), order / 2)
+    }
+
+    /// The trajectory of free coefficients `x` (`n (2L − c_a − c_b)`, see
+    /// [`rest_conditions`](Self::rest_conditions)), scaled into the limits.
     fn trajectory(&self, x: &[f64]) -> Trajectory {
         let l = self.opts.harmonics;
-        let m = l - 1;
-        let (mut a, mut b) = (Vec::new(), Vec::new());
-        for j in 0..self.n {
-            let free_a = &x[j * 2 * m..j * 2 * m + m];
-            let free_b = &x[j * 2 * m + m..(j + 1) * 2 * m];
-            let mut aj = vec![-free_a.iter().sum::<f64>()];
-            aj.extend_from_slice(free_a);
-            let mut bj = vec![
-                -free_b
+        let (ca, cb) = self.rest_conditions();
+        let per = 2 * l - ca - cb;
+        // the first `c` coefficients from Σ_l c_l l^(2m + odd) = 0, m < c
+        let complete = |free: &[f64], c: usize, odd: i32| -> Vec<f64> {
+            let mut all = vec![0.0; c];
+            all.extend_from_slice(free);
+            if c == 0 {
+                return all;
+            }
+            let pow = |h: usize, m: usize| (h as f64).powi(2 * m as i32 + odd);
+            let a = nalgebra::DMatrix::from_fn(c, c, |m, k| pow(k + 1, m));
+            let rhs = nalgebra::DVector::from_fn(c, |m, _| {
+                -free
                     .iter()
                     .enumerate()
-                    .map(|(k, v)| (k + 2) as f64 * v)
-                    .sum::<f64>(),
-            ];
-            bj.extend_from_slice(free_b);
-            a.push(aj);
-            b.push(bj);
+                    .map(|(k, v)| v * pow(c + k + 1, m))
+                    .sum::<f64>()
+            });
+            if let Some(sol) = a.lu().solve(&rhs) {
+                all[..c].copy_from_slice(sol.as_slice());
+            }
+            all
+        };
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for j in 0..self.n {
+            let xj = &x[j * per..(j + 1) * per];
+            a.push(complete(&xj[..l - ca], ca, 0));
+            b.push(complete(&xj[l - ca..], cb, 1));
         }
         let mut traj = Trajectory {
             base_frequency: self.opts.base_frequency,
@@ -227,14 +276,14 @@ impl Problem<'_> {
 
     /// Condition number of the scaled observation matrix and `log det(WᵀW/m)`.
     fn criteria(&self, traj: &Trajectory) -> (f64, f64) {
-        let n = self.n;
+        let n = self.model.coordinates().len();
         let p = self.model.coefficient_names().len();
         let m = self.points.len() * n;
         let mut w = DMatrix::<f64>::zeros(m, p);
         let mut y = vec![0.0; n * p];
+        let order = self.model.jet_order().max(2);
         for (i, &t) in self.points.iter().enumerate() {
-            let (q, qd, qdd) = traj.at(t);
-            self.model.regressor(&q, &qd, &qdd, &mut y);
+            self.model.regressor_along(&traj.jet(t, order), &mut y);
             for r in 0..n {
                 for k in 0..p {
                     w[(i * n + r, k)] = y[r * p + k];
@@ -286,7 +335,7 @@ pub fn optimize(
     opts: &Options,
     progress: &dyn Fn(usize),
 ) -> Result<Excitation, IdentificationError> {
-    let n = model.coordinates().len();
+    let n = model.prescribed();
     if limits.len() != n {
         return Err(IdentificationError::Dimension {
             what: "limits".into(),
@@ -294,11 +343,16 @@ pub fn optimize(
             expected: n,
         });
     }
-    if opts.harmonics < 2 {
+    let rest = model.jet_order().max(2).div_ceil(2);
+    if opts.harmonics <= rest {
         return Err(bad(
             "harmonics",
             opts.harmonics as f64,
-            "at least 2 (starting and ending at rest removes one)",
+            &format!(
+                "at least {} (starting and ending at rest up to the derivative of order {} removes {rest})",
+                rest + 1,
+                model.jet_order().max(2)
+            ),
         ));
     }
     if !(opts.base_frequency.is_finite() && opts.base_frequency > 0.0) {
@@ -352,7 +406,8 @@ pub fn optimize(
             .map(|i| (i as f64 + 0.5) * period / points as f64)
             .collect(),
     };
-    let dim = n * 2 * (opts.harmonics - 1);
+    let (ca, cb) = problem.rest_conditions();
+    let dim = n * (2 * opts.harmonics - ca - cb);
     let mut rng = Mix(opts.seed);
     let mut x: Vec<f64> = (0..dim).map(|_| rng.next() * 2.0 - 1.0).collect();
     let mut best = problem.cost(&problem.trajectory(&x));
@@ -407,6 +462,73 @@ pub fn optimize(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A toy whose regressor asks for the jet up to `q⁽⁴⁾` (as an elastic robot's does).
+    struct LongJet;
+    impl RegressorModel for LongJet {
+        fn coordinates(&self) -> Vec<String> {
+            vec!["a".into()]
+        }
+        fn coefficient_names(&self) -> Vec<String> {
+            vec!["k1".into(), "k2".into()]
+        }
+        fn regressor(&self, _: &[f64], _: &[f64], qdd: &[f64], out: &mut [f64]) {
+            out[0] = qdd[0];
+            out[1] = 1.0;
+        }
+        fn jet_order(&self) -> usize {
+            4
+        }
+        fn regressor_along(&self, jet: &[Vec<f64>], out: &mut [f64]) {
+            out[0] = jet[2][0];
+            out[1] = jet[4][0];
+        }
+    }
+
+    #[test]
+    fn the_jet_is_the_derivative_of_the_series_and_rests_to_the_model_order() {
+        let opts = Options {
+            harmonics: 4,
+            iterations: 30,
+            rate: 20.0,
+            ..Options::default()
+        };
+        let e = optimize(&LongJet, &[Limits::default()], &opts, &|_| {}).expect("excitation");
+        let tr = &e.trajectory;
+        let h = 1e-4;
+        for t in [0.7, 3.3, 8.1] {
+            let (jp, jm, j0) = (tr.jet(t + h, 5), tr.jet(t - h, 5), tr.jet(t, 5));
+            for k in 1..=5 {
+                let fd = (jp[k - 1][0] - jm[k - 1][0]) / (2.0 * h);
+                let scale = 1.0 + j0[k][0].abs();
+                assert!(
+                    (fd - j0[k][0]).abs() < 1e-5 * scale,
+                    "k = {k}: {fd} vs {}",
+                    j0[k][0]
+                );
+            }
+            let (q, qd, qdd) = tr.at(t);
+            for (a, b) in [q[0], qd[0], qdd[0]]
+                .iter()
+                .zip([j0[0][0], j0[1][0], j0[2][0]])
+            {
+                assert!((a - b).abs() < 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
+            }
+        }
+        // at rest up to the fourth derivative at both ends of the period
+        for t in [0.0, 10.0] {
+            let j = tr.jet(t, 4);
+            for (k, d) in j.iter().enumerate().skip(1) {
+                assert!(d[0].abs() < 1e-9, "t = {t}: derivative {k} is {}", d[0]);
+            }
+        }
+        // with two harmonics the fourth-order rest (two conditions per series) leaves nothing free
+        let short = Options {
+            harmonics: 2,
+            ..opts
+        };
+        assert!(optimize(&LongJet, &[Limits::default()], &short, &|_| {}).is_err());
+    }
 
     /// τ = [q̈1, q̈2 + q̇2, sin q1] style toy: three coefficients on two coordinates.
     struct Toy;

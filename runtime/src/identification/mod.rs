@@ -69,6 +69,23 @@ pub trait RegressorModel {
     fn coefficient_names(&self) -> Vec<String>;
     /// Writes `Y(q, q̇, q̈)` (`n × p`, row-major) into `out` (length `n·p`).
     fn regressor(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]);
+    /// How many of the coordinates a trajectory prescribes (the first ones): all of them for a
+    /// rigid robot, the links of an elastic one, whose motors follow from the dynamics.
+    fn prescribed(&self) -> usize {
+        self.coordinates().len()
+    }
+    /// The highest derivative of the prescribed coordinates [`regressor_along`] needs.
+    ///
+    /// [`regressor_along`]: RegressorModel::regressor_along
+    fn jet_order(&self) -> usize {
+        2
+    }
+    /// `Y` along a motion of the prescribed coordinates given by its jet
+    /// `[q, q̇, q̈, q⁽³⁾, …]` up to [`jet_order`](RegressorModel::jet_order) (`n × p` into
+    /// `out`, every coordinate's row). The default is [`regressor`](RegressorModel::regressor).
+    fn regressor_along(&self, jet: &[Vec<f64>], out: &mut [f64]) {
+        self.regressor(&jet[0], &jet[1], &jet[2], out);
+    }
 }
 
 /// A generated robot seen as a [`RegressorModel`]: `Generated::<_, N, P>(robot)`.
