@@ -28,6 +28,8 @@ pub struct Outcome {
     pub solution: Consistent,
     /// Names of the estimated links.
     pub links: Vec<String>,
+    /// Where each estimated link's mass properties sit among the parameters.
+    pub link_parameters: Vec<Link>,
     /// Indices of the parameters that were estimated.
     pub estimated: Vec<usize>,
     /// All coefficients (model and extra columns) for the consistent parameters; the extra
@@ -158,6 +160,7 @@ pub fn solve(
     Ok(Outcome {
         solution,
         links: links.iter().map(|l| l.name.clone()).collect(),
+        link_parameters: links,
         estimated,
         all_coefficients: all,
     })

@@ -12,6 +12,7 @@ use crate::consistent_fit;
 use crate::evaluated_model::EvaluatedModel;
 use crate::model_arg;
 use crate::svg_plot::{self, Curve, Panel};
+use crate::urdf_inertials;
 use indicatif::{ProgressBar, ProgressStyle};
 use robodyn::identification::columns::Extra;
 use robodyn::identification::dataset::{Dataset, Layout};
@@ -105,6 +106,13 @@ pub struct IdentifyArgs {
     /// Write MODEL with the consistent parameter values as a new model file (--consistent).
     #[arg(long, value_name = "OUT.toml")]
     pub write_model: Option<String>,
+    /// Write the URDF the model was imported from with the consistent mass properties in its
+    /// `<inertial>` elements (--consistent; a model from `robodyn import --symbolic-inertia`).
+    #[arg(long, value_name = "OUT.urdf")]
+    pub write_urdf: Option<String>,
+    /// The URDF that --write-urdf edits (default: the one the model's `source` names).
+    #[arg(long, value_name = "URDF")]
+    pub urdf: Option<String>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -448,8 +456,33 @@ pub fn run(args: &IdentifyArgs) -> Result<(), String> {
                 "wrote the model with the consistent parameters to {path}\n"
             ));
         }
-    } else if args.write_model.is_some() || args.prior.is_some() {
-        return Err("--write-model and --prior need --consistent".into());
+        if let Some(path) = &args.write_urdf {
+            let (src, text) = urdf_source(&d.robot, args.urdf.as_deref())?;
+            let mut links = Vec::new();
+            for l in &o.link_parameters {
+                let doc = d.robot.symbols[l.mass].doc.as_deref().unwrap_or_default();
+                let names = urdf_inertials::links_of_doc(doc).ok_or_else(|| {
+                    format!(
+                        "{}: parameter `{}` does not name its URDF links (a model from `robodyn import --symbolic-inertia` does)",
+                        args.model, d.robot.symbols[l.mass].name
+                    )
+                })?;
+                let p = &o.solution.parameters;
+                links.push(urdf_inertials::LinkInertial {
+                    links: names,
+                    mass: p[l.mass],
+                    com: l.com.map(|i| p[i]),
+                    inertia: l.inertia.map(|i| p[i]),
+                });
+            }
+            let new = urdf_inertials::rewrite(&text, &src, &links)?;
+            std::fs::write(path, new).map_err(|e| format!("{path}: {e}"))?;
+            summary.push_str(&format!(
+                "wrote {src} with the consistent mass properties to {path}\n"
+            ));
+        }
+    } else if args.write_model.is_some() || args.prior.is_some() || args.write_urdf.is_some() {
+        return Err("--write-model, --write-urdf and --prior need --consistent".into());
     }
     let text = serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?;
     std::fs::write(&args.output, format!("{text}\n"))
@@ -477,4 +510,38 @@ pub fn run(args: &IdentifyArgs) -> Result<(), String> {
     );
     model_arg::emit(&(table(&fit, &closed, validation.as_ref(), &header) + &summary))?;
     Ok(())
+}
+
+/// The URDF that `--write-urdf` edits: `--urdf`, or the file the model's `source` names
+/// (`URDF <path> (robot ...)`, as `robodyn import` writes it), as given or next to the model.
+fn urdf_source(
+    robot: &robodyn_codegen::model::Robot,
+    given: Option<&str>,
+) -> Result<(String, String), String> {
+    let path = match given {
+        Some(p) => p.to_string(),
+        None => robot
+            .source
+            .as_deref()
+            .and_then(|s| s.strip_prefix("URDF "))
+            .and_then(|s| s.split(" (robot ").next())
+            .map(str::to_string)
+            .ok_or_else(|| {
+                format!(
+                    "{}: the model does not name the URDF it was imported from; give it with --urdf",
+                    robot.path
+                )
+            })?,
+    };
+    let beside = std::path::Path::new(&robot.path)
+        .parent()
+        .map(|d| d.join(&path));
+    for p in std::iter::once(std::path::PathBuf::from(&path)).chain(beside) {
+        if let Ok(text) = std::fs::read_to_string(&p) {
+            return Ok((p.display().to_string(), text));
+        }
+    }
+    Err(format!(
+        "{path}: cannot read the URDF (give it with --urdf)"
+    ))
 }

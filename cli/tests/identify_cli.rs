@@ -595,22 +595,21 @@ fn identify_consistent(
     serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit")).expect("JSON")
 }
 
+const PANDA_IMPORT: [&str; 9] = [
+    "tests/fixtures/urdf/panda.urdf",
+    "--base",
+    "panda_link0",
+    "--tip",
+    "panda_hand",
+    "--lock",
+    "panda_finger_joint1=0",
+    "--lock",
+    "panda_finger_joint2=0",
+];
+
 #[test]
 fn noise_free_data_of_a_consistent_truth_gives_the_unconstrained_fit() {
-    let (model, prior) = symbolic_model_and_prior(
-        "panda",
-        &[
-            "tests/fixtures/urdf/panda.urdf",
-            "--base",
-            "panda_link0",
-            "--tip",
-            "panda_hand",
-            "--lock",
-            "panda_finger_joint1=0",
-            "--lock",
-            "panda_finger_joint2=0",
-        ],
-    );
+    let (model, prior) = symbolic_model_and_prior("panda", &PANDA_IMPORT);
     let v = identify_consistent(
         &model,
         &format!("{FIX}/panda_train.csv"),
@@ -801,4 +800,59 @@ fn consistent_friction_is_not_negative() {
         "{}",
         v["consistent"]["cost"]
     );
+}
+
+/// `--write-urdf`: the Panda's URDF (hand and fingers folded into link 7 on import) with the
+/// consistent mass properties; importing it again the same way gives back exactly the model
+/// that `--write-model` writes, parameter by parameter.
+#[test]
+fn the_written_urdf_imports_to_the_written_model() {
+    let (model, prior) = symbolic_model_and_prior("panda_urdf", &PANDA_IMPORT);
+    let (urdf, written, again) = (
+        scratch("panda_consistent.urdf"),
+        scratch("panda_consistent_model.toml"),
+        scratch("panda_reimported.toml"),
+    );
+    identify_consistent(
+        &model,
+        &format!("{FIX}/panda_train.csv"),
+        &prior,
+        "panda_consistent_urdf.json",
+        &[
+            "--no-filter",
+            "--write-urdf",
+            s(&urdf),
+            "--write-model",
+            s(&written),
+        ],
+    );
+    let mut import: Vec<&str> = vec!["import", s(&urdf)];
+    import.extend_from_slice(&PANDA_IMPORT[1..]);
+    import.extend(["--symbolic-inertia", "-o", s(&again)]);
+    ok(&robodyn(&import));
+    let nominals = |path: &std::path::Path| -> toml::Table {
+        let t: toml::Table = std::fs::read_to_string(path)
+            .expect("model")
+            .parse()
+            .expect("TOML");
+        t["parameters"].as_table().expect("parameters").clone()
+    };
+    let (a, b) = (nominals(&written), nominals(&again));
+    assert_eq!(a.len(), b.len());
+    for (name, pa) in &a {
+        let x = pa["nominal"].as_float().expect("nominal");
+        let y = b[name]["nominal"].as_float().expect("nominal");
+        assert!(
+            (x - y).abs() <= 1e-9 * (1.0 + x.abs()),
+            "{name}: {x} vs {y}"
+        );
+    }
+    // the folded links lost their own inertials
+    let text = std::fs::read_to_string(&urdf).expect("urdf");
+    let doc = roxmltree::Document::parse(&text).expect("XML");
+    let hand = doc
+        .descendants()
+        .find(|n| n.has_tag_name("link") && n.attribute("name") == Some("panda_hand"))
+        .expect("hand");
+    assert!(!hand.children().any(|c| c.has_tag_name("inertial")));
 }
