@@ -856,3 +856,67 @@ fn the_written_urdf_imports_to_the_written_model() {
         .expect("hand");
     assert!(!hand.children().any(|c| c.has_tag_name("inertial")));
 }
+
+/// The consistent optimum against a convex solver (cvxpy with Clarabel,
+/// `make_consistent_reference.py`): on a UR5 log whose last link is physically impossible (so
+/// the constraint binds), the residual RMS of every coordinate at robodyn's consistent fit
+/// equals that of the semidefinite program's optimum (a basis-free comparison: the optimal
+/// torque prediction is unique), and the total cost is not below the solver's (it is the
+/// optimum).
+#[test]
+fn the_consistent_optimum_matches_a_convex_solver() {
+    let (model, _) = symbolic_ur5_and_prior();
+    let reference: Value =
+        serde_json::from_str(&fixture("consistent_reference.json")).expect("reference JSON");
+    let fit = scratch("ur5_inconsistent.json");
+    ok(&robodyn(&[
+        "identify",
+        s(&model),
+        "--data",
+        &format!("{FIX}/ur5_inconsistent.csv"),
+        "--no-filter",
+        "--method",
+        "ols",
+        "--viscous",
+        "--coulomb",
+        "--offset",
+        "--consistent",
+        "--regularization",
+        "1e-12",
+        "-o",
+        s(&fit),
+        "--quiet",
+    ]));
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).expect("fit")).expect("JSON");
+    let total = |m: &Value| -> f64 {
+        m.as_object()
+            .expect("rms")
+            .values()
+            .map(|x| num(x).powi(2))
+            .sum()
+    };
+    let (ours, best, free) = (
+        total(&v["consistent"]["training"]["rms"]),
+        total(&reference["optimal_rms"]),
+        total(&reference["unconstrained_rms"]),
+    );
+    // the constraint binds: the optimum costs visibly more than the unconstrained fit
+    assert!(best > 1.01 * free, "{best} vs {free}");
+    assert!(
+        (total(&v["training"]["rms"]) / free - 1.0).abs() < 1e-9,
+        "unconstrained fits differ"
+    );
+    assert!(
+        ours >= best * (1.0 - 1e-9),
+        "below the optimum: {ours} vs {best}"
+    );
+    for (coord, want) in reference["optimal_rms"].as_object().expect("rms") {
+        let got = num(&v["consistent"]["training"]["rms"][coord]);
+        let want = num(want);
+        assert!(
+            (got / want - 1.0).abs() < 1e-5,
+            "{coord}: {got} vs the solver's {want}"
+        );
+    }
+}

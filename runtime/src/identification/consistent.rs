@@ -25,7 +25,7 @@ use super::error::IdentificationError;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Vector3};
 
 /// Levenberg–Marquardt iterations at most, per continuation stage.
-const MAX_ITERATIONS: usize = 200;
+const MAX_ITERATIONS: usize = 2000;
 
 /// Where one link's mass properties sit in the model's parameter vector.
 #[derive(Debug, Clone, PartialEq)]
