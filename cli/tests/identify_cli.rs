@@ -915,7 +915,7 @@ fn the_consistent_optimum_matches_a_convex_solver() {
         let got = num(&v["consistent"]["training"]["rms"][coord]);
         let want = num(want);
         assert!(
-            (got / want - 1.0).abs() < 1e-5,
+            (got / want - 1.0).abs() < 1e-6,
             "{coord}: {got} vs the solver's {want}"
         );
     }

@@ -20,6 +20,14 @@
 //! inertias, stiffnesses, friction) are estimated in units of their prior values, those marked
 //! `nonnegative` kept `≥ 0` by projecting each step on the bound. Jacobians by central
 //! differences.
+//!
+//! Polish: where the optimum puts a link on the boundary of the cone (a pseudo-inertia of lower
+//! rank), the log-Cholesky coordinates would have to reach −∞ and Levenberg–Marquardt stalls
+//! short of it. The solution is then refined in the convex problem itself: in the
+//! pseudo-inertia entries the coefficients are affine, and accelerated projected gradient
+//! (FISTA with restarts; eigenvalues clamped at zero, bounds clamped) converges to the optimum
+//! of the data cost. Its gradient lies in the span the data sees, so the prior's choice in the
+//! other directions is kept.
 
 use super::error::IdentificationError;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Vector3};
@@ -296,6 +304,196 @@ fn levenberg_marquardt(
     (x, iterations)
 }
 
+/// Accelerated projected-gradient iterations of the polish, at most.
+const POLISH_ITERATIONS: usize = 300_000;
+
+/// The ten entries of a pseudo-inertia's upper triangle, row by row, the off-diagonal ones
+/// times √2: coordinates in which the Euclidean norm is the Frobenius norm of the matrix, so
+/// that clamping eigenvalues is the Euclidean projection on the cone.
+fn upper(j: &Matrix4<f64>) -> [f64; 10] {
+    let mut out = [0.0; 10];
+    let mut k = 0;
+    for r in 0..4 {
+        for c in r..4 {
+            out[k] = if r == c {
+                j[(r, c)]
+            } else {
+                j[(r, c)] * std::f64::consts::SQRT_2
+            };
+            k += 1;
+        }
+    }
+    out
+}
+
+fn from_upper(u: &[f64]) -> Matrix4<f64> {
+    let mut j = Matrix4::zeros();
+    let mut k = 0;
+    for r in 0..4 {
+        for c in r..4 {
+            let v = if r == c {
+                u[k]
+            } else {
+                u[k] / std::f64::consts::SQRT_2
+            };
+            j[(r, c)] = v;
+            j[(c, r)] = v;
+            k += 1;
+        }
+    }
+    j
+}
+
+/// The nearest positive semi-definite matrix (eigenvalues clamped at 0).
+fn psd_projection(j: &Matrix4<f64>) -> Matrix4<f64> {
+    let e = j.symmetric_eigen();
+    let d = e.eigenvalues.map(|v| v.max(0.0));
+    e.eigenvectors * Matrix4::from_diagonal(&d) * e.eigenvectors.transpose()
+}
+
+/// The convex problem behind the log-Cholesky one, solved from its solution. In the
+/// pseudo-inertia entries `z` (and the free parameters) the coefficients are affine, so the
+/// data cost `‖Lᵀ (a(z) − â)‖²` is a convex quadratic and the constraint set a product of
+/// positive semi-definite cones and half-lines: accelerated projected gradient (FISTA with
+/// restarts) converges to the optimum, where the log-Cholesky coordinates of a link on the
+/// cone's boundary would have to reach −∞. The gradient lies in the span the data sees, so the
+/// prior's choice in the directions it does not see is kept. `None` when a link has no mass
+/// (its parameters are not defined) or nothing improves.
+fn polish(problem: &Problem, start: &[f64], lt: &DMatrix<f64>) -> Option<Vec<f64>> {
+    let nl = problem.links.len();
+    let nz = 10 * nl + problem.free.len();
+    let pm = problem.estimate.len();
+    let mut z0 = Vec::with_capacity(nz);
+    for l in &problem.links {
+        let (m, c, ic) = link_values(l, start);
+        if m.is_nan() || m <= 0.0 {
+            return None;
+        }
+        z0.extend(upper(&pseudo_inertia(m, &c, &ic)));
+    }
+    z0.extend(problem.free.iter().map(|&i| start[i]));
+    let params = |z: &[f64]| -> Option<Vec<f64>> {
+        let mut v = start.to_vec();
+        for (k, l) in problem.links.iter().enumerate() {
+            let j = from_upper(&z[10 * k..10 * k + 10]);
+            if j[(3, 3)].is_nan() || j[(3, 3)] <= 0.0 {
+                return None;
+            }
+            let (m, c, ic) = mass_properties(&j);
+            v[l.mass] = m;
+            for i in 0..3 {
+                v[l.com[i]] = c[i];
+            }
+            let e = [
+                ic[(0, 0)],
+                ic[(1, 1)],
+                ic[(2, 2)],
+                ic[(0, 1)],
+                ic[(0, 2)],
+                ic[(1, 2)],
+            ];
+            for (i, val) in l.inertia.iter().zip(e) {
+                v[*i] = val;
+            }
+        }
+        for (k, &i) in problem.free.iter().enumerate() {
+            v[i] = z[10 * nl + k];
+        }
+        Some(v)
+    };
+    let coef = |z: &[f64]| -> Option<DVector<f64>> {
+        let a = (problem.coefficients)(&params(z)?);
+        Some(DVector::from_vec(a))
+    };
+    // the affine map, exactly (central differences of an affine function)
+    let a0 = coef(&z0)?;
+    let mut g = DMatrix::zeros(pm, nz);
+    for k in 0..nz {
+        let h = 1e-3
+            * z0[k]
+                .abs()
+                .max(1e-3 * z0.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+        let (mut zp, mut zm) = (z0.clone(), z0.clone());
+        zp[k] += h;
+        zm[k] -= h;
+        let col = (coef(&zp)? - coef(&zm)?) / (2.0 * h);
+        g.set_column(k, &col);
+    }
+    let est = DVector::from_column_slice(&problem.estimate);
+    let w = lt * &g;
+    let r0 = lt * (&a0 - &est);
+    // cost(z0 + d) = dᵀ H d / 2 + bᵀ d + ‖r0‖², H = 2 wᵀw, b = 2 wᵀ r0
+    let hess = w.transpose() * &w * 2.0;
+    let lin = w.transpose() * &r0 * 2.0;
+    let c0 = r0.norm_squared();
+    let z0v = DVector::from_column_slice(&z0);
+    let cost_grad = |z: &DVector<f64>| {
+        let d = z - &z0v;
+        let hd = &hess * &d;
+        (0.5 * d.dot(&hd) + lin.dot(&d) + c0, hd + &lin)
+    };
+    let lipschitz = hess.symmetric_eigenvalues().max();
+    if !(lipschitz.is_finite() && lipschitz > 0.0) {
+        return None;
+    }
+    let nonneg: Vec<bool> = problem
+        .free
+        .iter()
+        .map(|i| problem.nonnegative.contains(i))
+        .collect();
+    let project = |z: &mut DVector<f64>| {
+        for k in 0..nl {
+            let j = psd_projection(&from_upper(&z.as_slice()[10 * k..10 * k + 10]));
+            z.rows_mut(10 * k, 10).copy_from_slice(&upper(&j));
+        }
+        for (k, &nn) in nonneg.iter().enumerate() {
+            if nn {
+                z[10 * nl + k] = z[10 * nl + k].max(0.0);
+            }
+        }
+    };
+    let mut z = z0v.clone();
+    let mut y = z.clone();
+    let mut t = 1.0f64;
+    let start_cost = c0;
+    let mut best = c0;
+    let mut checkpoint = c0;
+    let mut restarted = false;
+    for it in 1..=POLISH_ITERATIONS {
+        let (_, grad) = cost_grad(&y);
+        let mut zn = &y - grad / lipschitz;
+        project(&mut zn);
+        let (cn, _) = cost_grad(&zn);
+        if cn > best {
+            if restarted {
+                break; // not even a plain projected-gradient step helps: converged
+            }
+            // restart the momentum
+            y = z.clone();
+            t = 1.0;
+            restarted = true;
+            continue;
+        }
+        restarted = false;
+        let tn = 0.5 * (1.0 + (1.0 + 4.0 * t * t).sqrt());
+        y = &zn + (&zn - &z) * ((t - 1.0) / tn);
+        z = zn;
+        t = tn;
+        best = cn;
+        // stop when a thousand iterations gain less than 1e-13 of the cost
+        if it % 1000 == 0 {
+            if checkpoint - best <= 1e-13 * best {
+                break;
+            }
+            checkpoint = best;
+        }
+    }
+    if best.is_nan() || best >= start_cost {
+        return None;
+    }
+    params(z.as_slice())
+}
+
 /// Solves the consistent-parameter problem.
 pub fn solve(problem: &Problem) -> Result<Consistent, IdentificationError> {
     let pm = problem.estimate.len();
@@ -391,7 +589,8 @@ pub fn solve(problem: &Problem) -> Result<Consistent, IdentificationError> {
         x = xs;
         iterations += its;
     }
-    let parameters = map.parameters(&x);
+    let parameters =
+        polish(problem, &map.parameters(&x), &lt).unwrap_or_else(|| map.parameters(&x));
     let coefficients = (problem.coefficients)(&parameters);
     let d = DVector::from_iterator(
         pm,
