@@ -118,6 +118,25 @@ fn link_values(l: &Link, p: &[f64]) -> (f64, Vector3<f64>, Matrix3<f64>) {
     )
 }
 
+/// Writes a link's mass, centre of mass and inertia about it into the parameter vector `v`.
+fn set_link(v: &mut [f64], l: &Link, m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) {
+    v[l.mass] = m;
+    for i in 0..3 {
+        v[l.com[i]] = c[i];
+    }
+    let e = [
+        ic[(0, 0)],
+        ic[(1, 1)],
+        ic[(2, 2)],
+        ic[(0, 1)],
+        ic[(0, 2)],
+        ic[(1, 2)],
+    ];
+    for (i, val) in l.inertia.iter().zip(e) {
+        v[*i] = val;
+    }
+}
+
 /// `J = U Uᵀ` from the ten log-Cholesky numbers.
 fn from_log_cholesky(t: &[f64]) -> Matrix4<f64> {
     let mut u = Matrix4::new(
@@ -176,21 +195,7 @@ impl Map<'_> {
         let mut v = self.p.prior.clone();
         for (k, l) in self.p.links.iter().enumerate() {
             let (m, c, ic) = mass_properties(&from_log_cholesky(&x[10 * k..10 * k + 10]));
-            v[l.mass] = m;
-            for i in 0..3 {
-                v[l.com[i]] = c[i];
-            }
-            let e = [
-                ic[(0, 0)],
-                ic[(1, 1)],
-                ic[(2, 2)],
-                ic[(0, 1)],
-                ic[(0, 2)],
-                ic[(1, 2)],
-            ];
-            for (i, val) in l.inertia.iter().zip(e) {
-                v[*i] = val;
-            }
+            set_link(&mut v, l, m, &c, &ic);
         }
         let base = 10 * self.p.links.len();
         for (k, &i) in self.p.free.iter().enumerate() {
@@ -380,21 +385,7 @@ fn polish(problem: &Problem, start: &[f64], lt: &DMatrix<f64>) -> Option<Vec<f64
                 return None;
             }
             let (m, c, ic) = mass_properties(&j);
-            v[l.mass] = m;
-            for i in 0..3 {
-                v[l.com[i]] = c[i];
-            }
-            let e = [
-                ic[(0, 0)],
-                ic[(1, 1)],
-                ic[(2, 2)],
-                ic[(0, 1)],
-                ic[(0, 2)],
-                ic[(1, 2)],
-            ];
-            for (i, val) in l.inertia.iter().zip(e) {
-                v[*i] = val;
-            }
+            set_link(&mut v, l, m, &c, &ic);
         }
         for (k, &i) in problem.free.iter().enumerate() {
             v[i] = z[10 * nl + k];
