@@ -443,7 +443,8 @@ mod tests {
         d
     }
 
-    /// On every bundled model within scope: the recursive Newton–Euler τ at the algorithm's
+    /// On every bundled model without elastic joints (rotors under the simplified model), prismatic
+    /// and revolute joints: the recursive Newton–Euler τ at the algorithm's
     /// `q̈(q, q̇, τ)` gives back `τ` (with friction and rotors), and the product of the
     /// articulated pivots is `det M` of the composite-rigid-body inertia matrix.
     #[test]
@@ -457,8 +458,12 @@ mod tests {
             .collect();
         files.sort();
         let mut checked = 0;
+        let mut prismatic = false;
         for file in files {
-            let robot = load(&file).expect("model loads");
+            let mut robot = load(&file).expect("model loads");
+            // models with complete-model rotors are checked under the simplified model, which
+            // the recursion covers (this brings in the prismatic joints of the test models)
+            robot.simplified_rotors = true;
             let mut a = Arena::new();
             let chain = Chain::new(&mut a, &robot);
             let d = bodies::physical(&mut a, &robot, &chain);
@@ -466,6 +471,7 @@ mod tests {
                 continue;
             };
             checked += 1;
+            prismatic |= chain.kinds.contains(&JointKind::Prismatic);
             let n = chain.len();
             let qd: Vec<Id> = (0..n).map(|i| a.var(Var::Qd(i as u32))).collect();
             let qdd_v: Vec<Id> = (0..n).map(|i| a.var(Var::Qdd(i as u32))).collect();
@@ -520,6 +526,7 @@ mod tests {
                 );
             }
         }
-        assert!(checked >= 8, "only {checked} models within scope");
+        assert!(checked >= 12, "only {checked} models within scope");
+        assert!(prismatic, "no prismatic joint checked");
     }
 }
