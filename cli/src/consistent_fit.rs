@@ -3,7 +3,8 @@
 //! `robodyn::identification::consistent`), and the model file rewritten with them.
 //!
 //! Estimated: the links whose mass, centre of mass and six inertia entries are each a bare
-//! parameter (as `robodyn import --symbolic-inertia` writes them), and the bare-parameter rotor
+//! parameter (as `robodyn import --symbolic-inertia` writes them, from a URDF or from a model
+//! file whose links use expressions), and the bare-parameter rotor
 //! inertias, stiffnesses and friction coefficients, all `≥ 0`, jointly with the fit's extra
 //! columns (its friction columns `≥ 0`, offsets free). Every other parameter (lengths...) keeps
 //! its value. The prior is the model's nominal values (after `--set`), or those of `--prior MODEL`
@@ -86,8 +87,8 @@ pub fn solve(
     if links.is_empty() {
         return Err(format!(
             "{}: --consistent estimates links whose mass, centre of mass and inertia entries are parameters; \
-             this model has none (`robodyn import --symbolic-inertia` writes such models)",
-            r.path
+             this model has none (`robodyn import {} --symbolic-inertia -o sym.toml` rewrites its links so, with the same dynamics; identify with that model)",
+            r.path, r.path
         ));
     }
     let mut free = Vec::new();

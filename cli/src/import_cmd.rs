@@ -1,5 +1,7 @@
 //! `robodyn import`: converts the serial chain between two links of a URDF into a robodyn model
-//! file (TOML), written to a file or to standard output.
+//! file (TOML), written to a file or to standard output; or, given a robodyn model file and
+//! `--symbolic-inertia`, rewrites its links' mass properties as symbolic parameters
+//! ([`crate::symbolic_inertia`]).
 
 use std::path::PathBuf;
 
@@ -9,14 +11,14 @@ use robodyn_codegen::model::urdf::{self, ImportOptions, UrdfSource};
 /// Arguments of `robodyn import`.
 #[derive(Args, Debug)]
 pub struct ImportArgs {
-    /// The URDF file.
+    /// The URDF file (or a robodyn model file `*.toml`, with `--symbolic-inertia` only).
     pub urdf: PathBuf,
-    /// The base link (fixed to the world).
+    /// The base link (fixed to the world; required for a URDF).
     #[arg(long)]
-    pub base: String,
-    /// The tip link (becomes the frame `tool`).
+    pub base: Option<String>,
+    /// The tip link (becomes the frame `tool`; required for a URDF).
     #[arg(long)]
-    pub tip: String,
+    pub tip: Option<String>,
     /// Hold a movable joint fixed at a value [rad or m], e.g. `--lock panda_finger_joint1=0`;
     /// repeat for several joints.
     #[arg(long = "lock", value_name = "JOINT=VALUE", value_parser = parse_lock)]
@@ -60,8 +62,8 @@ fn command_line(args: &ImportArgs) -> String {
     let mut parts = vec![
         "robodyn import".to_string(),
         args.urdf.display().to_string(),
-        format!("--base {}", args.base),
-        format!("--tip {}", args.tip),
+        format!("--base {}", args.base.as_deref().unwrap_or_default()),
+        format!("--tip {}", args.tip.as_deref().unwrap_or_default()),
     ];
     for (joint, value) in &args.locks {
         parts.push(format!("--lock {joint}={value}"));
@@ -81,8 +83,44 @@ fn command_line(args: &ImportArgs) -> String {
     parts.join(" ")
 }
 
+/// `robodyn import MODEL.toml --symbolic-inertia`: the model with symbolic link inertias.
+fn rewrite_model(args: &ImportArgs) -> Result<(), String> {
+    let label = args.urdf.display().to_string();
+    if !args.symbolic_inertia
+        || args.base.is_some()
+        || args.tip.is_some()
+        || !args.locks.is_empty()
+        || args.snap_angles
+        || args.name.is_some()
+    {
+        return Err(format!(
+            "{label}: a robodyn model file takes `--symbolic-inertia` (and `-o`) only: `robodyn import {label} --symbolic-inertia -o out.toml`"
+        ));
+    }
+    let robot = crate::model_arg::load(&label)?;
+    let text = std::fs::read_to_string(&args.urdf).map_err(|e| format!("{label}: {e}"))?;
+    let new = crate::symbolic_inertia::rewrite(&text, &label, &robot)?;
+    robodyn_codegen::model::parse_str(&new, &label, &robot.name)
+        .map_err(|e| format!("the rewritten model does not parse: {e}"))?;
+    match &args.output {
+        Some(path) => {
+            std::fs::write(path, new).map_err(|e| format!("cannot write {}: {e}", path.display()))
+        }
+        None => crate::model_arg::emit(&new),
+    }
+}
+
 /// Runs the import; the error is the message to print.
 pub fn run(args: &ImportArgs) -> Result<(), String> {
+    if args.urdf.extension().is_some_and(|x| x == "toml") {
+        return rewrite_model(args);
+    }
+    let (Some(base), Some(tip)) = (&args.base, &args.tip) else {
+        return Err(format!(
+            "{}: importing a URDF needs --base LINK and --tip LINK",
+            args.urdf.display()
+        ));
+    };
     let options = ImportOptions {
         symbolic_inertia: args.symbolic_inertia,
         name: args.name.clone(),
@@ -91,8 +129,8 @@ pub fn run(args: &ImportArgs) -> Result<(), String> {
     };
     let model = urdf::import(
         UrdfSource::Path(&args.urdf),
-        &args.base,
-        &args.tip,
+        base,
+        tip,
         &args.locks,
         &options,
     )

@@ -18,6 +18,7 @@ mod reduce_cmd;
 mod show_cmd;
 mod sns_cmd;
 mod svg_plot;
+mod symbolic_inertia;
 mod urdf_inertials;
 
 use clap::{Parser, Subcommand};

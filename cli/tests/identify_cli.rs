@@ -510,6 +510,87 @@ fn elastic_2r_from_link_and_motor_measurements() {
     }
     assert_eq!(coefs[5]["name"], "K1");
     assert_eq!(v["training"]["rms"].as_object().expect("rms").len(), 4);
+
+    // the seed model's links become bare parameters (`import MODEL.toml --symbolic-inertia`):
+    // the rewritten model has the same dynamics, and --consistent estimates its links; the
+    // truth is consistent, so the constrained fit is the unconstrained one
+    let sym = scratch("elastic_sym.toml");
+    ok(&robodyn(&[
+        "import",
+        "models/planar_2r_elastic.toml",
+        "--symbolic-inertia",
+        "-o",
+        s(&sym),
+    ]));
+    let eval = |model: &str| -> Value {
+        serde_json::from_slice(&ok_bytes(&robodyn(&[
+            "eval",
+            model,
+            "--q=0.3,-0.7,0.2,0.1",
+            "--qd=0.5,0.4,-0.3,0.2",
+            "--qdd=1,2,3,4",
+        ])))
+        .expect("eval JSON")
+    };
+    let (a, b) = (eval("default"), eval(s(&sym)));
+    for key in ["tau", "M"] {
+        let flat = |v: &Value| -> Vec<f64> {
+            let mut out = Vec::new();
+            let mut stack = vec![v.clone()];
+            while let Some(x) = stack.pop() {
+                match x {
+                    Value::Array(items) => stack.extend(items.into_iter().rev()),
+                    other => out.push(num(&other)),
+                }
+            }
+            out
+        };
+        let (x, y) = (flat(&a[key]), flat(&b[key]));
+        assert_eq!(x.len(), y.len(), "{key}");
+        for (p, q) in x.iter().zip(&y) {
+            assert!(
+                (p - q).abs() <= 1e-12 * (1.0 + p.abs()),
+                "{key}: {p} vs {q}"
+            );
+        }
+    }
+    let cfit = scratch("elastic_consistent.json");
+    let table = ok(&robodyn(&[
+        "identify",
+        s(&sym),
+        "--data",
+        s(&log),
+        "-o",
+        s(&cfit),
+        "--no-filter",
+        "--consistent",
+        "--quiet",
+    ]));
+    assert!(
+        table.contains("consistent parameters of 2 link(s)"),
+        "{table}"
+    );
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&cfit).expect("fit")).expect("JSON");
+    for (a, b) in v["coefficients"].as_array().expect("free").iter().zip(
+        v["consistent"]["coefficients"]
+            .as_array()
+            .expect("consistent"),
+    ) {
+        let (x, y) = (num(&a["estimate"]), num(&b["estimate"]));
+        assert!(
+            (x - y).abs() <= 1e-6 * x.abs().max(1e-9),
+            "{}: {x} vs {y}",
+            a["name"]
+        );
+    }
+    assert!(
+        v["consistent"]["min_eigenvalue"]
+            .as_object()
+            .expect("links")
+            .values()
+            .all(|e| num(e) >= -1e-9)
+    );
 }
 
 /// `robodyn import --symbolic-inertia` of an arm (`import` arguments), and a prior with every
