@@ -5,8 +5,9 @@
 //! its derivatives (aba, computeABADerivatives), the tool frame's `J̇`
 //! (getFrameJacobianTimeVariation) and the derivatives of its classical acceleration
 //! (getFrameAccelerationDerivatives, converted by the script to the moving origin and checked
-//! there against differences of Pinocchio's classical acceleration): relative error (Frobenius)
-//! at most 1e-9 each.
+//! there against differences of Pinocchio's classical acceleration), and `Ṁ` and `C + Cᵀ` against
+//! Pinocchio's `C + Cᵀ` and `c` against its `C q̇` (computeCoriolisMatrix): relative error
+//! (Frobenius) at most 1e-9 each.
 
 use nalgebra::{DMatrix, DVector};
 use robodyn::model::MassMatrix;
@@ -71,6 +72,26 @@ where
                 "Jdot",
                 dmat(&r.jacobian_dot(tool, &q, &qd)),
                 matrix(&st["Jdot"]),
+            ),
+            // Ṁ (generated) and the generated C + Cᵀ against Pinocchio's C + Cᵀ
+            // (computeCoriolisMatrix); factorizations C differ, C + Cᵀ = Ṁ does not
+            (
+                "Mdot",
+                dmat(&r.mass_matrix_dot(&q, &qd)),
+                matrix(&st["Mdot"]),
+            ),
+            (
+                "C + C^T",
+                {
+                    let c = dmat(&r.coriolis_matrix(&q, &qd));
+                    &c + c.transpose()
+                },
+                matrix(&st["Mdot"]),
+            ),
+            (
+                "C qd",
+                col(dvec(&r.coriolis(&q, &qd))),
+                &matrix(&st["C"]) * col(dvec(&qd)),
             ),
             ("da_dq", dmat(&a_q), matrix(&st["da_dq"])),
             ("da_dqd", dmat(&a_qd), matrix(&st["da_dqd"])),
