@@ -10,6 +10,7 @@
 //! its value. The prior is the model's nominal values (after `--set`), or those of `--prior MODEL`
 //! for the parameters it names.
 
+use robodyn::identification::columns::Extra;
 use robodyn::identification::consistent::{self, Consistent, Link};
 use robodyn::identification::estimate::Fit;
 use robodyn_codegen::derivation::Derivation;
@@ -27,15 +28,11 @@ fn bare(s: &Scalar) -> Option<usize> {
 pub struct Outcome {
     /// The solution.
     pub solution: Consistent,
-    /// Names of the estimated links.
-    pub links: Vec<String>,
-    /// Where each estimated link's mass properties sit among the parameters.
-    pub link_parameters: Vec<Link>,
+    /// The estimated links: their names and where their mass properties sit among the
+    /// parameters.
+    pub links: Vec<Link>,
     /// Indices of the parameters that were estimated.
     pub estimated: Vec<usize>,
-    /// All coefficients (model and extra columns) for the consistent parameters; the extra
-    /// ones are estimated with them (friction columns `≥ 0`).
-    pub all_coefficients: Vec<f64>,
 }
 
 /// The parameter values of `--prior MODEL` for the parameters of `d` it names.
@@ -59,10 +56,11 @@ pub fn prior_values(
 }
 
 /// Solves for consistent parameters given the unconstrained `fit` (its first `p` coefficients
-/// are the model's).
+/// are the model's, then those of the `columns` it added).
 pub fn solve(
     d: &Derivation,
     fit: &Fit,
+    columns: &Extra,
     prior: Vec<f64>,
     regularization: f64,
 ) -> Result<Outcome, String> {
@@ -130,15 +128,7 @@ pub fn solve(
     // physically non-negative: the model's rotor inertias, stiffnesses and friction
     // coefficients, and the fit's friction columns (offsets may take either sign)
     let mut nonnegative = free.clone();
-    nonnegative.extend(
-        extra
-            .iter()
-            .filter(|&&k| {
-                let name = &fit.names[pm + k - np];
-                name.starts_with("fv.") || name.starts_with("fc.")
-            })
-            .copied(),
-    );
+    nonnegative.extend(extra.iter().take(columns.friction()));
     let problem = consistent::Problem {
         coefficients: &coefficients,
         links: links.clone(),
@@ -149,8 +139,8 @@ pub fn solve(
         information: info,
         regularization,
     };
+    // the solution's coefficients are the model's and the extra columns'
     let mut solution = consistent::solve(&problem).map_err(|e| e.to_string())?;
-    let all = solution.coefficients.clone();
     solution.parameters.truncate(np);
     let mut estimated: Vec<usize> = links
         .iter()
@@ -160,10 +150,8 @@ pub fn solve(
     estimated.sort_unstable();
     Ok(Outcome {
         solution,
-        links: links.iter().map(|l| l.name.clone()).collect(),
-        link_parameters: links,
+        links,
         estimated,
-        all_coefficients: all,
     })
 }
 

@@ -400,17 +400,17 @@ pub fn run(args: &IdentifyArgs) -> Result<(), String> {
     let mut summary = String::new();
     if args.consistent {
         let prior = consistent_fit::prior_values(&d, &params, args.prior.as_deref())?;
-        let o = consistent_fit::solve(&d, &fit, prior, args.regularization)?;
+        let o = consistent_fit::solve(&d, &fit, &extra, prior, args.regularization)?;
         let mut cfit = fit.clone();
-        cfit.estimate = o.all_coefficients.clone();
+        cfit.estimate = o.solution.coefficients.clone();
         let ctrain =
             estimate::validate(&model, &extra, &cfit, &train).map_err(|e| e.to_string())?;
         let names: Vec<String> = d.robot.symbols.iter().map(|s| s.name.clone()).collect();
         let mut c = json!({
             "parameters": o.estimated.iter().map(|&i| (names[i].clone(), json!(o.solution.parameters[i]))).collect::<Map<_, _>>(),
-            "coefficients": fit.names.iter().zip(&o.all_coefficients).map(|(n, v)| json!({"name": n, "estimate": v})).collect::<Vec<_>>(),
+            "coefficients": fit.names.iter().zip(&o.solution.coefficients).map(|(n, v)| json!({"name": n, "estimate": v})).collect::<Vec<_>>(),
             "cost": o.solution.cost,
-            "min_eigenvalue": o.links.iter().cloned().zip(o.solution.min_eigenvalue.iter().map(|v| json!(v))).collect::<Map<_, _>>(),
+            "min_eigenvalue": o.links.iter().map(|l| l.name.clone()).zip(o.solution.min_eigenvalue.iter().map(|v| json!(v))).collect::<Map<_, _>>(),
             "iterations": o.solution.iterations,
             "training": residuals_json(coords, &ctrain),
         });
@@ -430,7 +430,12 @@ pub fn run(args: &IdentifyArgs) -> Result<(), String> {
             rms_total(&ctrain),
             hold_rms.map_or(String::new(), |h| format!(", hold-out RMS {}", rms_total(&h))),
         ));
-        for (l, e) in o.links.iter().zip(&o.solution.min_eigenvalue) {
+        for (l, e) in o
+            .links
+            .iter()
+            .map(|l| &l.name)
+            .zip(&o.solution.min_eigenvalue)
+        {
             summary.push_str(&format!(
                 "  {l:<24} min eigenvalue of the pseudo-inertia {e:.3e}\n"
             ));
@@ -459,9 +464,9 @@ pub fn run(args: &IdentifyArgs) -> Result<(), String> {
         if let Some(path) = &args.write_urdf {
             let (src, text) = urdf_source(&d.robot, args.urdf.as_deref())?;
             let mut links = Vec::new();
-            for l in &o.link_parameters {
+            for l in &o.links {
                 let doc = d.robot.symbols[l.mass].doc.as_deref().unwrap_or_default();
-                let names = urdf_inertials::links_of_doc(doc).ok_or_else(|| {
+                let names = robodyn_codegen::model::urdf::folded_links(doc).ok_or_else(|| {
                     format!(
                         "{}: parameter `{}` does not name its URDF links (a model from `robodyn import --symbolic-inertia` does)",
                         args.model, d.robot.symbols[l.mass].name
@@ -523,8 +528,7 @@ fn urdf_source(
         None => robot
             .source
             .as_deref()
-            .and_then(|s| s.strip_prefix("URDF "))
-            .and_then(|s| s.split(" (robot ").next())
+            .and_then(robodyn_codegen::model::urdf::source_file)
             .map(str::to_string)
             .ok_or_else(|| {
                 format!(

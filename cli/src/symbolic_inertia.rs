@@ -1,6 +1,7 @@
 //! `robodyn import MODEL.toml --symbolic-inertia -o out.toml`: a robodyn model file rewritten so
 //! that every link's mass, centre of mass and inertia are bare symbolic parameters
-//! (`<joint>_m`, `<joint>_cx`, …, `<joint>_iyz`, as the URDF import names them), with the
+//! (`<joint>_m`, `<joint>_cx`, …, `<joint>_iyz`: the URDF import's
+//! [`INERTIA_PARAMETERS`]), with the
 //! values the model gives them at its nominal parameters as nominal values. The model's
 //! dynamics at the nominal values are unchanged; what changes is that identification can
 //! estimate a full standard parameter set for every link (`identify --consistent`), where the
@@ -8,21 +9,9 @@
 //! axis, a planar inertia). The rest of the file is kept as written (`toml_edit`).
 
 use robodyn_codegen::expr::{Arena, Var, eval::eval_one};
+use robodyn_codegen::model::urdf::{INERTIA_PARAMETERS, inertia_parameter_doc};
 use robodyn_codegen::model::{Robot, scalar::lower};
 use toml_edit::{Array, DocumentMut, InlineTable, Item, Value};
-
-const FIELDS: [(&str, &str); 10] = [
-    ("m", "mass [kg]"),
-    ("cx", "centre of mass x [m]"),
-    ("cy", "centre of mass y [m]"),
-    ("cz", "centre of mass z [m]"),
-    ("ixx", "inertia I_xx about the centre of mass [kg m^2]"),
-    ("iyy", "inertia I_yy about the centre of mass [kg m^2]"),
-    ("izz", "inertia I_zz about the centre of mass [kg m^2]"),
-    ("ixy", "inertia I_xy about the centre of mass [kg m^2]"),
-    ("ixz", "inertia I_xz about the centre of mass [kg m^2]"),
-    ("iyz", "inertia I_yz about the centre of mass [kg m^2]"),
-];
 
 /// The rewritten text of the model file `text` (the file at `path`, resolved as `robot`).
 pub fn rewrite(text: &str, path: &str, robot: &Robot) -> Result<String, String> {
@@ -65,7 +54,7 @@ pub fn rewrite(text: &str, path: &str, robot: &Robot) -> Result<String, String> 
                 j.name
             ));
         }
-        let names: Vec<String> = FIELDS
+        let names: Vec<String> = INERTIA_PARAMETERS
             .iter()
             .map(|(f, _)| format!("{}_{f}", j.name))
             .collect();
@@ -78,7 +67,7 @@ pub fn rewrite(text: &str, path: &str, robot: &Robot) -> Result<String, String> 
             new_params.push((
                 n.clone(),
                 values[k],
-                format!("Link moved by {}: {}, link frame", j.name, FIELDS[k].1),
+                inertia_parameter_doc(&j.name, None, INERTIA_PARAMETERS[k].1),
             ));
         }
         links.push(names);

@@ -25,17 +25,6 @@ pub struct LinkInertial {
     pub inertia: [f64; 6],
 }
 
-/// The URDF links named in a mass parameter's doc (`… (URDF a + b) …`).
-pub fn links_of_doc(doc: &str) -> Option<Vec<String>> {
-    let start = doc.find("(URDF ")? + "(URDF ".len();
-    let end = start + doc[start..].find(')')?;
-    let names: Vec<String> = doc[start..end]
-        .split(" + ")
-        .map(|s| s.trim().to_string())
-        .collect();
-    (!names.iter().any(String::is_empty)).then_some(names)
-}
-
 fn inertial_xml(l: &LinkInertial, indent: &str) -> String {
     let [xx, yy, zz, xy, xz, yz] = l.inertia;
     let [x, y, z] = l.com;
@@ -173,10 +162,6 @@ mod tests {
             rewrite(urdf, "r.urdf", &[l(&["zz"], 1.0)])
                 .unwrap_err()
                 .contains("`zz`")
-        );
-        assert_eq!(
-            links_of_doc("Link moved by j2 (URDF l2 + hand + finger): mass [kg], link frame"),
-            Some(vec!["l2".into(), "hand".into(), "finger".into()])
         );
     }
 }

@@ -4,6 +4,7 @@
 //! the derivatives from positions sampled at 1 kHz reproduces the reference computed from the
 //! analytic derivatives; bad input gets messages that name the file, line or column.
 
+use robodyn::trajectory::prefix;
 use std::process::{Command, Output};
 
 const MODEL: &str = "tests/models/planar_2r_elastic_simplified.toml";
@@ -33,16 +34,6 @@ fn jet(t: f64) -> [[f64; 2]; 7] {
         }
     }
     out
-}
-
-/// Column prefix of the `k`-th derivative.
-fn prefix(k: usize) -> String {
-    match k {
-        0 => "q".into(),
-        1 => "qd".into(),
-        2 => "qdd".into(),
-        k => format!("q{k}"),
-    }
 }
 
 /// Writes `rows` samples at step `h` with the derivatives up to `order` (0: positions only).

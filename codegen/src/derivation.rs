@@ -319,19 +319,19 @@ impl Derivation {
             [dq.concat(), dqd.concat()].concat()
         });
         let (dq, dqd) = tau_jacobians.split_at(nq * nq);
-        let articulated = aba::applies(&chain, sym).then(|| {
-            cheaper(
-                &mut a,
-                &chain,
-                &plain,
-                |a, ch| match aba::forward_dynamics(a, ch, sym) {
+        // built only where it may be kept (measured against the factorization under `auto`)
+        let wanted = robot.forward_dynamics != crate::model::robot::ForwardDynamics::Factorization;
+        // in the recursive formulation only: expanded, a recursion's divisions by the
+        // articulated pivots nest and it is never the cheaper
+        let articulated =
+            (wanted && aba::applies(&chain, sym)).then(|| {
+                match aba::forward_dynamics(&mut a, &chain, sym) {
                     Some((qdd, pivots)) => {
-                        sets.restrict(a, Coefs::Dynamic, &[qdd, pivots].concat(), true)
+                        sets.restrict(&mut a, Coefs::Dynamic, &[qdd, pivots].concat(), true)
                     }
                     None => Vec::new(),
-                },
-            )
-        });
+                }
+            });
         let derivatives = derivatives::derive(
             &mut a,
             &derivatives::Sources {

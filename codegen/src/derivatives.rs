@@ -66,14 +66,7 @@ pub enum ForwardMethod {
 }
 
 impl ForwardMethod {
-    /// A short description for documentation and `--stats`.
-    pub fn describe(self) -> &'static str {
-        match self {
-            ForwardMethod::Factorization => "LᵀDL factorization of M",
-            ForwardMethod::ArticulatedBody => "articulated-body recursion",
-        }
-    }
-    /// `LTDL` or `ABA`.
+    /// `LTDL` or `ABA` (for `--stats`).
     pub fn short(self) -> &'static str {
         match self {
             ForwardMethod::Factorization => "LTDL",

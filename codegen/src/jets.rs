@@ -99,23 +99,30 @@ impl ElasticInverse {
     }
 }
 
-/// `(d/dt x, d²/dt² x)` of each expression along the jet of the first `n` coordinates, with
-/// `q⁽³⁾_i = Input(i)` and `q⁽⁴⁾_i = Input(chunk + i)`.
-pub fn time_derivatives(a: &mut Arena, exprs: &[Id], n: usize, chunk: usize) -> (Vec<Id>, Vec<Id>) {
-    let mut first = Vec::new();
-    for i in 0..n as u32 {
-        first.push((Var::Q(i), a.var(Var::Qd(i))));
-        first.push((Var::Qd(i), a.var(Var::Qdd(i))));
-        first.push((Var::Qdd(i), a.var(Var::Input(i))));
+/// The total time derivative along the jet of the first `n` coordinates up to `q⁽ᵒʳᵈᵉʳ⁾`: the
+/// seeds `q → q̇ → q̈ → q⁽³⁾ → …`, with `q⁽ᵏ⁾_i = Input((k − 3) chunk + i)`. One differentiator
+/// applied repeatedly gives every higher derivative, each step reusing the memo of the last.
+pub fn total_derivative(a: &mut Arena, n: usize, chunk: usize, order: usize) -> Differentiator {
+    let input = |k: usize, i: usize| Var::Input(((k - 3) * chunk + i) as u32);
+    let mut seeds = Vec::new();
+    for i in 0..n {
+        seeds.push((Var::Q(i as u32), a.var(Var::Qd(i as u32))));
+        seeds.push((Var::Qd(i as u32), a.var(Var::Qdd(i as u32))));
+        if order >= 3 {
+            seeds.push((Var::Qdd(i as u32), a.var(input(3, i))));
+        }
+        for k in 3..order {
+            seeds.push((input(k, i), a.var(input(k + 1, i))));
+        }
     }
-    let mut second = first.clone();
-    for i in 0..n as u32 {
-        second.push((Var::Input(i), a.var(Var::Input(chunk as u32 + i))));
-    }
-    let mut d1 = Differentiator::along(first);
-    let dot: Vec<Id> = exprs.iter().map(|&x| d1.diff(a, x)).collect();
-    let mut d2 = Differentiator::along(second);
-    let ddot = dot.iter().map(|&x| d2.diff(a, x)).collect();
+    Differentiator::along(seeds)
+}
+
+/// `(d/dt x, d²/dt² x)` of each expression with the time derivative `dt` (see
+/// [`total_derivative`]).
+fn first_two(a: &mut Arena, dt: &mut Differentiator, exprs: &[Id]) -> (Vec<Id>, Vec<Id>) {
+    let dot: Vec<Id> = exprs.iter().map(|&x| dt.diff(a, x)).collect();
+    let ddot = dot.iter().map(|&x| dt.diff(a, x)).collect();
     (dot, ddot)
 }
 
@@ -137,15 +144,16 @@ pub struct Sources<'s> {
 pub fn derive(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> Jets {
     let nq = robot.dof();
     let flat = src.mass_matrix.concat();
-    let (md, mdd) = time_derivatives(a, &flat, nq, nq);
+    let mut dt = total_derivative(a, nq, nq, 4);
+    let (md, mdd) = first_two(a, &mut dt, &flat);
     let rows = |v: Vec<Id>| -> Matrix {
         if nq == 0 {
             return Vec::new();
         }
         v.chunks(nq).map(|c| c.to_vec()).collect()
     };
-    let (gd, gdd) = time_derivatives(a, src.gravity, nq, nq);
-    let (td, tdd) = time_derivatives(a, src.tau_rigid, nq, nq);
+    let (gd, gdd) = first_two(a, &mut dt, src.gravity);
+    let (td, tdd) = first_two(a, &mut dt, src.tau_rigid);
     let elastic = (!robot.elastic().is_empty()).then(|| elastic(a, robot, src));
     Jets {
         mass_matrix_dot: rows(md),
@@ -306,25 +314,15 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
             needed,
         );
     }
-    // the total time derivative along the link jet: q⁽ᵏ⁾ = Input((k − 3) L + i) for k ≥ 3
-    let input = |k: usize, i: usize| Var::Input(((k - 3) * links + i) as u32);
-    let mut seeds = Vec::new();
-    for i in 0..links {
-        seeds.push((Var::Q(i as u32), a.var(Var::Qd(i as u32))));
-        seeds.push((Var::Qd(i as u32), a.var(Var::Qdd(i as u32))));
-        seeds.push((Var::Qdd(i as u32), a.var(input(3, i))));
-        for k in 3..needed {
-            seeds.push((input(k, i), a.var(input(k + 1, i))));
-        }
-    }
-    let mut dt = Differentiator::along(seeds);
+    // the total time derivative along the link jet
+    let mut dt = total_derivative(a, links, links, needed);
     let start = a.len();
     let mut motion: Vec<Option<[Id; 3]>> = vec![None; ne];
     for &k in &sequence {
         let Some(inv) = a.recip(stiffness[k]) else {
             return empty(format!("joint `{}` has zero stiffness", name(k)), needed);
         };
-        let tl = substitute_motors(a, link_rows[k], links, &motion);
+        let tl = substitute_motors(a, &[link_rows[k]], links, &motion)[0];
         let j = Var::Q(elastic[k] as u32);
         let b = a.var(j);
         let p = a.mul2(inv, tl);
@@ -340,10 +338,8 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
             );
         }
     }
-    let u: Vec<Id> = rows
-        .iter()
-        .map(|&x| substitute_motors(a, x, links, &motion))
-        .collect();
+    // one substitution for every row: the rows share the recursion's program
+    let u = substitute_motors(a, &rows, links, &motion);
     let pick = |w: usize| -> Vec<Id> { motion.iter().flatten().map(|m| m[w]).collect() };
     ElasticInverse {
         links,
@@ -358,9 +354,14 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
     }
 }
 
-/// `x` with the motor coordinates (`Q`, `Qd`, `Qdd` from `links` on) replaced by the motor
+/// `xs` with the motor coordinates (`Q`, `Qd`, `Qdd` from `links` on) replaced by the motor
 /// motion found so far (`[θ, θ̇, θ̈]` per elastic joint).
-fn substitute_motors(a: &mut Arena, x: Id, links: usize, motion: &[Option<[Id; 3]>]) -> Id {
+fn substitute_motors(
+    a: &mut Arena,
+    xs: &[Id],
+    links: usize,
+    motion: &[Option<[Id; 3]>],
+) -> Vec<Id> {
     let map = |_: &mut Arena, v: Var| -> Option<Id> {
         let (i, which) = match v {
             Var::Q(i) => (i as usize, 0),
@@ -371,5 +372,6 @@ fn substitute_motors(a: &mut Arena, x: Id, links: usize, motion: &[Option<[Id; 3
         let k = i.checked_sub(links)?;
         motion.get(k).copied().flatten().map(|m| m[which])
     };
-    Substitution::new(&map).apply(a, x)
+    let mut s = Substitution::new(&map);
+    xs.iter().map(|&x| s.apply(a, x)).collect()
 }

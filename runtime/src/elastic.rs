@@ -155,24 +155,12 @@ where
 }
 
 /// Why a [`Tracking`] controller cannot be built.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GainError {
     /// A pole is not a finite negative real number.
+    #[error("closed-loop pole {0} is not a finite negative real number")]
     UnstablePole(f64),
 }
-
-impl std::fmt::Display for GainError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            GainError::UnstablePole(p) => write!(
-                f,
-                "closed-loop pole {p} is not a finite negative real number"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for GainError {}
 
 /// Trajectory tracking on the feedback-linearized elastic robot:
 /// `v = q_d⁽⁴⁾ + Σ_{i<4} k_i (q_d⁽ⁱ⁾ − q⁽ⁱ⁾)`, the same gains for every joint, chosen so that the

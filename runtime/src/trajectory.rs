@@ -35,14 +35,16 @@ pub struct Trajectory {
 }
 
 /// Why a trajectory could not be read.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TrajectoryError {
     /// No header line.
+    #[error("{source_name}: no header line (expected `t,q.<joint>,...`)")]
     Empty {
         /// File name.
         source_name: String,
     },
     /// A column the trajectory needs is missing.
+    #[error("{source_name}: line 1: missing column `{column}`{detail}")]
     MissingColumn {
         /// File name.
         source_name: String,
@@ -52,6 +54,7 @@ pub enum TrajectoryError {
         detail: String,
     },
     /// A cell is not a finite number, or a row has the wrong number of cells.
+    #[error("{source_name}: line {line}, column `{column}`: `{text}` is not a finite number")]
     BadValue {
         /// File name.
         source_name: String,
@@ -63,6 +66,7 @@ pub enum TrajectoryError {
         text: String,
     },
     /// Timestamps that do not increase.
+    #[error("{source_name}: line {line}: {message}")]
     Time {
         /// File name.
         source_name: String,
@@ -72,6 +76,9 @@ pub enum TrajectoryError {
         message: String,
     },
     /// Fewer samples than the fit needs.
+    #[error(
+        "{source_name}: {samples} samples; fitting the missing derivatives needs at least {needed}"
+    )]
     TooShort {
         /// File name.
         source_name: String,
@@ -81,6 +88,9 @@ pub enum TrajectoryError {
         needed: usize,
     },
     /// A derivative jumps: the trajectory is not smooth enough for the order needed.
+    #[error(
+        "{source_name}: line {line}: the derivative of order {order} of `{joint}` jumps here; the model needs the trajectory smooth up to that order (sample it finer or smooth it)"
+    )]
     NotSmooth {
         /// File name.
         source_name: String,
@@ -92,60 +102,6 @@ pub enum TrajectoryError {
         order: usize,
     },
 }
-
-impl std::fmt::Display for TrajectoryError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            TrajectoryError::Empty { source_name } => {
-                write!(
-                    f,
-                    "{source_name}: no header line (expected `t,q.<joint>,...`)"
-                )
-            }
-            TrajectoryError::MissingColumn {
-                source_name,
-                column,
-                detail,
-            } => write!(
-                f,
-                "{source_name}: line 1: missing column `{column}`{detail}"
-            ),
-            TrajectoryError::BadValue {
-                source_name,
-                line,
-                column,
-                text,
-            } => write!(
-                f,
-                "{source_name}: line {line}, column `{column}`: `{text}` is not a finite number"
-            ),
-            TrajectoryError::Time {
-                source_name,
-                line,
-                message,
-            } => write!(f, "{source_name}: line {line}: {message}"),
-            TrajectoryError::TooShort {
-                source_name,
-                samples,
-                needed,
-            } => write!(
-                f,
-                "{source_name}: {samples} samples; fitting the missing derivatives needs at least {needed}"
-            ),
-            TrajectoryError::NotSmooth {
-                source_name,
-                line,
-                joint,
-                order,
-            } => write!(
-                f,
-                "{source_name}: line {line}: the derivative of order {order} of `{joint}` jumps here; the model needs the trajectory smooth up to that order (sample it finer or smooth it)"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for TrajectoryError {}
 
 /// Column prefix of the `k`-th derivative.
 pub fn prefix(k: usize) -> String {

@@ -26,6 +26,15 @@ use robodyn_tests::{
 
 type States<const N: usize> = Vec<(SVector<f64, N>, SVector<f64, N>, SVector<f64, N>)>;
 
+/// Indices 1, 2, …, 63, 0, 1, … into the 64 recorded states.
+fn cycle() -> impl FnMut() -> usize {
+    let mut k = 0usize;
+    move || {
+        k = (k + 1) & 63;
+        k
+    }
+}
+
 fn states<R: GeneratedModel<N, P, PM>, const N: usize, const P: usize, const PM: usize>()
 -> (R, States<N>) {
     let robot = load_robot(R::MODEL_FILE);
@@ -48,11 +57,7 @@ fn bench_model<R: GeneratedModel<N, P, PM>, const N: usize, const P: usize, cons
 ) {
     let (r, s) = states::<R, N, P, PM>();
     let mut group = c.benchmark_group(R::NAME);
-    let mut k = 0usize;
-    let mut next = move || {
-        k = (k + 1) & 63;
-        k
-    };
+    let mut next = cycle();
     group.bench_function("mass_matrix", |b| {
         b.iter(|| r.mass_matrix(black_box(&s[next()].0)))
     });
@@ -183,11 +188,7 @@ fn bench_elastic<
         .map(|(q, qd, qdd)| [link(q), link(qd), link(qdd)])
         .collect();
     let mut group = c.benchmark_group(format!("{}/elastic", R::NAME));
-    let mut k = 0usize;
-    let mut next = move || {
-        k = (k + 1) & 63;
-        k
-    };
+    let mut next = cycle();
     group.bench_function("inverse_dynamics", |b| {
         b.iter(|| {
             let (q, qd, qdd) = &s[next()];
@@ -220,11 +221,7 @@ fn bench_frame<R, const N: usize, const P: usize, const PM: usize>(
 {
     let (r, s) = states::<R, N, P, PM>();
     let mut group = c.benchmark_group(format!("{}/frame", R::NAME));
-    let mut k = 0usize;
-    let mut next = move || {
-        k = (k + 1) & 63;
-        k
-    };
+    let mut next = cycle();
     group.bench_function("pose", |b| {
         b.iter(|| r.pose(frame, black_box(&s[next()].0)))
     });
@@ -259,11 +256,7 @@ fn bench_forward_formulations(c: &mut Criterion) {
     let (r, s) = states::<ur5::Ur5, { ur5::NQ }, { ur5::P }, { ur5::P_INERTIAL }>();
     let ra = ur5_articulated::Ur5Articulated::default();
     let mut group = c.benchmark_group("ur5/forward_dynamics_formulation");
-    let mut k = 0usize;
-    let mut next = move || {
-        k = (k + 1) & 63;
-        k
-    };
+    let mut next = cycle();
     group.bench_function("factorization", |b| {
         b.iter(|| {
             let (q, qd, tau) = &s[next()];

@@ -142,7 +142,7 @@ pub(crate) fn methods(
                 "The highest derivative of the link trajectory that `elastic_inverse_dynamics` takes: {} ({}).",
                 e.order,
                 if e.order == 4 {
-                    "the reduced rotor model's `q⁽⁴⁾`"
+                    "`q⁽⁴⁾`, as under the reduced rotor model"
                 } else {
                     "the complete rotor model: the motor accelerations in the link equations add two orders each"
                 }
@@ -194,8 +194,13 @@ fn elastic_inverse(
     };
     let what = "the actuator torques `u` (one per joint: the motor torque `B θ̈ + K (θ − q)` plus motor friction for an elastic joint, the joint torque for a rigid one)";
     if e.order == 4 {
+        let theta = if e.decoupled {
+            "`θ = q + K⁻¹ τ_L(q, q̇, q̈)`"
+        } else {
+            "`θ`"
+        };
         let doc = doc_attrs(&format!(
-            "Exact inverse dynamics of the elastic joints (reduced rotor model): the motor trajectory `θ = q + K⁻¹ τ_L(q, q̇, q̈)`, `θ̇`, `θ̈` (motor angles reflected through the gear, one per elastic joint) and {what} that make the links follow the trajectory with the link-side jet `(q, q̇, q̈, q⁽³⁾, q⁽⁴⁾)` exactly."
+            "Exact inverse dynamics of the elastic joints: the motor trajectory {theta}, `θ̇`, `θ̈` (motor angles reflected through the gear, one per elastic joint) and {what} that make the links follow the trajectory with the link-side jet `(q, q̇, q̈, q⁽³⁾, q⁽⁴⁾)` exactly."
         ));
         return ctx.method(
             quote! {
@@ -206,21 +211,24 @@ fn elastic_inverse(
         );
     }
     // bind the jet's entries by name; those no output needs are bound as `_`
-    let a = &d.arena;
-    let used = |k: usize| -> bool {
-        let l = e.links;
-        outs.iter().any(|&x| {
-            a.depends_on(x, |v| match v {
-                crate::expr::Var::Q(i) => k == 0 && (i as usize) < l,
-                crate::expr::Var::Qd(i) => k == 1 && (i as usize) < l,
-                crate::expr::Var::Qdd(i) => k == 2 && (i as usize) < l,
-                crate::expr::Var::Input(i) => k >= 3 && (i as usize) / l == k - 3,
-                _ => false,
-            })
-        })
-    };
+    let mut used = vec![false; names.len()];
+    for id in d.arena.reachable(&outs) {
+        let crate::expr::Node::Var(v) = d.arena.node(id) else {
+            continue;
+        };
+        let k = match *v {
+            crate::expr::Var::Q(_) => 0,
+            crate::expr::Var::Qd(_) => 1,
+            crate::expr::Var::Qdd(_) => 2,
+            crate::expr::Var::Input(i) => 3 + i as usize / e.links.max(1),
+            _ => continue,
+        };
+        if let Some(u) = used.get_mut(k) {
+            *u = true;
+        }
+    }
     let binds = names.iter().enumerate().map(|(k, n)| {
-        if used(k) {
+        if used[k] {
             let id = proc_macro2::Ident::new(n, proc_macro2::Span::call_site());
             quote! { #id }
         } else {

@@ -423,7 +423,9 @@ pub fn module_with_progress(
             } else {
                 quote! {}
             };
-            if e.order == 4 {
+            // `ElasticInverseJet` for every elastic model; where the jet stops at q⁽⁴⁾ the
+            // generated function has the five-argument form of `ElasticInverseDynamics` too
+            let jet_impl = if e.order == 4 {
                 quote! {
                     impl ::robodyn::elastic::ElasticInverseDynamics<NL, NE> for #tname {
                         fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4) }
@@ -434,16 +436,15 @@ pub fn module_with_progress(
                             #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4)
                         }
                     }
-                    #control
                 }
             } else {
                 quote! {
                     impl ::robodyn::elastic::ElasticInverseJet<NL, NE, { ELASTIC_INVERSE_ORDER + 1 }> for #tname {
                         fn elastic_inverse_jet(&self, jet: &[SVector<#t, NL>; ELASTIC_INVERSE_ORDER + 1]) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, jet) }
                     }
-                    #control
                 }
-            }
+            };
+            quote! { #jet_impl #control }
         }
         _ => quote! {},
     };

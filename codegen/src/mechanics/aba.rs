@@ -101,20 +101,10 @@ impl Inertia {
     }
 
     fn plus(&self, a: &mut Arena, o: &Inertia) -> Inertia {
-        let sum = |a: &mut Arena, x: &Mat3, y: &Mat3| {
-            let mut out = *x;
-            for i in 0..3 {
-                for j in 0..3 {
-                    // symmetric blocks: the lower triangle is the upper one
-                    out[i][j] = a.add2(x[i][j], y[i][j]);
-                }
-            }
-            out
-        };
         Inertia {
-            a: sum(a, &self.a, &o.a),
-            b: sum(a, &self.b, &o.b),
-            c: sum(a, &self.c, &o.c),
+            a: mat_add(a, &self.a, &o.a),
+            b: mat_add(a, &self.b, &o.b),
+            c: mat_add(a, &self.c, &o.c),
         }
     }
 
@@ -128,8 +118,7 @@ impl Inertia {
         let p = skew(a, &t.p);
         let pc = spatial::mat_mul(a, &p, &cr);
         let b_new = mat_add(a, &br, &pc);
-        // B Pᵀ + P Bᵀ + P C Pᵀ = sym(P Bᵀ) + P C Pᵀ; with B' = B + P C:
-        // P B'ᵀ = P Bᵀ + P C Pᵀ (Cᵀ = C, Pᵀ = −P ⇒ (P C)ᵀ = −C P, P (PC)ᵀ = −P C P = P C Pᵀ)
+        // B Pᵀ + P Bᵀ = P Bᵀ + (P Bᵀ)ᵀ
         let pbt = spatial::mat_mul(a, &p, &spatial::transpose(&br));
         let pcpt = spatial::mat_mul(a, &pc, &spatial::transpose(&p));
         let s = sym_part(a, &pbt);

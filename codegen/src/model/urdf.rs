@@ -232,6 +232,58 @@ impl Parameters<'_> {
     }
 }
 
+/// The ten mass-property parameters `--symbolic-inertia` makes per link: the suffix of
+/// `<joint>_<suffix>` and what it is (model link frame; inertia about the centre of mass).
+pub const INERTIA_PARAMETERS: [(&str, &str); 10] = [
+    ("m", "mass [kg]"),
+    ("cx", "centre of mass x [m]"),
+    ("cy", "centre of mass y [m]"),
+    ("cz", "centre of mass z [m]"),
+    ("ixx", "inertia I_xx about the centre of mass [kg m^2]"),
+    ("iyy", "inertia I_yy about the centre of mass [kg m^2]"),
+    ("izz", "inertia I_zz about the centre of mass [kg m^2]"),
+    ("ixy", "inertia I_xy about the centre of mass [kg m^2]"),
+    ("ixz", "inertia I_xz about the centre of mass [kg m^2]"),
+    ("iyz", "inertia I_yz about the centre of mass [kg m^2]"),
+];
+
+/// The doc of a `--symbolic-inertia` parameter: the link it belongs to and, for a URDF import,
+/// the URDF links folded into it (the moving link first; see [`folded_links`]).
+pub fn inertia_parameter_doc(
+    coordinate: &str,
+    urdf_links: Option<&[String]>,
+    what: &str,
+) -> String {
+    match urdf_links {
+        Some(l) => format!(
+            "Link moved by {coordinate} (URDF {}): {what}, link frame",
+            l.join(" + ")
+        ),
+        None => format!("Link moved by {coordinate}: {what}, link frame"),
+    }
+}
+
+/// The URDF links named in a doc written by [`inertia_parameter_doc`].
+pub fn folded_links(doc: &str) -> Option<Vec<String>> {
+    let start = doc.find("(URDF ")? + "(URDF ".len();
+    let end = start + doc[start..].find(')')?;
+    let names: Vec<String> = doc[start..end]
+        .split(" + ")
+        .map(|s| s.trim().to_string())
+        .collect();
+    (!names.iter().any(String::is_empty)).then_some(names)
+}
+
+/// The `[model] source` an import writes for the URDF at `file`.
+fn source_text(file: &str, robot_name: &str) -> String {
+    format!("URDF {file} (robot '{robot_name}'), imported by robodyn import")
+}
+
+/// The URDF path in a `[model] source` that an import wrote.
+pub fn source_file(source: &str) -> Option<&str> {
+    source.strip_prefix("URDF ")?.split(" (robot '").next()
+}
+
 fn link_spec(
     joint: &ChainJoint,
     coordinate: &str,
@@ -239,29 +291,29 @@ fn link_spec(
 ) -> Result<LinkSpec, UrdfImportError> {
     let m = &joint.mass;
     let i = &m.inertia;
-    let links = joint.links.join(" + ");
-    let mut field = |suffix: &str, value: f64, what: &str| match params {
-        Some(p) => p.symbol(
-            format!("{coordinate}_{suffix}"),
-            value,
-            format!("Link moved by {coordinate} (URDF {links}): {what}, link frame"),
-        ),
-        None => Ok(num(value)),
+    let values = [
+        m.mass, m.com[0], m.com[1], m.com[2], i[0][0], i[1][1], i[2][2], i[0][1], i[0][2], i[1][2],
+    ];
+    let mut field = |k: usize| {
+        let (suffix, what) = INERTIA_PARAMETERS[k];
+        match params {
+            Some(p) => p.symbol(
+                format!("{coordinate}_{suffix}"),
+                values[k],
+                inertia_parameter_doc(coordinate, Some(&joint.links), what),
+            ),
+            None => Ok(num(values[k])),
+        }
     };
-    let mass = field("m", m.mass, "mass [kg]")?;
-    let com = spanned(vec![
-        field("cx", m.com[0], "centre of mass x [m]")?,
-        field("cy", m.com[1], "centre of mass y [m]")?,
-        field("cz", m.com[2], "centre of mass z [m]")?,
-    ]);
-    let about = "about the centre of mass [kg m^2]";
+    let mass = field(0)?;
+    let com = spanned(vec![field(1)?, field(2)?, field(3)?]);
     let inertia = InertiaSpec {
-        ixx: Some(field("ixx", i[0][0], &format!("inertia I_xx {about}"))?),
-        iyy: Some(field("iyy", i[1][1], &format!("inertia I_yy {about}"))?),
-        izz: Some(field("izz", i[2][2], &format!("inertia I_zz {about}"))?),
-        ixy: Some(field("ixy", i[0][1], &format!("inertia I_xy {about}"))?),
-        ixz: Some(field("ixz", i[0][2], &format!("inertia I_xz {about}"))?),
-        iyz: Some(field("iyz", i[1][2], &format!("inertia I_yz {about}"))?),
+        ixx: Some(field(4)?),
+        iyy: Some(field(5)?),
+        izz: Some(field(6)?),
+        ixy: Some(field(7)?),
+        ixz: Some(field(8)?),
+        iyz: Some(field(9)?),
     };
     Ok(LinkSpec {
         mass: Some(mass),
@@ -336,10 +388,7 @@ fn build_model(
         chain.robot_name,
         chain.joints.len()
     );
-    let source = format!(
-        "URDF {file} (robot '{}'), imported by robodyn import",
-        chain.robot_name
-    );
+    let source = source_text(file, &chain.robot_name);
     Ok(ModelFile {
         model: ModelSection {
             name: Some(spanned(name)),

@@ -31,6 +31,12 @@ impl Extra {
         self.viscous.len() + self.coulomb.len() + self.offset.len()
     }
 
+    /// Number of friction columns: the first extra columns, viscous then Coulomb (offsets
+    /// follow them).
+    pub fn friction(&self) -> usize {
+        self.viscous.len() + self.coulomb.len()
+    }
+
     /// True without extra columns.
     pub fn is_empty(&self) -> bool {
         self.len() == 0

@@ -446,7 +446,6 @@ fn polish(problem: &Problem, start: &[f64], lt: &DMatrix<f64>) -> Option<Vec<f64
     let mut z = z0v.clone();
     let mut y = z.clone();
     let mut t = 1.0f64;
-    let start_cost = c0;
     let mut best = c0;
     let mut checkpoint = c0;
     let mut restarted = false;
@@ -479,7 +478,7 @@ fn polish(problem: &Problem, start: &[f64], lt: &DMatrix<f64>) -> Option<Vec<f64
             checkpoint = best;
         }
     }
-    if best.is_nan() || best >= start_cost {
+    if best.is_nan() || best >= c0 {
         return None;
     }
     params(z.as_slice())

@@ -119,20 +119,9 @@ impl Trajectory {
         out
     }
 
-    /// Position, velocity and acceleration at time `t`.
+    /// Position, velocity and acceleration at time `t` (the jet up to `q̈`).
     pub fn at(&self, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let w = 2.0 * std::f64::consts::PI * self.base_frequency;
-        let n = self.offset.len();
-        let (mut q, mut qd, mut qdd) = (self.offset.clone(), vec![0.0; n], vec![0.0; n]);
-        for j in 0..n {
-            for (l, (a, b)) in self.a[j].iter().zip(&self.b[j]).enumerate() {
-                let wl = w * (l + 1) as f64;
-                let (s, c) = (wl * t).sin_cos();
-                q[j] += a / wl * s - b / wl * c;
-                qd[j] += a * c + b * s;
-                qdd[j] += -a * wl * s + b * wl * c;
-            }
-        }
+        let [q, qd, qdd]: [Vec<f64>; 3] = self.jet(t, 2).try_into().unwrap_or_default();
         (q, qd, qdd)
     }
 }
@@ -506,13 +495,6 @@ mod tests {
                     "k = {k}: {fd} vs {}",
                     j0[k][0]
                 );
-            }
-            let (q, qd, qdd) = tr.at(t);
-            for (a, b) in [q[0], qd[0], qdd[0]]
-                .iter()
-                .zip([j0[0][0], j0[1][0], j0[2][0]])
-            {
-                assert!((a - b).abs() < 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
             }
         }
         // at rest up to the fourth derivative at both ends of the period
