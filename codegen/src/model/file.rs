@@ -111,6 +111,10 @@ pub struct JointSpec {
     /// `"revolute"` (also `"continuous"`) or `"prismatic"`.
     #[serde(rename = "type")]
     pub kind: Spanned<String>,
+    /// The joint whose link carries this joint, or `"base"`; omitted: the previous joint in the
+    /// file (the base for the first), so that a serial chain needs no `parent` at all.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<Spanned<String>>,
     /// Standard Denavit–Hartenberg parameters (frame i on the axis of joint i+1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dh: Option<Spanned<DhSpec>>,

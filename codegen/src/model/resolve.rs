@@ -155,6 +155,7 @@ impl Resolver<'_> {
         for j in &raw.joints {
             joints.push(self.joint(j, &mut seen));
         }
+        self.parents(&raw.joints, &mut joints);
         if raw.joints.is_empty() {
             self.err_help(
                 0..0,
@@ -281,6 +282,87 @@ impl Resolver<'_> {
             robot.snapped = super::angles::snap(&mut robot);
         }
         robot
+    }
+
+    /// Resolves each joint's `parent` key (omitted: the previous joint). A parent must be declared
+    /// before its children, so that coordinates are numbered from the root outwards (as in
+    /// Pinocchio and Featherstone's regular numbering); a parent that is the joint itself or
+    /// leads back to it is a cycle.
+    fn parents(&mut self, specs: &[Spanned<file::JointSpec>], joints: &mut [Joint]) {
+        let names: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();
+        let named: Vec<Option<&Spanned<String>>> =
+            specs.iter().map(|s| s.get_ref().parent.as_ref()).collect();
+        for j in 0..specs.len() {
+            let Some(p) = named[j] else {
+                joints[j].parent = j.checked_sub(1);
+                continue;
+            };
+            let pname = p.get_ref();
+            if pname == "base" {
+                joints[j].parent = None;
+                continue;
+            }
+            match names.iter().position(|n| n == pname) {
+                Some(i) if i < j => joints[j].parent = Some(i),
+                Some(i) => {
+                    // follow the parents from i: back to j is a cycle
+                    let mut k = i;
+                    let mut path = vec![names[j].clone(), names[i].clone()];
+                    let mut cycle = false;
+                    for _ in 0..specs.len() {
+                        if k == j {
+                            cycle = true;
+                            break;
+                        }
+                        let next = match named[k] {
+                            Some(n) if n.get_ref() == "base" => None,
+                            Some(n) => names.iter().position(|x| x == n.get_ref()),
+                            None => k.checked_sub(1),
+                        };
+                        let Some(next) = next else { break };
+                        k = next;
+                        path.push(names[k].clone());
+                    }
+                    if cycle {
+                        self.err_help(
+                            p.span(),
+                            format!(
+                                "joint `{}` is its own ancestor: the parents form a cycle ({})",
+                                names[j],
+                                path.join(" -> ")
+                            ),
+                            "every chain of parents must end at `base`",
+                        );
+                    } else {
+                        let line = self.line_of(specs[i].get_ref().name.span().start);
+                        self.err_help(
+                            p.span(),
+                            format!(
+                                "parent `{pname}` of joint `{}` is declared after it (line {line})",
+                                names[j]
+                            ),
+                            "declare every joint after its parent: coordinates are numbered from the base outwards",
+                        );
+                    }
+                }
+                None => {
+                    let close = names
+                        .iter()
+                        .find(|n| edit_distance(n, pname) <= 1 + pname.len() / 4);
+                    self.err_help(
+                        p.span(),
+                        format!(
+                            "parent `{pname}` of joint `{}` is neither `base` nor a joint of this model",
+                            names[j]
+                        ),
+                        match close {
+                            Some(c) => format!("did you mean `{c}`? (or `base`)"),
+                            None => format!("use `base` or one of: {}", names.join(", ")),
+                        },
+                    );
+                }
+            }
+        }
     }
 
     /// The `[parameters]` table: symbols and numbers first, then derived expressions (which may
@@ -849,6 +931,7 @@ impl Resolver<'_> {
         }
         Joint {
             name,
+            parent: None,
             kind,
             geometry,
             link: Link { mass, com, inertia },

@@ -108,11 +108,14 @@ pub struct Limits {
     pub effort: Option<f64>,
 }
 
-/// One joint of the chain.
+/// One joint of the tree.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
     /// Coordinate name.
     pub name: String,
+    /// Index of the joint whose link carries this joint (always smaller than this joint's own);
+    /// `None` for a joint on the base.
+    pub parent: Option<usize>,
     /// Kind.
     pub kind: JointKind,
     /// Placement.
@@ -202,6 +205,28 @@ impl Robot {
             v.push(motor_name(&self.joints[j].name));
         }
         v
+    }
+    /// The parent of each joint ([`Joint::parent`]).
+    pub fn parents(&self) -> Vec<Option<usize>> {
+        self.joints.iter().map(|j| j.parent).collect()
+    }
+    /// True when every joint is carried by the previous one (a serial chain).
+    pub fn is_chain(&self) -> bool {
+        self.joints
+            .iter()
+            .enumerate()
+            .all(|(j, jt)| jt.parent == j.checked_sub(1))
+    }
+    /// True when joint `i` is `j` or one of its ancestors.
+    pub fn supports(&self, i: usize, j: usize) -> bool {
+        let mut k = Some(j);
+        while let Some(x) = k {
+            if x == i {
+                return true;
+            }
+            k = self.joints[x].parent;
+        }
+        false
     }
     /// Nominal values of all symbols (`None` if some symbol has none).
     pub fn nominal_values(&self) -> Option<Vec<f64>> {

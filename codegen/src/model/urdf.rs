@@ -347,6 +347,7 @@ fn build_model(
         joints.push(spanned(JointSpec {
             name: spanned(coordinate.clone()),
             kind: spanned(kind.to_string()),
+            parent: None,
             dh: None,
             mdh: None,
             origin: Some(spanned(OriginSpec {
