@@ -1,5 +1,6 @@
-//! `robodyn import`: converts the serial chain between two links of a URDF into a robodyn model
-//! file (TOML), written to a file or to standard output; or, given a robodyn model file and
+//! `robodyn import`: converts the serial chain between two links of a URDF (`--tip`), or its
+//! whole tree below the base link (no `--tip`), into a robodyn model file (TOML), written to a
+//! file or to standard output; or, given a robodyn model file and
 //! `--symbolic-inertia`, rewrites its links' mass properties as symbolic parameters
 //! ([`crate::symbolic_inertia`]).
 
@@ -13,10 +14,11 @@ use robodyn_codegen::model::urdf::{self, ImportOptions, UrdfSource};
 pub struct ImportArgs {
     /// The URDF file (or a robodyn model file `*.toml`, with `--symbolic-inertia` only).
     pub urdf: PathBuf,
-    /// The base link (fixed to the world; required for a URDF).
+    /// The base link (fixed to the world; default: the URDF's root link).
     #[arg(long)]
     pub base: Option<String>,
-    /// The tip link (becomes the frame `tool`; required for a URDF).
+    /// The tip link: import the chain from the base to it (the tip becomes the frame `tool`);
+    /// without it the whole tree below the base is imported, each moving leaf link a frame.
     #[arg(long)]
     pub tip: Option<String>,
     /// Hold a movable joint fixed at a value [rad or m], e.g. `--lock panda_finger_joint1=0`;
@@ -62,9 +64,13 @@ fn command_line(args: &ImportArgs) -> String {
     let mut parts = vec![
         "robodyn import".to_string(),
         args.urdf.display().to_string(),
-        format!("--base {}", args.base.as_deref().unwrap_or_default()),
-        format!("--tip {}", args.tip.as_deref().unwrap_or_default()),
     ];
+    if let Some(base) = &args.base {
+        parts.push(format!("--base {base}"));
+    }
+    if let Some(tip) = &args.tip {
+        parts.push(format!("--tip {tip}"));
+    }
     for (joint, value) in &args.locks {
         parts.push(format!("--lock {joint}={value}"));
     }
@@ -115,25 +121,23 @@ pub fn run(args: &ImportArgs) -> Result<(), String> {
     if args.urdf.extension().is_some_and(|x| x == "toml") {
         return rewrite_model(args);
     }
-    let (Some(base), Some(tip)) = (&args.base, &args.tip) else {
+    if args.tip.is_some() && args.base.is_none() {
         return Err(format!(
-            "{}: importing a URDF needs --base LINK and --tip LINK",
+            "{}: importing a chain needs --base LINK with --tip LINK (without --tip the whole tree is imported)",
             args.urdf.display()
         ));
-    };
+    }
     let options = ImportOptions {
         symbolic_inertia: args.symbolic_inertia,
         name: args.name.clone(),
         snap_angles: args.snap_angles,
         ..ImportOptions::default()
     };
-    let model = urdf::import(
-        UrdfSource::Path(&args.urdf),
-        base,
-        tip,
-        &args.locks,
-        &options,
-    )
+    let source = UrdfSource::Path(&args.urdf);
+    let model = match (&args.base, &args.tip) {
+        (Some(base), Some(tip)) => urdf::import(source, base, tip, &args.locks, &options),
+        (base, _) => urdf::import_tree(source, base.as_deref(), &args.locks, &options),
+    }
     .map_err(|e| e.to_string())?;
     let text = urdf::to_toml(
         &model,

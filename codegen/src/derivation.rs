@@ -112,18 +112,6 @@ pub enum DerivationError {
         /// Cause.
         source: BasisError,
     },
-    /// A model whose joints form a tree (some `parent` other than the previous joint).
-    #[error(
-        "model `{model}`: joint `{joint}` branches off joint `{parent}`; the generator derives serial chains only so far"
-    )]
-    Tree {
-        /// Model name.
-        model: String,
-        /// The first joint not carried by the previous one.
-        joint: String,
-        /// Its parent (`base` for the base).
-        parent: String,
-    },
 }
 
 fn vars(a: &mut Arena, n: usize, f: fn(u32) -> Var) -> Vec<Id> {
@@ -141,21 +129,6 @@ impl Derivation {
         robot: &Robot,
         progress: &mut dyn FnMut(Stage),
     ) -> Result<Self, DerivationError> {
-        if let Some((j, jt)) = robot
-            .joints
-            .iter()
-            .enumerate()
-            .find(|(j, jt)| jt.parent != j.checked_sub(1))
-        {
-            let _ = j;
-            return Err(DerivationError::Tree {
-                model: robot.name.clone(),
-                joint: jt.name.clone(),
-                parent: jt
-                    .parent
-                    .map_or("base".into(), |p| robot.joints[p].name.clone()),
-            });
-        }
         progress(Stage::Mechanics);
         let mut a = Arena::new();
         let chain = Chain::new(&mut a, robot);

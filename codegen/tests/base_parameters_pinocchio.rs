@@ -36,17 +36,25 @@ fn fixture(name: &str) -> (serde_json::Value, Rank) {
     (v, rank)
 }
 
-fn derive(name: &str) -> Derivation {
-    let (fx, _) = fixture(name);
-    let urdf_path = root().join(format!("tests/fixtures/urdf/{name}.urdf"));
-    let locks: Vec<(String, f64)> = fx["locked_joints"]
+/// The fixture's `locked_joints` as `(joint, value)` pairs.
+fn locks(fx: &serde_json::Value) -> Vec<(String, f64)> {
+    fx["locked_joints"]
         .as_object()
         .map(|m| {
             m.iter()
                 .map(|(k, v)| (k.clone(), v.as_f64().expect("lock value")))
                 .collect()
         })
-        .unwrap_or_default();
+        .unwrap_or_default()
+}
+
+fn derive(name: &str) -> Derivation {
+    let (fx, _) = fixture(name);
+    if fx["bodies"][0].get("v_index").is_some() {
+        return derive_tree(name, &fx);
+    }
+    let urdf_path = root().join(format!("tests/fixtures/urdf/{name}.urdf"));
+    let locks = locks(&fx);
     let base = fx["base"].as_str().expect("base");
     let tip = fx["tip"].as_str().expect("tip");
     let opts = ImportOptions {
@@ -59,6 +67,43 @@ fn derive(name: &str) -> Derivation {
     let text = toml::to_string(&file).expect("toml");
     let robot =
         robodyn_codegen::model::parse_str(&text, &format!("{name}.urdf"), name).expect("resolve");
+    Derivation::new(&robot).expect("derive")
+}
+
+/// A whole-tree import (fixtures in `trees/`: no tip), checked for Pinocchio's coordinate order
+/// and parents on the way.
+fn derive_tree(name: &str, fx: &serde_json::Value) -> Derivation {
+    let key = name.trim_start_matches("trees/");
+    let urdf_path = root().join(format!("tests/fixtures/urdf/{key}.urdf"));
+    let locks = locks(fx);
+    let opts = ImportOptions {
+        symbolic_inertia: true,
+        name: Some(key.to_string()),
+        ..ImportOptions::default()
+    };
+    let file =
+        urdf::import_tree(UrdfSource::Path(&urdf_path), None, &locks, &opts).expect("import");
+    let text = toml::to_string(&file).expect("toml");
+    let robot =
+        robodyn_codegen::model::parse_str(&text, &format!("{key}.urdf"), key).expect("resolve");
+    let id = urdf::names::identifier;
+    let names: Vec<String> = fx["joint_names"]
+        .as_array()
+        .expect("joint_names")
+        .iter()
+        .map(|n| id(n.as_str().expect("name")))
+        .collect();
+    let got: Vec<String> = robot.joints.iter().map(|j| j.name.clone()).collect();
+    assert_eq!(got, names, "{key}: coordinates in Pinocchio's order");
+    for (j, body) in fx["bodies"].as_array().expect("bodies").iter().enumerate() {
+        let parent = body["parent"].as_str().expect("parent");
+        let want = names.iter().position(|n| *n == id(parent));
+        assert_eq!(
+            robot.joints[j].parent, want,
+            "{key}: parent of {}",
+            names[j]
+        );
+    }
     Derivation::new(&robot).expect("derive")
 }
 
@@ -119,6 +164,18 @@ fn xarm7_matches_pinocchio_up_to_rounded_angles() {
 #[test]
 fn kinova_matches_pinocchio() {
     check("kinova_j2s6s200");
+}
+
+/// Trees: the Allegro hand (four fingers on a fixed palm, thumb included) and the Panda with
+/// both fingers free (a chain ending in a branch).
+#[test]
+fn allegro_hand_has_94_base_parameters() {
+    check("trees/allegro_hand");
+}
+
+#[test]
+fn panda_with_free_fingers_has_51_base_parameters() {
+    check("trees/panda_fingers");
 }
 
 #[test]

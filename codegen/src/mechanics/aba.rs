@@ -158,7 +158,7 @@ impl Inertia {
     }
 }
 
-/// The step from body `j−1` to body `j` as a product of transforms, the child's side first:
+/// The step from body `λ(j)` to body `j` as a product of transforms, the child's side first:
 /// `[R_z(q_j), C_j]` for a revolute joint, the combined step for a prismatic one.
 fn factors(a: &mut Arena, chain: &Chain, j: usize) -> Vec<Transform> {
     match (chain.kinds[j], chain.trig[j]) {
@@ -213,7 +213,8 @@ fn keep6(a: &mut Arena, chain: &Chain, x: &Spatial) -> Spatial {
 pub fn applies(chain: &Chain, d: &Dynamics) -> bool {
     d.nq == chain.len()
         && d.stiffness.iter().all(Option::is_none)
-        && (d.simplified || d.rotors.iter().skip(1).all(Option::is_none))
+        && (d.simplified
+            || (0..chain.len()).all(|j| d.rotors[j].is_none() || chain.parent[j].is_none()))
 }
 
 /// The forward dynamics `q̈(q, q̇, τ)` with `τ_i = Input(i)`, and the articulated pivots
@@ -234,12 +235,12 @@ pub fn forward_dynamics(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Option<(V
     let zero3 = spatial::zero3(a);
 
     // outwards: velocities, velocity-product accelerations, rigid inertias and bias forces
-    let mut vel: Spatial = (zero3, zero3);
-    let mut vels = Vec::with_capacity(n);
+    let mut vels: Vec<Spatial> = Vec::with_capacity(n);
     let mut bias_acc = Vec::with_capacity(n);
     let mut inertia = Vec::with_capacity(n);
     let mut bias = Vec::with_capacity(n);
     for j in 0..n {
+        let vel = chain.parent[j].map_or((zero3, zero3), |p| vels[p]);
         let (w_in, v_in) = motion_down(a, &steps[j], &vel);
         let sq = spatial::scale(a, qd[j], &ez);
         let (w, v, c) = match chain.kinds[j] {
@@ -269,7 +270,6 @@ pub fn forward_dynamics(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Option<(V
         bias_acc.push(c);
         inertia.push(rigid);
         bias.push(keep6(a, chain, &p));
-        vel = m;
     }
 
     // joint-side forces that are not inertial (friction) move to the right-hand side
@@ -318,9 +318,9 @@ pub fn forward_dynamics(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Option<(V
         inv[j] = r;
         u_vec[j] = u;
         u_scalar[j] = uj;
-        if j == 0 {
+        let Some(parent) = chain.parent[j] else {
             continue;
-        }
+        };
         // I^a = I^A − U Uᵀ / D (its row and column along S vanish), p^a = p^A + I^a c + U u / D
         let ud = (spatial::scale(a, r, &u.0), spatial::scale(a, r, &u.1));
         let ud = keep6(a, chain, &ud);
@@ -370,16 +370,18 @@ pub fn forward_dynamics(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Option<(V
         let pa = add6(a, &pa, &uu);
         let pa = keep6(a, chain, &pa);
         let to_parent = steps[j].iter().fold(art, |i, t| i.moved_to_parent(a, t));
-        inertia[j - 1] = inertia[j - 1].plus(a, &to_parent);
+        inertia[parent] = inertia[parent].plus(a, &to_parent);
         let fp = force_up(a, &steps[j], &pa);
-        bias[j - 1] = add6(a, &bias[j - 1], &fp);
+        bias[parent] = add6(a, &bias[parent], &fp);
     }
 
     // outwards: accelerations (gravity as the base's acceleration −g)
     let g = d.gravity;
-    let mut acc: Spatial = (zero3, [a.neg(g[0]), a.neg(g[1]), a.neg(g[2])]);
+    let base_acc: Spatial = (zero3, [a.neg(g[0]), a.neg(g[1]), a.neg(g[2])]);
+    let mut accs: Vec<Spatial> = Vec::with_capacity(n);
     let mut qdd = vec![z; n];
     for j in 0..n {
+        let acc = chain.parent[j].map_or(base_acc, |p| accs[p]);
         let ap = motion_down(a, &steps[j], &acc);
         let ap = add6(a, &ap, &bias_acc[j]);
         let ap = keep6(a, chain, &ap);
@@ -393,10 +395,10 @@ pub fn forward_dynamics(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Option<(V
         let x = chain.keep(a, x);
         qdd[j] = x;
         let sq = spatial::scale(a, x, &ez);
-        acc = match chain.kinds[j] {
+        accs.push(match chain.kinds[j] {
             JointKind::Revolute => (spatial::add(a, &ap.0, &sq), ap.1),
             JointKind::Prismatic => (ap.0, spatial::add(a, &ap.1, &sq)),
-        };
+        });
     }
     Some((qdd, pivots))
 }

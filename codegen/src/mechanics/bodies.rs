@@ -95,9 +95,9 @@ pub fn physical(a: &mut Arena, robot: &Robot, chain: &Chain) -> Dynamics {
         let trans = lower(&mo.transverse, a);
         let ratio = lower(&mo.ratio, a);
         rotors[j] = Some(Rotor { spin: axial, ratio });
-        if j == 0 {
+        let Some(carrier) = chain.parent[j] else {
             continue; // carried by the fixed base
-        }
+        };
         let z = a.zero();
         let rigid = if robot.simplified_rotors {
             Std::from_com(a, mass, [z; 3], [z; 6])
@@ -106,7 +106,7 @@ pub fn physical(a: &mut Arena, robot: &Robot, chain: &Chain) -> Dynamics {
         };
         let at: Transform = chain.c[j];
         let moved = rigid.moved(a, &at);
-        bodies[j - 1] = bodies[j - 1].plus(a, &moved);
+        bodies[carrier] = bodies[carrier].plus(a, &moved);
     }
     let opt = |a: &mut Arena, s: &Option<crate::model::Scalar>| s.as_ref().map(|x| lower(x, a));
     let stiffness = robot.joints.iter().map(|j| opt(a, &j.stiffness)).collect();

@@ -1,23 +1,28 @@
-//! The kinematic chain in "body frames": every joint, whatever its geometry convention (standard
+//! The kinematic tree in "body frames": every joint, whatever its geometry convention (standard
 //! DH, modified DH, URDF origin + axis), is rewritten so that it moves about or along the local z
 //! axis of its body frame `F_j`:
 //!
-//! `F_j = F_{j−1} · C_j · Motion_z(q_j)`, and the model's link frame is `L_j = F_j · P_j`.
+//! `F_j = F_{λ(j)} · C_j · Motion_z(q_j)`, and the model's link frame is `L_j = F_j · P_j`,
+//! where `λ(j)` is the parent of joint `j` (the previous joint in a serial chain; the base,
+//! `F = identity`, for a root joint). Parents precede their children, so every pass over the
+//! joints in index order sees a body after its parent.
 //!
-//! `C_j` (fixed) also places the rotor of joint `j` on body `j−1` (the rotor spins about the z
-//! axis of `F_{j−1} · C_j`). With `A_j`, `B_j` the convention's pre/post transforms and `R_a`
-//! the rotation taking z to the joint axis: `C_j = P_{j−1} A_j R_a`, `P_j = R_aᵀ B_j`.
+//! `C_j` (fixed) also places the rotor of joint `j` on body `λ(j)` (the rotor spins about the z
+//! axis of `F_{λ(j)} · C_j`). With `A_j`, `B_j` the convention's pre/post transforms and `R_a`
+//! the rotation taking z to the joint axis: `C_j = P_{λ(j)} A_j R_a`, `P_j = R_aᵀ B_j`.
 
 use super::spatial::{self, Mat3, Transform, Vec3};
 use crate::expr::{Arena, Id, Var};
 use crate::model::{Geometry, JointKind, Robot, Scalar, scalar::lower};
 
-/// The chain of a robot in body frames.
+/// The kinematic tree of a robot in body frames.
 #[derive(Debug, Clone)]
 pub struct Chain {
     /// Joint kinds.
     pub kinds: Vec<JointKind>,
-    /// Fixed transform from body `j−1` (or the base) to the joint frame of `j`.
+    /// Parent `λ(j)` of each joint (`None`: the base); always smaller than `j`.
+    pub parent: Vec<Option<usize>>,
+    /// Fixed transform from body `λ(j)` (or the base) to the joint frame of `j`.
     pub c: Vec<Transform>,
     /// Link frame of `j` in body frame `j`.
     pub post: Vec<Transform>,
@@ -72,8 +77,9 @@ impl Chain {
         let mut c = Vec::new();
         let mut post = Vec::new();
         let mut kinds = Vec::new();
-        let mut prev_post = Transform::identity(a);
+        let identity = Transform::identity(a);
         for j in &robot.joints {
+            let prev_post: Transform = j.parent.map_or(identity, |p| post[p]);
             let (pre, b, ra): (Transform, Transform, Mat3) = match &j.geometry {
                 Geometry::Dh {
                     a: len,
@@ -121,7 +127,6 @@ impl Chain {
             c.push(cj);
             post.push(pj);
             kinds.push(j.kind);
-            prev_post = pj;
         }
         let trig = (0..robot.joints.len())
             .map(|i| {
@@ -135,6 +140,7 @@ impl Chain {
             .collect();
         Chain {
             kinds,
+            parent: robot.parents(),
             c,
             post,
             trig,
@@ -172,7 +178,38 @@ impl Chain {
         self.kinds.is_empty()
     }
 
-    /// The transform from body `j−1` to body `j` at the current `q_j`: `C_j · Motion_z(q_j)`.
+    /// True when every joint is carried by the previous one.
+    pub fn is_serial(&self) -> bool {
+        self.parent
+            .iter()
+            .enumerate()
+            .all(|(j, p)| *p == j.checked_sub(1))
+    }
+
+    /// The ancestors of joint `j`, nearest first (`j` itself excluded).
+    pub fn ancestors(&self, j: usize) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut k = self.parent[j];
+        while let Some(p) = k {
+            out.push(p);
+            k = self.parent[p];
+        }
+        out
+    }
+
+    /// True when joint `i` is `j` or one of its ancestors (so that `q_i` moves body `j`).
+    pub fn supports(&self, i: usize, j: usize) -> bool {
+        i == j || self.ancestors(j).contains(&i)
+    }
+
+    /// The joints carried by joint `j`'s link, in index order.
+    pub fn children(&self, j: usize) -> Vec<usize> {
+        (0..self.len())
+            .filter(|&k| self.parent[k] == Some(j))
+            .collect()
+    }
+
+    /// The transform from body `λ(j)` to body `j` at the current `q_j`: `C_j · Motion_z(q_j)`.
     pub fn step(&self, a: &mut Arena, j: usize) -> Transform {
         let cj = self.c[j];
         match self.kinds[j] {
@@ -197,13 +234,15 @@ impl Chain {
         }
     }
 
-    /// True when joint `j` turns about an axis parallel to joint `j−1`'s (both revolute and `C_j`
+    /// True when joint `j` turns about an axis parallel to its parent's (both revolute and `C_j`
     /// a rotation about z, `R_z(δ)` exactly) and the chain merges such runs.
     pub fn parallel_to_previous(&self, a: &mut Arena, j: usize) -> bool {
+        let Some(p) = self.parent[j] else {
+            return false;
+        };
         if !self.merge_parallel
-            || j == 0
             || self.kinds[j] != JointKind::Revolute
-            || self.kinds[j - 1] != JointKind::Revolute
+            || self.kinds[p] != JointKind::Revolute
         {
             return false;
         }
@@ -233,14 +272,16 @@ impl Chain {
     /// right after a first, vertical joint.
     pub fn body_poses(&self, a: &mut Arena) -> Vec<Transform> {
         let mut out: Vec<Transform> = Vec::with_capacity(self.len());
-        let mut t = Transform::identity(a);
-        // the run of parallel joints ending at the current body: orientation before its first
+        // per body, the run of parallel joints ending at it: orientation before its first
         // joint, its joints, the product of the offsets `C_j` after the first
-        let mut run: Option<(Mat3, Vec<usize>, Mat3)> = None;
+        let mut runs: Vec<Option<(Mat3, Vec<usize>, Mat3)>> = Vec::with_capacity(self.len());
+        let identity = Transform::identity(a);
         for j in 0..self.len() {
+            let t = self.parent[j].map_or(identity, |p| out[p]);
             let s = self.step(a, j);
             let mut next = t.then(a, &s);
-            run = match run.take() {
+            let prev = self.parent[j].and_then(|p| runs[p].clone());
+            let run = match prev {
                 Some((pre, mut joints, offset)) if self.parallel_to_previous(a, j) => {
                     joints.push(j);
                     let offset = spatial::mat_mul(a, &offset, &self.c[j].r);
@@ -258,8 +299,8 @@ impl Chain {
                     next.r = spatial::mat_mul(a, pre, &rz);
                 }
             }
-            t = self.keep_transform(a, &next);
-            out.push(t);
+            runs.push(run);
+            out.push(self.keep_transform(a, &next));
         }
         out
     }

@@ -1,5 +1,5 @@
 //! The joint-space inertia matrix by the composite-rigid-body recursion, symbolically: composite
-//! standard parameters accumulated from the tip, the momentum of a unit joint rate propagated to
+//! standard parameters accumulated from the leaves, the momentum of a unit joint rate propagated to
 //! the ancestors, and the rotors' spin momentum entering the same way. Only `i ≤ j` is computed;
 //! the result is mirrored.
 //!
@@ -23,7 +23,8 @@ pub fn mass_matrix(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Vec<Vec<Id>> {
     let steps: Vec<Transform> = (0..n).map(|j| chain.step(a, j)).collect();
     // composite inertias, tip to base
     let mut comp: Vec<Std> = d.bodies.clone();
-    for j in (1..n).rev() {
+    for j in (0..n).rev() {
+        let Some(p) = chain.parent[j] else { continue };
         // a revolute step is Rz(q) then the fixed transform: rotate about z first (cheaply)
         let moved = match (chain.kinds[j], chain.trig[j]) {
             (JointKind::Revolute, Some((c, s))) => {
@@ -32,8 +33,8 @@ pub fn mass_matrix(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Vec<Vec<Id>> {
             }
             _ => comp[j].moved(a, &steps[j]),
         };
-        let sum = comp[j - 1].plus(a, &moved);
-        comp[j - 1] = Std::from_array(sum.to_array().map(|x| chain.keep(a, x)));
+        let sum = comp[p].plus(a, &moved);
+        comp[p] = Std::from_array(sum.to_array().map(|x| chain.keep(a, x)));
     }
     let add = |a: &mut Arena, m: &mut Vec<Vec<Id>>, i: usize, j: usize, v: Id| {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
@@ -64,15 +65,14 @@ pub fn mass_matrix(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Vec<Vec<Id>> {
         let s = d.spin_coord(j);
         let r2 = a.mul([rot.ratio, rot.ratio, rot.spin]);
         add(a, &mut m, s, s, r2);
-        if d.simplified || j == 0 {
+        let Some(k) = chain.parent[j].filter(|_| !d.simplified) else {
             continue;
-        }
-        // spin momentum r·Ia·z of the rotor frame, in body j−1 coordinates
+        };
+        // spin momentum r·Ia·z of the rotor frame, in the carrier's (body λ(j)) coordinates
         let ria = a.mul2(rot.ratio, rot.spin);
         let axis = [chain.c[j].r[0][2], chain.c[j].r[1][2], chain.c[j].r[2][2]];
         let nn = spatial::scale(a, ria, &axis);
         let f = spatial::zero3(a);
-        let k = j - 1;
         let v = project(chain.kinds[k], &f, &nn);
         add(a, &mut m, k, s, v);
         propagate(a, chain, &steps, k, f, nn, &mut |a, i, v| {
@@ -95,7 +95,8 @@ fn project(kind: JointKind, f: &Vec3, n: &Vec3) -> Id {
 }
 
 /// Carries a force/moment pair from body `from` down to the base, calling `sink(i, projection)`
-/// for every ancestor joint `i < from`.
+/// for every ancestor joint `i` of `from` (the other entries of the column stay structural
+/// zeros: a joint off the path to the base does not see the body).
 fn propagate(
     a: &mut Arena,
     chain: &Chain,
@@ -105,7 +106,8 @@ fn propagate(
     mut n: Vec3,
     sink: &mut dyn FnMut(&mut Arena, usize, Id),
 ) {
-    for k in (1..=from).rev() {
+    let mut k = from;
+    while let Some(p) = chain.parent[k] {
         let t = &steps[k];
         let rf = spatial::mat_vec(a, &t.r, &f);
         let rn = spatial::mat_vec(a, &t.r, &n);
@@ -113,7 +115,8 @@ fn propagate(
         let ns = spatial::add(a, &rn, &pf);
         n = chain.keep3(a, &ns);
         f = chain.keep3(a, &rf);
-        let v = project(chain.kinds[k - 1], &f, &n);
-        sink(a, k - 1, v);
+        let v = project(chain.kinds[p], &f, &n);
+        sink(a, p, v);
+        k = p;
     }
 }

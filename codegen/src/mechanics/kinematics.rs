@@ -49,8 +49,18 @@ pub fn frames(a: &mut Arena, robot: &Robot, ch: &Chain) -> Vec<FrameKinematics> 
         };
         let mut jac = vec![vec![z; nq]; 6];
         let mut planar = true;
-        if let Some(j) = f.parent {
-            for i in 0..=j {
+        // the joints that move the frame, from the base outwards
+        let path: Vec<usize> = match f.parent {
+            Some(j) => {
+                let mut p = ch.ancestors(j);
+                p.reverse();
+                p.push(j);
+                p
+            }
+            None => Vec::new(),
+        };
+        if f.parent.is_some() {
+            for &i in &path {
                 let zi = chain::z_axis(&bodies[i]);
                 let is_z = a.is_zero(zi[0])
                     && a.is_zero(zi[1])
@@ -75,12 +85,12 @@ pub fn frames(a: &mut Arena, robot: &Robot, ch: &Chain) -> Vec<FrameKinematics> 
         // frame origin (O(n), instead of differentiating J q̇).
         let jdot = match f.parent {
             None => vec![z; 6],
-            Some(j) => {
+            Some(_) => {
                 let mut w = spatial::zero3(a);
                 let mut al = spatial::zero3(a);
                 let mut acc = spatial::zero3(a);
                 let mut prev = spatial::zero3(a);
-                for i in 0..=j {
+                for &i in &path {
                     let zi = chain::z_axis(&bodies[i]);
                     let qd = a.var(Var::Qd(i as u32));
                     let r = spatial::sub(a, &bodies[i].p, &prev);

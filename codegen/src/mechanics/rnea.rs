@@ -5,7 +5,7 @@
 //! generalized forces.
 //!
 //! The rotor of joint `j` with spin coordinate `θ` (ratio `r`, spin `s = rθ`, axial inertia `Ia`),
-//! carried by body `j−1` whose angular velocity in the rotor frame is `ω`:
+//! carried by body `λ(j)` (its parent's) whose angular velocity in the rotor frame is `ω`:
 //! generalized force on `θ`: `r·Ia·(ω̇_z + s̈)`; couple on the carrier: `Ia·(s̈ e_z + ω × ṡ e_z)`.
 //! With the simplified model the force on `θ` is `r²·Ia·θ̈` and there is no couple.
 
@@ -62,20 +62,24 @@ pub fn inverse_dynamics(
     let mut tau = vec![z; d.nq];
     let steps: Vec<Transform> = (0..n).map(|j| chain.step(a, j)).collect();
     let ez = spatial::ez(a);
-    let mut w = spatial::zero3(a);
-    let mut dw = spatial::zero3(a);
-    let mut acc = if terms.gravity {
+    let base_acc = if terms.gravity {
         let g = d.gravity;
         [a.neg(g[0]), a.neg(g[1]), a.neg(g[2])]
     } else {
         spatial::zero3(a)
     };
-    let mut ws = Vec::with_capacity(n);
-    let mut dws = Vec::with_capacity(n);
-    let mut accs = Vec::with_capacity(n);
-    let mut u = [[z; 3]; 3];
-    let mut run: Option<ParallelRun> = None;
+    let zero3 = spatial::zero3(a);
+    let mut ws: Vec<Vec3> = Vec::with_capacity(n);
+    let mut dws: Vec<Vec3> = Vec::with_capacity(n);
+    let mut accs: Vec<Vec3> = Vec::with_capacity(n);
+    let mut us: Vec<spatial::Mat3> = Vec::with_capacity(n);
+    let mut runs: Vec<Option<ParallelRun>> = Vec::with_capacity(n);
     for j in 0..n {
+        // the parent's motion (the base: at rest, accelerating by −g)
+        let (w, dw, acc, u) = match chain.parent[j] {
+            Some(p) => (ws[p], dws[p], accs[p], us[p]),
+            None => (zero3, zero3, base_acc, [[z; 3]; 3]),
+        };
         let t = &steps[j];
         // origin acceleration of frame j expressed in the parent: acc + U p, where
         // U p = dw × p + w × (w × p) and U is shared with the parent's wrench
@@ -84,11 +88,13 @@ pub fn inverse_dynamics(
         let w_in = spatial::mat_t_vec(a, &t.r, &w);
         let dw_in = spatial::mat_t_vec(a, &t.r, &dw);
         let mut acc_j = spatial::mat_t_vec(a, &t.r, &ap);
-        run = ParallelRun::extend(a, chain, run.take(), j, &w, &dw);
+        let prev = chain.parent[j].and_then(|p| runs[p].clone());
+        let run = ParallelRun::extend(a, chain, prev, j, &w, &dw);
         let merged = match &run {
             Some(r) if r.joints.len() > 1 => Some(r.composite(a, chain, qd, qdd)),
             _ => None,
         };
+        runs.push(run);
         let (w_j, dw_j) = match (chain.kinds[j], merged) {
             (JointKind::Revolute, Some(motion)) => motion,
             (JointKind::Revolute, None) => {
@@ -113,17 +119,14 @@ pub fn inverse_dynamics(
         let (w_j, dw_j) = (chain.keep3(a, &w_j), chain.keep3(a, &dw_j));
         let acc_j = chain.keep3(a, &acc_j);
         let um = spatial::u_matrix(a, &w_j, &dw_j);
-        u = [
+        us.push([
             chain.keep3(a, &um[0]),
             chain.keep3(a, &um[1]),
             chain.keep3(a, &um[2]),
-        ];
+        ]);
         ws.push(w_j);
         dws.push(dw_j);
         accs.push(acc_j);
-        w = w_j;
-        dw = dw_j;
-        acc = acc_j;
     }
     // body wrenches
     let mut f: Vec<Vec3> = Vec::with_capacity(n);
@@ -138,14 +141,17 @@ pub fn inverse_dynamics(
         let Some(rot) = d.rotors[j] else { continue };
         let s = d.spin_coord(j);
         let rs_dd = a.mul2(rot.ratio, qdd[s]);
-        if d.simplified || j == 0 {
-            let v = a.mul([rot.ratio, rot.spin, rs_dd]);
-            tau[s] = a.add2(tau[s], v);
-            continue;
-        }
+        let carrier = match chain.parent[j] {
+            Some(p) if !d.simplified => p,
+            _ => {
+                let v = a.mul([rot.ratio, rot.spin, rs_dd]);
+                tau[s] = a.add2(tau[s], v);
+                continue;
+            }
+        };
         let c = &chain.c[j];
-        let w_r = spatial::mat_t_vec(a, &c.r, &ws[j - 1]);
-        let dw_r = spatial::mat_t_vec(a, &c.r, &dws[j - 1]);
+        let w_r = spatial::mat_t_vec(a, &c.r, &ws[carrier]);
+        let dw_r = spatial::mat_t_vec(a, &c.r, &dws[carrier]);
         let sum = a.add2(dw_r[2], rs_dd);
         let v = a.mul([rot.ratio, rot.spin, sum]);
         tau[s] = a.add2(tau[s], v);
@@ -156,7 +162,7 @@ pub fn inverse_dynamics(
         let couple_r = spatial::add(a, &acc_s, &gyro);
         let couple_r = spatial::scale(a, rot.spin, &couple_r);
         let couple = spatial::mat_vec(a, &c.r, &couple_r);
-        nn[j - 1] = spatial::add(a, &nn[j - 1], &couple);
+        nn[carrier] = spatial::add(a, &nn[carrier], &couple);
     }
     // backward pass
     for j in (0..n).rev() {
@@ -164,16 +170,16 @@ pub fn inverse_dynamics(
             JointKind::Revolute => a.add2(tau[j], nn[j][2]),
             JointKind::Prismatic => a.add2(tau[j], f[j][2]),
         };
-        if j > 0 {
+        if let Some(p) = chain.parent[j] {
             let t = &steps[j];
             let rf = spatial::mat_vec(a, &t.r, &f[j]);
             let rn = spatial::mat_vec(a, &t.r, &nn[j]);
             let pf = spatial::cross(a, &t.p, &rf);
             let np = spatial::add(a, &rn, &pf);
-            let fs = spatial::add(a, &f[j - 1], &rf);
-            let ns = spatial::add(a, &nn[j - 1], &np);
-            f[j - 1] = chain.keep3(a, &fs);
-            nn[j - 1] = chain.keep3(a, &ns);
+            let fs = spatial::add(a, &f[p], &rf);
+            let ns = spatial::add(a, &nn[p], &np);
+            f[p] = chain.keep3(a, &fs);
+            nn[p] = chain.keep3(a, &ns);
         }
     }
     extra_forces(a, d, qd, terms, &mut tau);
@@ -190,6 +196,7 @@ pub fn inverse_dynamics(
 /// `ω_j = Dᵀ R_z(Θ)ᵀ ω' + Q̇ e_z` and `ω̇_j = Dᵀ R_z(Θ)ᵀ ω̇' + Q̈ e_z + (Dᵀ R_z(Θ)ᵀ ω') × Q̇ e_z`,
 /// with `Q̇ = q̇_k + … + q̇_j` (induction on `j`: a z rotation keeps `e_z` and cross products).
 /// With a sparse `ω'` this costs two products per component instead of a dense rotation.
+#[derive(Clone)]
 struct ParallelRun {
     joints: Vec<usize>,
     offset: spatial::Mat3,

@@ -50,7 +50,7 @@ use toml::Spanned;
 
 pub use error::UrdfImportError;
 
-use self::chain::{Chain, ChainJoint, MotionKind};
+use self::chain::{Chain, ChainJoint, Extent, MotionKind};
 use self::rigid::Vec3;
 use super::file::{
     FrameSpec, InertiaSpec, JointSpec, LimitsSpec, LinkSpec, ModelFile, ModelSection, OriginSpec,
@@ -105,6 +105,29 @@ pub fn import(
     locks: &[(String, f64)],
     options: &ImportOptions,
 ) -> Result<ModelFile, UrdfImportError> {
+    import_extent(source, Some(base), Extent::Chain(tip), locks, options)
+}
+
+/// Imports the whole tree below link `base` (default: the URDF's root link), holding each
+/// `(joint, value)` of `locks` fixed: every other revolute, continuous and prismatic joint
+/// becomes a coordinate, depth first with each link's child joints by name (Pinocchio's order),
+/// and every leaf link that moves becomes a frame named after it.
+pub fn import_tree(
+    source: UrdfSource<'_>,
+    base: Option<&str>,
+    locks: &[(String, f64)],
+    options: &ImportOptions,
+) -> Result<ModelFile, UrdfImportError> {
+    import_extent(source, base, Extent::Tree, locks, options)
+}
+
+fn import_extent(
+    source: UrdfSource<'_>,
+    base: Option<&str>,
+    extent: Extent<'_>,
+    locks: &[(String, f64)],
+    options: &ImportOptions,
+) -> Result<ModelFile, UrdfImportError> {
     let (text, file) = match source {
         UrdfSource::Path(path) => {
             let file = path.display().to_string();
@@ -130,8 +153,20 @@ pub fn import(
         file: file.clone(),
         message,
     })?;
-    let chain = chain::extract(&robot, &file, base, tip, locks)?;
-    build_model(&chain, &file, base, tip, locks, options)
+    let base = match base {
+        Some(b) => b.to_string(),
+        None => match chain::roots(&robot).as_slice() {
+            [root] => root.clone(),
+            roots => {
+                return Err(UrdfImportError::Roots {
+                    file,
+                    roots: roots.to_vec(),
+                });
+            }
+        },
+    };
+    let chain = chain::extract(&robot, &file, &base, extent, locks)?;
+    build_model(&chain, &file, &base, extent, locks, options)
 }
 
 /// `urdf_rs::read_from_string`, with a panic inside it (its XML layer, RustyXML 0.3, panics with
@@ -326,7 +361,7 @@ fn build_model(
     chain: &Chain,
     file: &str,
     base: &str,
-    tip: &str,
+    extent: Extent<'_>,
     locks: &[(String, f64)],
     options: &ImportOptions,
 ) -> Result<ModelFile, UrdfImportError> {
@@ -337,7 +372,7 @@ fn build_model(
         map: IndexMap::new(),
     });
     let mut joints = Vec::with_capacity(chain.joints.len());
-    for (joint, coordinate) in chain.joints.iter().zip(&coordinates) {
+    for (k, (joint, coordinate)) in chain.joints.iter().zip(&coordinates).enumerate() {
         let (xyz, rpy) = joint.origin.xyz_rpy();
         let kind = match joint.kind {
             MotionKind::Revolute | MotionKind::Continuous => "revolute",
@@ -347,7 +382,14 @@ fn build_model(
         joints.push(spanned(JointSpec {
             name: spanned(coordinate.clone()),
             kind: spanned(kind.to_string()),
-            parent: None,
+            // omitted for the previous joint (every joint of a chain)
+            parent: (joint.parent != k.checked_sub(1)).then(|| {
+                spanned(
+                    joint
+                        .parent
+                        .map_or_else(|| "base".to_string(), |p| coordinates[p].clone()),
+                )
+            }),
             dh: None,
             mdh: None,
             origin: Some(spanned(OriginSpec {
@@ -362,17 +404,29 @@ fn build_model(
             motor: None,
         }));
     }
-    let (tool_xyz, tool_rpy) = chain.tool.xyz_rpy();
-    let last = coordinates
-        .last()
-        .cloned()
-        .unwrap_or_else(|| "base".to_string());
-    let frames = vec![spanned(FrameSpec {
-        name: spanned("tool".to_string()),
-        parent: spanned(last),
-        xyz: Some(vec3(&tool_xyz)),
-        rpy: Some(vec3(&tool_rpy)),
-    })];
+    let frame_names = names::distinct_identifiers(
+        chain
+            .frames
+            .iter()
+            .map(|f| f.link.as_deref().unwrap_or("tool")),
+    );
+    let frames = chain
+        .frames
+        .iter()
+        .zip(frame_names)
+        .map(|(f, name)| {
+            let (xyz, rpy) = f.placement.xyz_rpy();
+            spanned(FrameSpec {
+                name: spanned(name),
+                parent: spanned(
+                    f.body
+                        .map_or_else(|| "base".to_string(), |b| coordinates[b].clone()),
+                ),
+                xyz: Some(vec3(&xyz)),
+                rpy: Some(vec3(&rpy)),
+            })
+        })
+        .collect();
 
     let name = options
         .name
@@ -384,11 +438,18 @@ fn build_model(
         let list: Vec<String> = locks.iter().map(|(j, v)| format!("{j} = {v}")).collect();
         format!("; locked: {}", list.join(", "))
     };
-    let description = format!(
-        "URDF robot '{}', chain {base} -> {tip} ({} joints{locked})",
-        chain.robot_name,
-        chain.joints.len()
-    );
+    let description = match extent {
+        Extent::Chain(tip) => format!(
+            "URDF robot '{}', chain {base} -> {tip} ({} joints{locked})",
+            chain.robot_name,
+            chain.joints.len()
+        ),
+        Extent::Tree => format!(
+            "URDF robot '{}', tree below {base} ({} joints{locked})",
+            chain.robot_name,
+            chain.joints.len()
+        ),
+    };
     let source = source_text(file, &chain.robot_name);
     Ok(ModelFile {
         model: ModelSection {

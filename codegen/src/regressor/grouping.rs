@@ -1,8 +1,8 @@
-//! Symbolic grouping of standard parameters, from the tip of the chain to the base (the
+//! Symbolic grouping of standard parameters, from the leaves of the tree to the base (the
 //! generalization of Khalil & Gautier's rules to any joint placed on a body-frame z axis).
 //!
 //! A part of body `j`'s parameters that is invariant under the motion of joint `j` moves exactly
-//! like body `j−1` and is therefore merged into it (through the fixed transform `C_j`):
+//! like its parent body `λ(j)` and is therefore merged into it (through the fixed transform `C_j`):
 //! - revolute: the mass, the axial first moment `MZ`, and `YY·(1 − e_z e_zᵀ)` (leaving
 //!   `XXR = XX − YY`); kept: `XXR, XY, XZ, YZ, ZZR, MX, MY`;
 //! - prismatic: the whole inertia tensor; kept: `M, MX, MY, MZ`.
@@ -83,7 +83,7 @@ fn order(kind: JointKind) -> &'static [(usize, &'static str)] {
     }
 }
 
-/// The tip-to-base merging of invariant parts: each body's parameters after grouping, in its body
+/// The leaves-to-base merging of invariant parts (each into the parent body): each body's parameters after grouping, in its body
 /// frame (linear in the input parameters).
 pub fn transfer(a: &mut Arena, chain: &Chain, input: &[Std]) -> Vec<Std> {
     let n = chain.len();
@@ -122,9 +122,9 @@ pub fn transfer(a: &mut Arena, chain: &Chain, input: &[Std]) -> Vec<Std> {
             ),
         };
         bodies[j] = kept;
-        if j > 0 {
+        if let Some(p) = chain.parent[j] {
             let moved = transfer.moved(a, &chain.c[j]);
-            bodies[j - 1] = bodies[j - 1].plus(a, &moved);
+            bodies[p] = bodies[p].plus(a, &moved);
         }
     }
     bodies

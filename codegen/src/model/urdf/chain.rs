@@ -1,6 +1,8 @@
-//! Reduction of a URDF tree to a serial chain: finds the path from the base link to the tip link,
-//! folds fixed and locked joints (and every rigidly attached subtree) into the moving link that
-//! carries them, and checks that nothing else moves with the chain.
+//! Reduction of a URDF tree to the moving bodies robodyn models: either the serial chain on the
+//! path from the base link to a tip link (checking that nothing else moves with it), or the whole
+//! tree below the base link (every unlocked one-dof joint, depth first with each link's child
+//! joints by name, which is the order Pinocchio's URDF parser numbers them in). Fixed and locked
+//! joints, and every rigidly attached subtree, are folded into the moving link that carries them.
 
 use std::collections::HashMap;
 
@@ -77,7 +79,10 @@ pub struct ChainJoint {
     pub urdf_name: String,
     /// Revolute, continuous or prismatic.
     pub kind: MotionKind,
-    /// Joint frame in the previous moving link's frame (or the base frame).
+    /// The moving joint whose link carries this one (index into [`Chain::joints`]; `None`: the
+    /// base).
+    pub parent: Option<usize>,
+    /// Joint frame in the parent moving link's frame (or the base frame).
     pub origin: Placement,
     /// Unit axis in the joint frame.
     pub axis: Vec3,
@@ -89,15 +94,35 @@ pub struct ChainJoint {
     pub links: Vec<String>,
 }
 
-/// The serial chain extracted from a URDF.
+/// A URDF link that becomes a named frame.
+#[derive(Debug, Clone)]
+pub struct ChainFrame {
+    /// The URDF link name (`None`: the tip of a chain, named `tool`).
+    pub link: Option<String>,
+    /// The moving joint whose link carries it (index into [`Chain::joints`]; `None`: the base).
+    pub body: Option<usize>,
+    /// The link frame in that body's frame.
+    pub placement: Placement,
+}
+
+/// The moving bodies extracted from a URDF.
 #[derive(Debug, Clone)]
 pub struct Chain {
     /// The URDF robot name.
     pub robot_name: String,
-    /// Moving joints from the base outwards.
+    /// Moving joints from the base outwards (a parent before its children).
     pub joints: Vec<ChainJoint>,
-    /// The tip link in the last moving link's frame.
-    pub tool: Placement,
+    /// Named frames: the tip of a chain, or every leaf link of a tree that moves.
+    pub frames: Vec<ChainFrame>,
+}
+
+/// Which bodies to extract.
+#[derive(Debug, Clone, Copy)]
+pub enum Extent<'a> {
+    /// The path from the base to this tip link.
+    Chain(&'a str),
+    /// Every moving joint below the base.
+    Tree,
 }
 
 fn kind_name(kind: &JointType) -> &'static str {
@@ -268,6 +293,54 @@ impl<'a> Tree<'a> {
         Ok(joints)
     }
 
+    /// The movable joints below `base`, depth first, each link's child joints by name; unlocked
+    /// one-dof joints are returned, other movable kinds are an error.
+    fn subtree(
+        &self,
+        base: &str,
+        locked: &HashMap<&str, f64>,
+    ) -> Result<Vec<&'a Joint>, UrdfImportError> {
+        let kids = |link: &str| -> Vec<&'a Joint> {
+            let mut k: Vec<&Joint> = self.children.get(link).cloned().unwrap_or_default();
+            // reversed: the stack pops the first name first
+            k.sort_by(|x, y| y.name.cmp(&x.name));
+            k
+        };
+        let mut order: Vec<&Joint> = Vec::new();
+        let mut todo = kids(base);
+        while let Some(joint) = todo.pop() {
+            if order.len() > self.joints.len() {
+                return Err(malformed(
+                    self.file,
+                    format!("the joints form a cycle through link '{base}'"),
+                ));
+            }
+            order.push(joint);
+            todo.extend(kids(joint.child.link.as_str()));
+        }
+        let mut out = Vec::new();
+        for joint in order {
+            if locked.contains_key(joint.name.as_str()) {
+                continue;
+            }
+            match joint.joint_type {
+                JointType::Fixed => {}
+                JointType::Revolute | JointType::Continuous | JointType::Prismatic => {
+                    out.push(joint)
+                }
+                _ => {
+                    return Err(UrdfImportError::UnsupportedJointType {
+                        file: self.file.to_string(),
+                        joint: joint.name.clone(),
+                        kind: kind_name(&joint.joint_type).to_string(),
+                        context: format!(" (in the tree below '{base}')"),
+                    });
+                }
+            }
+        }
+        Ok(out)
+    }
+
     /// The joint axis scaled to unit length (unchanged when it has unit length already).
     fn unit_axis(&self, joint: &Joint) -> Result<Vec3, UrdfImportError> {
         let a = joint.axis.xyz.0;
@@ -350,17 +423,31 @@ struct Attachment {
     placement: Placement,
 }
 
-/// Extracts the serial chain from `base` to `tip`, with `locks` holding movable joints fixed.
+/// The root links of the URDF: links that are no joint's child.
+pub fn roots(robot: &Robot) -> Vec<String> {
+    let children: std::collections::HashSet<&str> =
+        robot.joints.iter().map(|j| j.child.link.as_str()).collect();
+    robot
+        .links
+        .iter()
+        .filter(|l| !children.contains(l.name.as_str()))
+        .map(|l| l.name.clone())
+        .collect()
+}
+
+/// Extracts the bodies of `extent` below `base`, with `locks` holding movable joints fixed.
 pub fn extract(
     robot: &Robot,
     file: &str,
     base: &str,
-    tip: &str,
+    extent: Extent<'_>,
     locks: &[(String, f64)],
 ) -> Result<Chain, UrdfImportError> {
     let tree = Tree::new(robot, file)?;
     tree.require_link(base, "the base")?;
-    tree.require_link(tip, "the tip")?;
+    if let Extent::Chain(tip) = extent {
+        tree.require_link(tip, "the tip")?;
+    }
 
     let mut locked: HashMap<&str, f64> = HashMap::new();
     for (name, value) in locks {
@@ -402,7 +489,10 @@ pub fn extract(
         }
     }
 
-    let path = tree.chain(base, tip)?;
+    let path = match extent {
+        Extent::Chain(tip) => tree.chain(base, tip)?,
+        Extent::Tree => tree.subtree(base, &locked)?,
+    };
     let mut chain_joints: Vec<ChainJoint> = Vec::new();
     let mut body_of_joint: HashMap<&str, usize> = HashMap::new();
     for joint in &path {
@@ -414,6 +504,7 @@ pub fn extract(
             chain_joints.push(ChainJoint {
                 urdf_name: joint.name.clone(),
                 kind,
+                parent: None,
                 origin: Placement::IDENTITY,
                 axis,
                 limit: joint.limit.clone(),
@@ -426,7 +517,10 @@ pub fn extract(
                 file: file.to_string(),
                 joint: joint.name.clone(),
                 kind: kind_name(&joint.joint_type).to_string(),
-                context: format!(" (on the chain from '{base}' to '{tip}')"),
+                context: match extent {
+                    Extent::Chain(tip) => format!(" (on the chain from '{base}' to '{tip}')"),
+                    Extent::Tree => format!(" (in the tree below '{base}')"),
+                },
             });
         }
     }
@@ -434,7 +528,10 @@ pub fn extract(
         return Err(UrdfImportError::NoMovableJoint {
             file: file.to_string(),
             base: base.to_string(),
-            tip: tip.to_string(),
+            tip: match extent {
+                Extent::Chain(tip) => tip.to_string(),
+                Extent::Tree => "any link".to_string(),
+            },
         });
     }
 
@@ -468,6 +565,7 @@ pub fn extract(
             let attachment = if let Some(&body) = body_of_joint.get(joint.name.as_str()) {
                 let entry = &mut chain_joints[body - 1];
                 entry.origin = parent.placement.then_joint(xyz, rpy, None);
+                entry.parent = parent.body.checked_sub(1);
                 Attachment {
                     body,
                     placement: Placement::IDENTITY,
@@ -547,10 +645,38 @@ pub fn extract(
         }
     }
 
-    let tool = attached[tip].placement;
+    let frames = match extent {
+        Extent::Chain(tip) => {
+            let at = attached[tip];
+            vec![ChainFrame {
+                link: None,
+                body: at.body.checked_sub(1),
+                placement: at.placement,
+            }]
+        }
+        // every leaf link that moves, in file order
+        Extent::Tree => robot
+            .links
+            .iter()
+            .filter(|l| {
+                tree.children
+                    .get(l.name.as_str())
+                    .is_none_or(|k| k.is_empty())
+            })
+            .filter_map(|l| {
+                let at = attached.get(l.name.as_str())?;
+                let body = at.body.checked_sub(1)?;
+                Some(ChainFrame {
+                    link: Some(l.name.clone()),
+                    body: Some(body),
+                    placement: at.placement,
+                })
+            })
+            .collect(),
+    };
     Ok(Chain {
         robot_name: robot.name.clone(),
         joints: chain_joints,
-        tool,
+        frames,
     })
 }

@@ -122,6 +122,14 @@ pub enum UrdfImportError {
         /// The tip link.
         tip: String,
     },
+    /// A whole-tree import without `--base` of a URDF that has no single root link.
+    #[error("{file}: the URDF has {} root links ({}); pass --base LINK", roots.len(), roots.join(", "))]
+    Roots {
+        /// The URDF's name.
+        file: String,
+        /// The links that are no joint's child.
+        roots: Vec<String>,
+    },
     /// A movable joint with a zero axis.
     #[error("{file}: joint '{joint}' has axis {axis:?}, which has zero length")]
     ZeroAxis {

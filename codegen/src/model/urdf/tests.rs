@@ -613,3 +613,103 @@ fn structural_errors_are_reported() {
     let e = err(import_arm_text(&dup));
     assert_eq!(e, "malformed URDF arm.urdf: link 'l1' is defined twice");
 }
+
+/// The whole tree below the root: every moving joint, depth first with each link's child joints
+/// by name, parents written where they are not the previous joint, each moving leaf link a
+/// frame placed in its body; the turntable (on the base) is a coordinate of its own now.
+#[test]
+fn the_whole_tree_is_imported_without_a_tip() {
+    let m = import_tree(src(ARM), None, &[], &ImportOptions::default()).expect("imports");
+    let names: Vec<&str> = m
+        .joints
+        .iter()
+        .map(|j| j.get_ref().name.get_ref().as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "j1",
+            "j_2",
+            "finger_joint_l",
+            "finger_joint_r",
+            "turntable_joint"
+        ]
+    );
+    let parents: Vec<Option<&str>> = m
+        .joints
+        .iter()
+        .map(|j| j.get_ref().parent.as_ref().map(|p| p.get_ref().as_str()))
+        .collect();
+    assert_eq!(parents, [None, None, None, Some("j_2"), Some("base")]);
+    let frames: Vec<(&str, &str)> = m
+        .frames
+        .iter()
+        .map(|f| {
+            (
+                f.get_ref().name.get_ref().as_str(),
+                f.get_ref().parent.get_ref().as_str(),
+            )
+        })
+        .collect();
+    // sensor is a leaf too, fixed to l1 (body of j1)
+    assert_eq!(
+        frames,
+        [
+            ("sensor", "j1"),
+            ("finger_l", "finger_joint_l"),
+            ("finger_r", "finger_joint_r"),
+            ("turntable", "turntable_joint")
+        ]
+    );
+    // the right finger's origin: tool_joint then its own origin, in l2's frame (composed)
+    let f = m.joints[3].get_ref();
+    let o = f.origin.as_ref().expect("origin").get_ref();
+    let xyz: Vec<f64> = o
+        .xyz
+        .as_ref()
+        .expect("xyz")
+        .get_ref()
+        .iter()
+        .map(value)
+        .collect();
+    assert!(
+        (xyz[2] - 0.15).abs() < 1e-15 && xyz[0].abs() < 1e-15,
+        "{xyz:?}"
+    );
+    // the model resolves, and its joints form the tree above
+    let text = toml::to_string(&m).expect("toml");
+    let robot = crate::model::parse_str(&text, "arm.urdf", "arm").expect("resolves");
+    assert_eq!(robot.parents(), [None, Some(0), Some(1), Some(1), None]);
+}
+
+/// A whole-tree import with two root links and no `--base` names the roots; a floating joint
+/// in the tree is refused with its name.
+#[test]
+fn tree_import_errors() {
+    let two_roots = ARM.replace(
+        r#"<joint name="world_joint" type="fixed"><parent link="world"/><child link="base_link"/></joint>"#,
+        "",
+    );
+    assert_eq!(
+        err(import_tree(
+            src(&two_roots),
+            None,
+            &[],
+            &ImportOptions::default()
+        )),
+        "arm.urdf: the URDF has 2 root links (world, base_link); pass --base LINK"
+    );
+    let floating = ARM.replace(
+        r#"name="turntable_joint" type="continuous""#,
+        r#"name="turntable_joint" type="floating""#,
+    );
+    assert_eq!(
+        err(import_tree(
+            src(&floating),
+            None,
+            &[],
+            &ImportOptions::default()
+        )),
+        "arm.urdf: joint 'turntable_joint' has type floating, which cannot be imported (supported: revolute, continuous, prismatic, fixed) (in the tree below 'world')"
+    );
+}
