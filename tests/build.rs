@@ -3,7 +3,8 @@
 //! that the tests use to drive every model generically: for each model an implementation of
 //! `robodyn_tests::GeneratedModel` (the model file's path and a constructor from the symbolic
 //! parameter values in file order) and the `for_each_model!` macro listing them all. It also
-//! generates the reduced model of the seed's 4R with its last two joints held fixed.
+//! generates the reduced model of the seed's 4R with its last two joints held fixed, and of the
+//! Panda with free fingers (a tree) with its left finger held fixed.
 //!
 //! The registry reads only the model files (`robodyn_codegen::model::load`: names and parameter
 //! order), never the derivation.
@@ -40,6 +41,11 @@ fn main() {
     }
     builder
         .reduced_of("planar_4r", "planar_4r_fixed", &["q3", "q4"])
+        .reduced_of(
+            "panda_fingers",
+            "panda_left_finger_locked",
+            &["panda_finger_joint1"],
+        )
         .index("models.rs")
         .compile_or_exit();
     if let Err(e) = write_registry(&variants) {

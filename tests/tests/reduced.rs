@@ -1,6 +1,8 @@
 //! The generated reduced model of the seed's 4R with q3, q4 held fixed (Exercise 4) against the
 //! full model solved as a KKT system `[[M, −Aᵀ], [A, 0]] [q̈; λ] = [τ − n; 0]` with `A = (0 I)`,
-//! and against energy conservation of the free reduced motion.
+//! and against energy conservation of the free reduced motion. The same KKT comparison for a tree:
+//! the Panda with both fingers free with its left finger (coordinate 7, one branch of the two on
+//! the hand) held fixed, so that the arm, the right finger and the constraint force all couple.
 
 use nalgebra::{DMatrix, DVector, SVector};
 use rand::{Rng, SeedableRng};
@@ -132,4 +134,84 @@ fn free_reduced_motion_conserves_energy() {
     let drift = (energy(&x) - e0).abs() / e0;
     // RK4 at dt = 1e-3 over 2 s with |q̇| ~ 3 rad/s: local error ~ (ω dt)^5, drift well below 1e-8.
     assert!(drift < 1e-8, "relative energy drift {drift:e}");
+}
+
+/// The reduced Panda (left finger locked) against the full tree's KKT solution with `A`
+/// selecting the finger's coordinate: `q̈_a`, the constraint force `λ`, and `M_aa`, `M_ab` equal to
+/// the full model's blocks.
+#[test]
+fn reduced_tree_equals_kkt_solution() {
+    use robodyn_tests::{panda_fingers, panda_left_finger_locked as red_mod};
+    const N: usize = 9;
+    let fixed = [7usize];
+    let free: Vec<usize> = (0..N).filter(|i| !fixed.contains(i)).collect();
+    let full = panda_fingers::PandaFingers::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    let mut coupled = 0.0f64;
+    for _ in 0..50 {
+        let qb: [f64; 1] = [rng.gen_range(0.0..0.04)];
+        let red = red_mod::PandaLeftFingerLocked::new(red_mod::Params {
+            panda_finger_joint1: qb[0],
+        });
+        let qa = SVector::<f64, 8>::from_fn(|_, _| rng.gen_range(-1.5..1.5));
+        let qda = SVector::<f64, 8>::from_fn(|_, _| rng.gen_range(-2.0..2.0));
+        let tau = SVector::<f64, N>::from_fn(|_, _| rng.gen_range(-5.0..5.0));
+        let mut q = SVector::<f64, N>::zeros();
+        let mut qd = SVector::<f64, N>::zeros();
+        for (k, &i) in free.iter().enumerate() {
+            q[i] = qa[k];
+            qd[i] = qda[k];
+        }
+        for (k, &i) in fixed.iter().enumerate() {
+            q[i] = qb[k];
+        }
+        let m = full.mass_matrix(&q);
+        let n = full.inverse_dynamics(&q, &qd, &SVector::zeros());
+        let md = DMatrix::from_fn(N, N, |i, j| m[(i, j)]);
+        let nd = DVector::from_fn(N, |i, _| n[i]);
+        let a = DMatrix::from_fn(fixed.len(), N, |r, c| if c == fixed[r] { 1.0 } else { 0.0 });
+        let adq = DVector::zeros(fixed.len());
+        let terms = ConstrainedTerms::new(&md, &nd, &a, &adq).expect("terms");
+        let sol = kkt_solve(&terms, &DVector::from_fn(N, |i, _| tau[i])).expect("KKT");
+        let tau_a = SVector::<f64, 8>::from_fn(|k, _| tau[free[k]]);
+        let tau_b = SVector::<f64, 1>::from_fn(|k, _| tau[fixed[k]]);
+        let qdd = red.forward_dynamics(&qa, &qda, &tau_a).expect("finite");
+        let lambda = red.constraint_forces(&qa, &qda, &qdd, &tau_b);
+        let scale = sol.qdd.amax().max(1.0);
+        for (k, &i) in free.iter().enumerate() {
+            assert!(
+                (qdd[k] - sol.qdd[i]).abs() < 1e-9 * scale,
+                "qdd[{k}] {} vs {}",
+                qdd[k],
+                sol.qdd[i]
+            );
+        }
+        for &i in &fixed {
+            assert!(sol.qdd[i].abs() < 1e-9 * scale);
+        }
+        let lscale = sol.lambda.amax().max(1.0);
+        assert!(
+            (lambda[0] - sol.lambda[0]).abs() < 1e-9 * lscale,
+            "lambda {} vs {}",
+            lambda[0],
+            sol.lambda[0]
+        );
+        let maa = red.mass_matrix(&qa);
+        let mab = red.coupling_matrix(&qa);
+        for (r, &i) in free.iter().enumerate() {
+            for (c, &j) in free.iter().enumerate() {
+                assert!((maa[(r, c)] - m[(i, j)]).abs() < 1e-15);
+            }
+            for (c, &j) in fixed.iter().enumerate() {
+                assert!((mab[(r, c)] - m[(i, j)]).abs() < 1e-15);
+                coupled = coupled.max(m[(i, j)].abs());
+            }
+        }
+        // the two fingers are on separate branches: no inertial coupling between them
+        assert_eq!(m[(7, 8)], 0.0);
+    }
+    assert!(
+        coupled > 1e-4,
+        "the locked finger couples with the arm ({coupled:e})"
+    );
 }

@@ -1,16 +1,25 @@
-//! The oracle's dynamics: inertia matrix from the kinetic energy, generalized forces by projected
-//! Newton–Euler (Kane/Jourdain: each body's inertial wrench projected on the velocity Jacobians
-//! of its reference point and of its angular velocity), potential energy, joint forces.
+//! The oracle's dynamics on the kinematic tree: inertia matrix from the kinetic energy,
+//! generalized forces by projected Newton–Euler (Kane/Jourdain: each body's inertial wrench
+//! projected on the velocity Jacobians of its reference point and of its angular velocity),
+//! potential energy, joint forces, and the pose, Jacobian and drift of the named frames.
+//!
+//! Nothing here walks the joints as a chain: every body's motion comes from [`tree_motion`],
+//! which follows the parent links, and every sum runs over bodies. The Jacobian columns of the coordinates that do not move a body are
+//! therefore exactly zero, and so is `M_ij` when no body moves with both coordinates (joints on
+//! different branches; see [`MultibodyModel::may_couple`]): the polarization below is done body
+//! by body, so a body that does not move with both contributes an exact zero.
 //!
 //! Per body, with mass `m`, first moment `h = m·c` and inertia `I_O` about the reference point O
 //! (world axes), reference-point acceleration `a`, angular velocity `ω`, gravity `g`:
 //! `f = m (a − g) + ω̇ × h + ω × (ω × h)`, `n_O = I_O ω̇ + ω × (I_O ω) + h × (a − g)`, and the
 //! generalized force is `Q = J_vᵀ f + J_ωᵀ n_O`. Kinetic energy of the same body:
 //! `T = ½ m |v|² + v · (ω × h) + ½ ωᵀ I_O ω`; `M` is its Hessian in `q̇`, obtained exactly by
-//! polarization (`T` is quadratic in `q̇`): `M_ii = 2 T(e_i)`, `M_ij = T(e_i + e_j) − T(e_i) − T(e_j)`.
+//! polarization (`T` is quadratic in `q̇`): `M_ii = 2 T(e_i)`, `M_ij = T(e_i + e_j) − T(e_i) − T(e_j)`,
+//! summed over the bodies' own energies.
 
-use super::kinematics::{FrameMotion, TreeMotion, tree_motion};
+use super::kinematics::{FrameMotion, TreeMotion, frame_motion, tree_motion};
 use super::multibody::{MotorModel, MultibodyModel, SpatialInertia};
+use super::pose::Pose;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use robodyn_codegen::model::Robot;
 
@@ -183,29 +192,43 @@ impl Oracle {
         tau
     }
 
-    /// Kinetic energy of links and rotors at `(q, q̇)`.
-    pub fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
+    /// Kinetic energy of every body at `(q, q̇)`: the links in joint order, then the rotors in
+    /// joint order, one entry per joint that has a motor, or two with `simplified_rotors` (the
+    /// rotor mass moving with its carrier, then the spin `½ Ia (r θ̇)²`), as in
+    /// [`MultibodyModel::body_coordinates`].
+    pub fn body_kinetic_energies(&self, q: &[f64], qd: &[f64]) -> Vec<f64> {
         let zeros = vec![0.0; self.dof()];
         let motion = tree_motion(&self.model, q, qd, &zeros);
-        let mut t = 0.0;
+        let mut t = Vec::with_capacity(2 * self.model.joints.len());
         for (j, l) in motion.links.iter().enumerate() {
-            t += body_kinetic_energy(&self.link_world(j, l), &l.v, &l.w);
+            t.push(body_kinetic_energy(&self.link_world(j, l), &l.v, &l.w));
         }
         for (j, jm) in self.model.joints.iter().enumerate() {
             let (Some(m), Some(r)) = (jm.motor, motion.rotors[j]) else {
                 continue;
             };
             if self.model.simplified_rotors {
-                t += 0.5 * m.mass * r.frame.v.norm_squared() + 0.5 * m.axial * r.rate * r.rate;
+                t.push(0.5 * m.mass * r.frame.v.norm_squared());
+                t.push(0.5 * m.axial * r.rate * r.rate);
             } else {
                 let body = rotor_inertia(&m, &jm.axis).rotated(&r.frame.r);
-                t += body_kinetic_energy(&body, &r.frame.v, &r.w());
+                t.push(body_kinetic_energy(&body, &r.frame.v, &r.w()));
             }
         }
         t
     }
 
-    /// `M(q)`, the Hessian of the kinetic energy in `q̇`, by polarization (exact for a quadratic).
+    /// Kinetic energy of links and rotors at `(q, q̇)`.
+    pub fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
+        self.body_kinetic_energies(q, qd)
+            .iter()
+            .fold(0.0, |t, b| t + b)
+    }
+
+    /// `M(q)`, the Hessian of the kinetic energy in `q̇`, by polarization (exact for a quadratic),
+    /// body by body: `M_ij = Σ_b T_b(e_i + e_j) − T_b(e_i) − T_b(e_j)`. A body that does not move
+    /// with `q̇_j` has `T_b(e_i + e_j) = T_b(e_i)` bitwise and `T_b(e_j) = 0`, so the entries of
+    /// coordinates on different branches are exact zeros.
     pub fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
         let n = self.dof();
         let unit = |i: usize| {
@@ -213,19 +236,60 @@ impl Oracle {
             e[i] = 1.0;
             e
         };
-        let diag: Vec<f64> = (0..n).map(|i| self.kinetic_energy(q, &unit(i))).collect();
+        let diag: Vec<Vec<f64>> = (0..n)
+            .map(|i| self.body_kinetic_energies(q, &unit(i)))
+            .collect();
         let mut m = DMatrix::zeros(n, n);
         for i in 0..n {
-            m[(i, i)] = 2.0 * diag[i];
+            m[(i, i)] = 2.0 * diag[i].iter().fold(0.0, |t, b| t + b);
             for j in 0..i {
                 let mut e = unit(i);
                 e[j] = 1.0;
-                let v = self.kinetic_energy(q, &e) - diag[i] - diag[j];
+                let both = self.body_kinetic_energies(q, &e);
+                let v = (0..both.len()).fold(0.0, |t, b| t + (both[b] - diag[i][b] - diag[j][b]));
                 m[(i, j)] = v;
                 m[(j, i)] = v;
             }
         }
         m
+    }
+
+    /// Motion of the named frame `f` ([`MultibodyModel::frames`] order) at `(q, q̇, q̈)`.
+    pub fn frame_motion(&self, f: usize, q: &[f64], qd: &[f64], qdd: &[f64]) -> FrameMotion {
+        frame_motion(&self.model, &tree_motion(&self.model, q, qd, qdd), f)
+    }
+
+    /// Pose of the named frame `f` in the base frame (`x_base = r x_frame + p`).
+    pub fn frame_pose(&self, f: usize, q: &[f64]) -> Pose {
+        let zeros = vec![0.0; self.dof()];
+        let m = self.frame_motion(f, q, &zeros, &zeros);
+        Pose { r: m.r, p: m.o }
+    }
+
+    /// Geometric Jacobian (6 × dof) of the named frame `f`, the generated code's convention: rows
+    /// 0–2 the velocity of the frame origin, rows 3–5 the angular velocity, both in base
+    /// coordinates; the columns of the joints that do not support the frame's link (and of every
+    /// motor coordinate) are exactly zero.
+    pub fn frame_jacobian(&self, f: usize, q: &[f64]) -> DMatrix<f64> {
+        let n = self.dof();
+        let zeros = vec![0.0; n];
+        let mut jac = DMatrix::zeros(6, n);
+        for k in 0..n {
+            let mut e = zeros.clone();
+            e[k] = 1.0;
+            let m = self.frame_motion(f, q, &e, &zeros);
+            jac.fixed_view_mut::<3, 1>(0, k).copy_from(&m.v);
+            jac.fixed_view_mut::<3, 1>(3, k).copy_from(&m.w);
+        }
+        jac
+    }
+
+    /// Drift `J̇ q̇` (6) of the named frame `f`: acceleration of its origin and angular
+    /// acceleration at `q̈ = 0` ([`Oracle::frame_jacobian`]'s rows).
+    pub fn frame_jacobian_dot_qdot(&self, f: usize, q: &[f64], qd: &[f64]) -> DVector<f64> {
+        let zeros = vec![0.0; self.dof()];
+        let m = self.frame_motion(f, q, qd, &zeros);
+        DVector::from_iterator(6, m.a.iter().chain(m.dw.iter()).copied())
     }
 
     /// Gravitational potential `U_g = −Σ m gᵀ p_c` over links and rotors.

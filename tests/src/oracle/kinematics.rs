@@ -1,5 +1,7 @@
 //! Recursive kinematics of the oracle's tree, in base (world) coordinates: pose, velocity and
-//! acceleration of every link frame and every rotor, propagated from the base outwards.
+//! acceleration of every link frame, every rotor and every named frame, propagated from the base
+//! outwards along the parent links (joint j starts from the link frame of its parent, or the
+//! base; its rotor moves with that same carrier).
 //!
 //! For a frame rigidly attached to a body at offset `r` (world vector from the body's reference
 //! point): `v' = v + ω × r`, `a' = a + ω̇ × r + ω × (ω × r)`. Across joint j with world axis `z`:
@@ -91,16 +93,25 @@ pub struct TreeMotion {
     pub rotors: Vec<Option<RotorMotion>>,
 }
 
+impl TreeMotion {
+    /// The motion of the link frame of `parent` (`None`: the base).
+    pub fn carrier(&self, parent: Option<usize>) -> FrameMotion {
+        parent.map_or_else(FrameMotion::base, |p| self.links[p])
+    }
+}
+
 /// Kinematics of every body at `(q, q̇, q̈)` (slices of length `model.dof`).
 pub fn tree_motion(model: &MultibodyModel, q: &[f64], qd: &[f64], qdd: &[f64]) -> TreeMotion {
     assert!(q.len() == model.dof && qd.len() == model.dof && qdd.len() == model.dof);
-    let mut parent = FrameMotion::base();
-    let mut links = Vec::with_capacity(model.joints.len());
-    let mut rotors = Vec::with_capacity(model.joints.len());
+    let mut motion = TreeMotion {
+        links: Vec::with_capacity(model.joints.len()),
+        rotors: Vec::with_capacity(model.joints.len()),
+    };
     for (j, jm) in model.joints.iter().enumerate() {
-        let jf = parent.carry(&jm.before);
+        // the parent precedes j (MultibodyModel::new checks it), so its motion is known
+        let jf = motion.carrier(jm.parent).carry(&jm.before);
         let z = jf.r * jm.axis;
-        rotors.push(jm.motor.map(|m| {
+        motion.rotors.push(jm.motor.map(|m| {
             let s = jm.actuated_coordinate(j);
             RotorMotion {
                 frame: jf,
@@ -134,9 +145,13 @@ pub fn tree_motion(model: &MultibodyModel, q: &[f64], qd: &[f64], qdd: &[f64]) -
                 }
             }
         };
-        let link = moved.carry(&jm.after);
-        links.push(link);
-        parent = link;
+        motion.links.push(moved.carry(&jm.after));
     }
-    TreeMotion { links, rotors }
+    motion
+}
+
+/// Motion of the named frame `f` of `model` from the motion of the tree.
+pub fn frame_motion(model: &MultibodyModel, motion: &TreeMotion, f: usize) -> FrameMotion {
+    let frame = &model.frames[f];
+    motion.carrier(frame.parent).carry(&frame.pose)
 }

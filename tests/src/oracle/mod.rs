@@ -1,9 +1,12 @@
-//! An independent numeric oracle for the generated dynamics: a multibody tree (links and rotors)
-//! built from the numbers of a model file, with the inertia matrix from the kinetic energy,
-//! generalized forces by projected Newton–Euler, potential energy, joint forces and the
-//! standard-parameter regressor. It reads model files with `robodyn_codegen::model::load` and
-//! evaluates their scalars; it never calls the code generator's derivation or expression engine.
+//! An independent numeric oracle for the generated dynamics: a multibody tree (links and rotors,
+//! each joint carried by its `parent`'s link) built from the numbers of a model file, with the
+//! inertia matrix from the kinetic energy, generalized forces by projected Newton–Euler, potential
+//! energy, joint forces, the standard-parameter regressor and the kinematics of the named frames,
+//! plus its self-checks ([`checks`]). It reads model files with `robodyn_codegen::model::load`
+//! (or text with `parse_str`) and evaluates their scalars; it never calls the code generator's
+//! derivation or expression engine.
 
+pub mod checks;
 pub mod dynamics;
 pub mod kinematics;
 pub mod multibody;

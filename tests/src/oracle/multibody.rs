@@ -1,6 +1,11 @@
 //! The oracle's numeric multibody model: the numbers of a model file (every `Scalar` evaluated at
-//! given values of the symbolic parameters) arranged as a serial tree of link bodies and rotor
-//! bodies, with each joint split as `before · Motion(axis, q) · after`.
+//! given values of the symbolic parameters) arranged as a kinematic tree of link bodies and rotor
+//! bodies, with each joint split as `before · Motion(axis, q) · after`, plus the named frames.
+//!
+//! The tree follows [`Joint::parent`](robodyn_codegen::model::Joint::parent): joint j's
+//! transform starts from the link frame of its parent p(j) (the base frame for a joint on the
+//! base); a parent always has a smaller index, so a pass in index order visits every parent
+//! before its children. A serial chain is the tree with p(j) = j − 1.
 //!
 //! Joint conventions (the frame of link j is the frame after its joint transform):
 //! - standard DH `Rz(θ0 + q) Tz(d) Tx(a) Rx(α)`: before = identity, axis z,
@@ -11,7 +16,10 @@
 //! - URDF `Trans(xyz) R(rpy) Motion(axis, q)`: before = `Trans(xyz) R(rpy)`, after = identity.
 //!
 //! The rotor of joint j sits at the origin of the frame `before` (on the joint axis, before the
-//! joint motion) and is carried by link j−1 (or the base).
+//! joint motion) and is carried by the parent link p(j) (or the base): the rotors a link carries
+//! are those of its child joints.
+//!
+//! A named frame is a fixed pose in the frame of the link that carries it (or of the base).
 
 use super::pose::{Pose, rot_x, rot_z, rpy};
 use nalgebra::{Matrix3, Vector3};
@@ -114,6 +122,9 @@ pub struct MotorModel {
 pub struct JointModel {
     /// Coordinate name.
     pub name: String,
+    /// The joint whose link carries this joint (and this joint's rotor); `None`: the base.
+    /// Always smaller than this joint's own index.
+    pub parent: Option<usize>,
     /// Revolute or prismatic.
     pub kind: JointKind,
     /// Fixed transform from the parent link frame to the joint frame (the joint axis is fixed in
@@ -137,11 +148,24 @@ pub struct JointModel {
     pub motor_coordinate: Option<usize>,
 }
 
+/// A named frame, rigidly attached to a link or to the base.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameModel {
+    /// Name.
+    pub name: String,
+    /// The joint whose link carries the frame; `None`: the base.
+    pub parent: Option<usize>,
+    /// The frame in the carrying link frame (or the base frame): `Trans(xyz) R(rpy)`.
+    pub pose: Pose,
+}
+
 /// The whole numeric model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultibodyModel {
-    /// The chain, base outwards.
+    /// The joints in model order (every parent before its children).
     pub joints: Vec<JointModel>,
+    /// The named frames, in model order.
+    pub frames: Vec<FrameModel>,
     /// Gravity acceleration in the base frame.
     pub gravity: Vector3<f64>,
     /// Rotor kinetic energy is only `½ Ia (r·rate)²` (and the rotor mass moving with its carrier).
@@ -170,6 +194,84 @@ fn eval3(s: &[Scalar; 3], values: &[f64]) -> Vector3<f64> {
 }
 
 impl MultibodyModel {
+    /// The parent of joint `j` ([`JointModel::parent`]).
+    pub fn parent(&self, j: usize) -> Option<usize> {
+        self.joints[j].parent
+    }
+
+    /// The joints whose parent is joint `j` (`None`: the joints on the base), in index order.
+    pub fn children(&self, j: Option<usize>) -> Vec<usize> {
+        (0..self.joints.len())
+            .filter(|&c| self.joints[c].parent == j)
+            .collect()
+    }
+
+    /// True when joint `i` is `j` or one of its ancestors (the motion of `i` moves link `j`).
+    pub fn supports(&self, i: usize, j: usize) -> bool {
+        let mut k = Some(j);
+        while let Some(x) = k {
+            if x == i {
+                return true;
+            }
+            k = self.joints[x].parent;
+        }
+        false
+    }
+
+    /// The joints from the base to `j`, `j` included, base first.
+    pub fn path(&self, j: usize) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut k = Some(j);
+        while let Some(x) = k {
+            out.push(x);
+            k = self.joints[x].parent;
+        }
+        out.reverse();
+        out
+    }
+
+    /// The generalized coordinates that move each body, from the parent links alone (not from
+    /// the kinematics): the links in joint order, then the rotors in joint order (the order of
+    /// [`Oracle::body_kinetic_energies`](super::Oracle::body_kinetic_energies)). Link j moves
+    /// with the joints from the base to j; the rotor of joint c moves with the joints from the
+    /// base to c's parent (its carrier) and spins with c's actuated coordinate
+    /// (`q_c`, or `θm_c` for an elastic joint). With `simplified_rotors` the spin energy
+    /// `½ Ia (r θ̇)²` does not see the carrier, so a rotor counts as two bodies there: its mass
+    /// (moved by the carrier's joints) and its spin (the actuated coordinate alone), in that
+    /// order.
+    pub fn body_coordinates(&self) -> Vec<Vec<usize>> {
+        let mut out: Vec<Vec<usize>> = (0..self.joints.len()).map(|j| self.path(j)).collect();
+        for (c, jm) in self.joints.iter().enumerate() {
+            if jm.motor.is_none() {
+                continue;
+            }
+            let mut carrier = jm.parent.map_or_else(Vec::new, |p| self.path(p));
+            let spin = jm.actuated_coordinate(c);
+            if self.simplified_rotors {
+                out.push(carrier);
+                out.push(vec![spin]);
+            } else {
+                carrier.push(spin);
+                out.push(carrier);
+            }
+        }
+        out
+    }
+
+    /// True when `M_ab` may be non-zero: some body moves with both generalized coordinates `a`
+    /// and `b` ([`MultibodyModel::body_coordinates`]). When false, the oracle's `M_ab` is an
+    /// exact zero.
+    pub fn may_couple(&self, a: usize, b: usize) -> bool {
+        self.body_coordinates()
+            .iter()
+            .any(|c| c.contains(&a) && c.contains(&b))
+    }
+
+    /// Index of the named frame `name`.
+    pub fn frame_index(&self, name: &str) -> Option<usize> {
+        self.frames.iter().position(|f| f.name == name)
+    }
+
     /// Evaluates every number of `robot` with the symbolic parameters set to `values` (in
     /// `robot.symbols` order).
     pub fn new(robot: &Robot, values: &[f64]) -> Self {
@@ -183,7 +285,14 @@ impl MultibodyModel {
         let n = robot.joints.len();
         let mut next_motor = n;
         let mut joints = Vec::with_capacity(n);
-        for j in &robot.joints {
+        for (index, j) in robot.joints.iter().enumerate() {
+            assert!(
+                j.parent.is_none_or(|p| p < index),
+                "model `{}`: joint `{}` has parent {:?}, not an earlier joint",
+                robot.name,
+                j.name,
+                j.parent
+            );
             let (before, axis, after) = match &j.geometry {
                 Geometry::Dh { a, alpha, d, theta } => {
                     let (a, alpha, d, theta) = (
@@ -244,6 +353,7 @@ impl MultibodyModel {
             });
             joints.push(JointModel {
                 name: j.name.clone(),
+                parent: j.parent,
                 kind: j.kind,
                 before,
                 axis,
@@ -256,8 +366,22 @@ impl MultibodyModel {
                 motor_coordinate,
             });
         }
+        let frames = robot
+            .frames
+            .iter()
+            .map(|f| {
+                let a = eval3(&f.rpy, values);
+                FrameModel {
+                    name: f.name.clone(),
+                    parent: f.parent,
+                    pose: Pose::translation(eval3(&f.xyz, values))
+                        .then(&Pose::rotation(rpy(a.x, a.y, a.z))),
+                }
+            })
+            .collect();
         MultibodyModel {
             joints,
+            frames,
             gravity: eval3(&robot.gravity, values),
             simplified_rotors: robot.simplified_rotors,
             dof: next_motor,

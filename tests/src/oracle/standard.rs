@@ -7,7 +7,8 @@
 //! declares them. A rotor's mass and (complete model) transverse inertia move rigidly with its
 //! carrier, so their values are merged into the carrier link's ten parameters (the transverse
 //! part `It (1 − a aᵀ)` does not see the spin: its kinetic energy equals that of a
-//! carrier-fixed body); rotors carried by the base contribute nothing.
+//! carrier-fixed body); rotors carried by the base contribute nothing. A link carries the rotors
+//! of its child joints (those whose `parent` it is), however many.
 
 use super::dynamics::{Oracle, body_force, sign};
 use super::kinematics::tree_motion;
@@ -97,18 +98,22 @@ impl Oracle {
     }
 
     /// Link `j`'s mass properties with the rotors it carries merged in (link-frame origin and
-    /// axes): the rotor of joint `j+1` at the origin of that joint's frame, its mass and, for the
-    /// complete rotor model, its transverse inertia `R (It (1 − a aᵀ)) Rᵀ`.
+    /// axes): for every child joint `c` of `j` (parent `j`) with a motor, its rotor at the origin
+    /// of `c`'s joint frame, its mass and, for the complete rotor model, its transverse inertia
+    /// `R (It (1 − a aᵀ)) Rᵀ`.
     pub fn link_with_carried_rotors(&self, j: usize) -> SpatialInertia {
         let mut body = self.model.joints[j].link;
-        let next = self.model.joints.get(j + 1);
-        if let Some((next, m)) = next.and_then(|n| n.motor.map(|m| (n, m))) {
-            let p = next.before.p;
-            let a = next.axis;
+        for c in self.model.children(Some(j)) {
+            let child = &self.model.joints[c];
+            let Some(m) = child.motor else {
+                continue;
+            };
+            let p = child.before.p;
+            let a = child.axis;
             let transverse = if self.model.simplified_rotors {
                 Matrix3::zeros()
             } else {
-                let r = next.before.r;
+                let r = child.before.r;
                 r * ((Matrix3::identity() - a * a.transpose()) * m.transverse) * r.transpose()
             };
             body = body.plus(&SpatialInertia::from_com(m.mass, p, transverse));
