@@ -1,11 +1,14 @@
 // Pinocchio side of the robodyn/Pinocchio comparison (benches/pinocchio/README.md).
 //
 // Loads one Pinocchio model (a text archive that harness.py wrote with the wheel's Python bindings
-// from the URDF: buildModelFromUrdf, then buildReducedModel for the locked joints), reads the
-// states file written by harness.py, times crba, rnea, computeGeneralizedGravity,
-// computeFrameJacobian (LOCAL_WORLD_ALIGNED), the classical tool drift (forwardKinematics at
-// qdd = 0 + getFrameClassicalAcceleration, LOCAL_WORLD_ALIGNED) and computeJointTorqueRegressor
-// over the states, and writes one JSON file with the timings and the values at every state.
+// from the URDF: buildModelFromUrdf, then buildReducedModel for a chain's locked joints; a tree
+// is the whole URDF), reads the states file written by harness.py, times crba, rnea,
+// computeGeneralizedGravity, computeFrameJacobian of one body frame (LOCAL_WORLD_ALIGNED), that
+// frame's classical drift (forwardKinematics at qdd = 0 + getFrameClassicalAcceleration,
+// LOCAL_WORLD_ALIGNED), computeJointTorqueRegressor, the RNEA, gravity and ABA derivatives,
+// computeMinverse and aba over the states, and writes one JSON file with the timings and the
+// values at every state. The frame is a chain's tip link (robodyn's `tool` frame) or a tree's
+// fingertip link.
 //
 // Timing: one sample is one sweep over all states (one call per state) between two
 // steady_clock readings; ns/call = sweep time / number of states. The minimum and the median over
@@ -13,7 +16,7 @@
 // makes the compiler assume the memory is read and written), so no call can be elided or hoisted.
 //
 // Usage:
-//   driver --model FILE --base LINK --tip LINK --states FILE --out FILE [--samples N] [--warmup N]
+//   driver --model FILE --base LINK --frame LINK --states FILE --out FILE [--samples N] [--warmup N]
 //
 // Pinocchio is used header-only: the algorithms are instantiated in this translation unit
 // (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION is not defined), so they are compiled with this file's
@@ -59,7 +62,7 @@ using pinocchio::Model;
 inline void escape(const void* p) { asm volatile("" : : "g"(p) : "memory"); }
 
 struct Options {
-  std::string model, base, tip, states, out;
+  std::string model, base, frame, states, out;
   int samples = 2000;
   int warmup = 200;
 };
@@ -77,20 +80,21 @@ Options parse_args(int argc, char** argv) {
     const std::string v = argv[++i];
     if (a == "--model") o.model = v;
     else if (a == "--base") o.base = v;
-    else if (a == "--tip") o.tip = v;
+    else if (a == "--frame") o.frame = v;
     else if (a == "--states") o.states = v;
     else if (a == "--out") o.out = v;
     else if (a == "--samples") o.samples = std::stoi(v);
     else if (a == "--warmup") o.warmup = std::stoi(v);
     else fail("unknown argument " + a);
   }
-  if (o.model.empty() || o.base.empty() || o.tip.empty() || o.states.empty() || o.out.empty())
-    fail("--model, --base, --tip, --states and --out are required");
+  if (o.model.empty() || o.base.empty() || o.frame.empty() || o.states.empty() || o.out.empty())
+    fail("--model, --base, --frame, --states and --out are required");
   if (o.samples < 1 || o.warmup < 0) fail("--samples must be >= 1 and --warmup >= 0");
   return o;
 }
 
-// One state: one angle per dof (all joints here are one-dof revolute joints with nq = 1).
+// One state: one position per dof (every joint here is a one-dof revolute or prismatic joint
+// with nq = 1).
 struct State {
   Eigen::VectorXd q, qd, qdd;
 };
@@ -200,20 +204,25 @@ int main(int argc, char** argv) {
   const StatesFile sf = read_states(o.states);
   const auto nv = static_cast<std::size_t>(model.nv);
 
-  // Coordinates: one per dof, in the states file's order.
+  // Coordinates: one per dof, in the states file's order (for a tree too: Pinocchio numbers the
+  // joints depth first, and idx_v follows the joint order).
   if (model.nq != model.nv) fail("model has joints with nq != nv (continuous joints?)");
   if (sf.joints.size() != nv) fail("states file has a different number of joints");
+  if (static_cast<std::size_t>(model.njoints) != nv + 1)
+    fail("model has " + std::to_string(model.njoints - 1) + " joints for " + std::to_string(nv) +
+         " dofs");
   for (std::size_t i = 0; i < nv; ++i) {
     const auto& jm = model.joints[i + 1];
     if (jm.nv() != 1 || static_cast<std::size_t>(jm.idx_v()) != i)
-      fail("joint " + model.names[i + 1] + " is not one-dof in chain order");
+      fail("joint " + model.names[i + 1] + " is not one-dof in coordinate order");
     if (model.names[i + 1] != sf.joints[i])
       fail("joint " + std::to_string(i) + " is " + model.names[i + 1] + ", states file says " +
            sf.joints[i]);
   }
-  if (!model.existBodyName(o.base) || !model.existBodyName(o.tip)) fail("base or tip link unknown");
+  if (!model.existBodyName(o.base)) fail("base link " + o.base + " unknown");
+  if (!model.existBodyName(o.frame)) fail("frame link " + o.frame + " unknown");
   const auto base_id = model.getFrameId(o.base, pinocchio::BODY);
-  const auto tip_id = model.getFrameId(o.tip, pinocchio::BODY);
+  const auto tip_id = model.getFrameId(o.frame, pinocchio::BODY);
   if (model.frames[base_id].parentJoint != 0) fail("base link is not fixed to the world");
   // The world-to-base rotation (robodyn expresses everything in the base frame).
   pinocchio::framesForwardKinematics(model, data, pinocchio::neutral(model));

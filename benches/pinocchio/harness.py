@@ -4,17 +4,23 @@
 Called by run.sh (which sets up the virtual environment and compiles driver.cpp); see README.md
 next to this file. Steps:
 
-1. Load each URDF with the wheel's bindings (buildModelFromUrdf, buildReducedModel for the
-   locked joints) and save it as a Pinocchio text archive WORK/states/<robot>.model.txt for the
-   driver; write 64 random states per robot (q uniform in the URDF position limits clipped to
-   [-pi, pi], qd in [-2, 2], qdd in [-3, 3]; fixed seeds) to WORK/states/<robot>.txt.
+1. Load each URDF with the wheel's bindings (a chain: buildModelFromUrdf, buildReducedModel for
+   the locked joints; a tree: buildModelFromUrdf of the whole URDF, nothing locked or reduced)
+   and save it as a Pinocchio text archive WORK/states/<robot>.model.txt for the driver. Refuse
+   (exit before any timing) unless Pinocchio's joints, turned into identifiers as `robodyn
+   import` does, are the model file's coordinates in order, with the same parents, every movable
+   URDF joint (a <mimic> one too) is one independent coordinate, and the compared frame hangs on
+   the same joint on both sides. Write 64 random states per robot (q uniform in the URDF
+   position limits clipped to [-pi, pi], qd in [-2, 2], qdd in [-3, 3]; fixed seeds) to
+   WORK/states/<robot>.txt.
 2. Build the Rust bench `compare` of the tests crate twice: with `-C target-cpu=native` (own
    target dir, the like-for-like build against g++ -march=native) and with the default target
    (the repository's target dir).
 3. For each round: run the C++ driver for each robot, then both Rust builds, all on the same
    states files; each writes a JSON file with its timings and the values at every state.
 4. Check the values (relative Frobenius error per state, max over states, against 1e-9):
-   M, tau, g, tool J, classical J̇q̇ between the two sides; robodyn's Y a and Pinocchio's
+   M, tau, g, the frame's J and classical J̇q̇ (a chain's tool, a tree's fingertip), dtau/dq,
+   aba, dqdd/dq between the two sides; robodyn's Y a and Pinocchio's
    Y_std pi against Pinocchio's rnea tau (robodyn's regressor is minimal, so Y itself is not
    compared entry-wise).
 5. Time the release build of the generated Panda module alone in a scratch crate under WORK.
@@ -26,6 +32,8 @@ Exit status 1 when a value check fails (the table is printed all the same).
 
 import argparse
 import json
+import tomllib
+import xml.etree.ElementTree as ET
 import os
 import pathlib
 import platform
@@ -40,10 +48,15 @@ import pinocchio as pin
 N_STATES = 64
 TOL = 1e-9
 
-# Chains as in tests/fixtures/urdf/README.md and models/<robot>.toml.
+# Chains as in tests/fixtures/urdf/README.md and models/<robot>.toml: keyed by base and tip; the
+# tip link is Pinocchio's body frame compared with robodyn's `tool` frame. Trees (no tip): the
+# whole URDF below the base; `frame` is the Pinocchio body frame (a URDF link) compared with the
+# robodyn frame of the same name turned into an identifier. `model` is the model file the
+# generated code comes from (coordinates, parents and the frame are checked against it).
 ROBOTS = [
     dict(
         key="panda",
+        model="models/panda.toml",
         urdf="tests/fixtures/urdf/panda.urdf",
         base="panda_link0",
         tip="panda_hand",
@@ -52,6 +65,7 @@ ROBOTS = [
     ),
     dict(
         key="ur5",
+        model="models/ur5.toml",
         urdf="tests/fixtures/urdf/ur5.urdf",
         base="base_link",
         tip="tool0",
@@ -61,6 +75,7 @@ ROBOTS = [
     # Generic geometry: the official URDF writes pi/2 as 1.5708, so nothing folds exactly.
     dict(
         key="xarm7",
+        model="models/xarm7.toml",
         urdf="tests/fixtures/urdf/xarm7.urdf",
         base="link_base",
         tip="link7",
@@ -73,13 +88,73 @@ ROBOTS = [
     # from it.
     dict(
         key="iiwa",
+        model="tests/models/iiwa.toml",
         urdf="pybullet_data:kuka_iiwa/model.urdf",
         base="lbr_iiwa_link_0",
         tip="lbr_iiwa_link_7",
         locks={},
         seed=2004,
     ),
+    # Trees, imported by `robodyn import URDF` without --tip (depth first, child joints by name:
+    # Pinocchio's joint order). The Allegro hand (right): 16 revolute joints, fixed palm.
+    dict(
+        key="allegro_hand",
+        model="models/allegro_hand.toml",
+        urdf="tests/fixtures/urdf/allegro_hand.urdf",
+        base="palm_link",
+        frame="link_3.0_tip",
+        locks={},
+        seed=2005,
+    ),
+    # panda.urdf whole: 7 revolute joints and both prismatic finger joints free. The URDF's
+    # <mimic> on panda_finger_joint2 is not applied (buildModelFromUrdf's mimic=False, its
+    # default), so finger 2 is an independent coordinate, as in robodyn.
+    dict(
+        key="panda_fingers",
+        model="tests/models/panda_fingers.toml",
+        urdf="tests/fixtures/urdf/panda_fingers.urdf",
+        base="panda_link0",
+        frame="panda_leftfinger",
+        locks={},
+        seed=2006,
+    ),
 ]
+
+# Words robodyn's URDF import cannot use as identifiers (codegen/src/model/urdf/names.rs).
+RESERVED = {
+    "as", "async", "await", "base", "break", "const", "continue", "crate", "dyn", "else", "enum",
+    "extern", "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod",
+    "move", "mut", "pub", "ref", "return", "self", "static", "struct", "super", "trait", "true",
+    "type", "unsafe", "use", "where", "while", "abstract", "become", "box", "do", "final", "macro",
+    "override", "priv", "try", "typeof", "unsized", "virtual", "yield",
+}
+
+
+def identifier(name):
+    """A URDF name as `robodyn import` turns it into an identifier (names::identifier):
+    `joint_0.0` -> `joint_0_0`, `link_3.0_tip` -> `link_3_0_tip`."""
+    ident = "".join(c.lower() if c.isascii() and c.isalnum() else "_" for c in name)
+    if not ident or set(ident) == {"_"}:
+        ident = "j" + ident
+    if ident[0].isdigit():
+        ident = "j" + ident
+    if ident in RESERVED:
+        ident += "_joint"
+    return ident
+
+
+def is_tree(robot):
+    return "tip" not in robot
+
+
+def pin_frame(robot):
+    """The Pinocchio body frame whose Jacobian and drift are compared."""
+    return robot["frame"] if is_tree(robot) else robot["tip"]
+
+
+def rd_frame(robot):
+    """The robodyn frame compared with pin_frame (its `<frame>_jacobian` is timed)."""
+    return identifier(robot["frame"]) if is_tree(robot) else "tool"
 
 
 def urdf_path(robot, root):
@@ -101,8 +176,10 @@ FUNCTIONS = [
     ("crba", "mass_matrix", "crba / mass_matrix", 4.0),
     ("rnea", "inverse_dynamics", "rnea / inverse_dynamics", 4.0),
     ("gravity", "gravity", "computeGeneralizedGravity / gravity", 4.0),
-    ("jacobian", "tool_jacobian", "computeFrameJacobian / tool_jacobian", 3.0),
-    ("drift", "tool_jacobian_dot_qdot", "classical drift / tool_jacobian_dot_qdot", 3.0),
+    # robodyn's timing keys tool_jacobian and tool_jacobian_dot_qdot are the compared frame's
+    # functions: tool_* on a chain, e.g. link_3_0_tip_* on a tree.
+    ("jacobian", "tool_jacobian", "computeFrameJacobian / <frame>_jacobian", 3.0),
+    ("drift", "tool_jacobian_dot_qdot", "classical drift / <frame>_jacobian_dot_qdot", 3.0),
     ("regressor", "regressor", "computeJointTorqueRegressor / regressor", 5.0),
     ("rnea_derivatives", "inverse_dynamics_derivatives",
      "computeRNEADerivatives / inverse_dynamics_derivatives", 3.0),
@@ -130,8 +207,81 @@ def reduced_model(urdf, locks):
     return pin.buildReducedModel(full, sorted(ids), q_ref)
 
 
+def load_model(robot, root):
+    """A chain: the URDF with its locked joints reduced away; a tree: the whole URDF."""
+    urdf = str(urdf_path(robot, root))
+    if not is_tree(robot):
+        return reduced_model(urdf, robot["locks"])
+    if robot["locks"]:
+        sys.exit(f"{robot['key']}: a tree is timed whole (no locks)")
+    # mimic=False (the default, spelled out): a <mimic> joint is an independent coordinate.
+    return pin.buildModelFromUrdf(urdf, mimic=False)
+
+
+def refuse(robot, message):
+    sys.exit(f"{robot['key']}: {message}; refusing to time")
+
+
+def check_structure(robot, root, model):
+    """Pinocchio's model against the URDF and the robodyn model file, before anything is timed.
+
+    Returns the URDF joints carrying a <mimic> that are coordinates of the model."""
+    key = robot["key"]
+    # Every movable URDF joint (not locked) is one coordinate of Pinocchio's model, none mimicked.
+    urdf = ET.parse(urdf_path(robot, root)).getroot()
+    movable, mimics = [], []
+    for j in urdf.findall("joint"):  # top level (not the <joint> of a <transmission>)
+        if j.get("type") == "fixed":
+            continue
+        if j.get("type") not in ("revolute", "prismatic", "continuous"):
+            refuse(robot, f"URDF joint {j.get('name')} of type {j.get('type')}")
+        if j.get("name") in robot["locks"]:
+            continue
+        movable.append(j.get("name"))
+        if j.find("mimic") is not None:
+            mimics.append(j.get("name"))
+    names = list(model.names[1:])
+    if sorted(names) != sorted(movable):
+        refuse(robot, f"Pinocchio's joints {names} are not the URDF's movable joints {movable}")
+    if model.nv != len(movable):
+        refuse(robot, f"Pinocchio's nv = {model.nv} for {len(movable)} movable URDF joints "
+               f"(a <mimic> applied?)")
+    if getattr(model, "mimicking_joints", None) is not None and len(model.mimicking_joints):
+        refuse(robot, f"Pinocchio applied a <mimic> ({list(model.mimicking_joints)})")
+    if any(model.joints[j].nv != 1 for j in range(1, model.njoints)):
+        refuse(robot, "a joint of Pinocchio's model is not one-dof")
+    # The model file: coordinates (joints in file order), parents and the compared frame.
+    spec = tomllib.loads((root / robot["model"]).read_text())
+    joints = spec.get("joints", [])
+    file_names = [j["name"] for j in joints]
+    ids = [identifier(n) for n in names]
+    if ids != file_names:
+        refuse(robot, f"Pinocchio's joint order {names} (identifiers {ids}) is not the "
+               f"coordinate order of {robot['model']} {file_names}")
+    if any("motor" in j for j in joints):
+        refuse(robot, f"{robot['model']} has motors (extra coordinates)")
+    for i, j in enumerate(joints):
+        parent = j.get("parent", file_names[i - 1] if i else "base")
+        want = model.parents[i + 1]
+        want_name = "base" if want == 0 else ids[want - 1]
+        if parent != want_name:
+            refuse(robot, f"joint {names[i]}: parent {want_name} in Pinocchio, {parent} in "
+                   f"{robot['model']}")
+    if not model.existFrame(pin_frame(robot), pin.FrameType.BODY):
+        refuse(robot, f"no body frame {pin_frame(robot)} in Pinocchio's model")
+    fjoint = model.frames[model.getFrameId(pin_frame(robot), pin.FrameType.BODY)].parentJoint
+    frames = {f["name"]: f for f in spec.get("frames", [])}
+    if rd_frame(robot) not in frames:
+        refuse(robot, f"no frame {rd_frame(robot)} in {robot['model']}")
+    want = "base" if fjoint == 0 else ids[fjoint - 1]
+    if frames[rd_frame(robot)]["parent"] != want:
+        refuse(robot, f"frame {rd_frame(robot)} hangs on {frames[rd_frame(robot)]['parent']}, "
+               f"Pinocchio's {pin_frame(robot)} on {want}")
+    return mimics
+
+
 def write_states(robot, root, out_dir):
-    model = reduced_model(str(urdf_path(robot, root)), robot["locks"])
+    model = load_model(robot, root)
     if model.nq != model.nv:
         sys.exit(f"{robot['key']}: nq != nv (continuous joints would need (cos, sin))")
     lo = np.maximum(model.lowerPositionLimit, -np.pi)
@@ -284,9 +434,11 @@ def main():
     states_dir.mkdir(parents=True, exist_ok=True)
     out_dir.mkdir(parents=True, exist_ok=True)
 
-    models = {}
+    models, mimics = {}, {}
     for robot in ROBOTS:
         _, models[robot["key"]] = write_states(robot, root, states_dir)
+        mimics[robot["key"]] = check_structure(robot, root, models[robot["key"]])
+    kw = max(len(r["key"]) for r in ROBOTS)
 
     print("building the Rust bench (target-cpu=native, then default target)...", flush=True)
     builds = {}
@@ -309,7 +461,7 @@ def main():
             cmd = [
                 str(args.driver), "--model", str(states_dir / f"{key}.model.txt"),
                 "--base", robot["base"],
-                "--tip", robot["tip"], "--states", str(states_dir / f"{key}.txt"),
+                "--frame", pin_frame(robot), "--states", str(states_dir / f"{key}.txt"),
                 "--out", str(out), "--samples", str(args.samples), "--warmup", str(args.warmup),
             ]
             run(cmd, work / f"driver-{key}.log")
@@ -343,7 +495,7 @@ def main():
             bad = [k for k, v in worst.items() if not v <= TOL]
             failed |= bool(bad)
             lines.append(
-                f"{key:<6} robodyn[{name}] vs Pinocchio: "
+                f"{key:<{kw}} robodyn[{name}] vs Pinocchio: "
                 + ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
                 + ("  FAILED: " + ", ".join(bad) if bad else "  ok")
             )
@@ -356,7 +508,8 @@ def main():
         f"{N_STATES} states (median of the per-round medians in parentheses) =="
     )
     has_default = "default" in builds
-    head = f"{'function (Pinocchio / robodyn)':<42} {'robot':<6} {'Pinocchio':>16} {'robodyn':>16} {'ratio':>6} {'target':>7}"
+    lw = max(len(f[2]) for f in FUNCTIONS)
+    head = f"{'function (Pinocchio / robodyn)':<{lw}} {'robot':<{kw}} {'Pinocchio':>16} {'robodyn':>16} {'ratio':>6} {'target':>7}"
     if has_default:
         head += f" {'robodyn x86-64':>16} {'ratio':>6}"
     lines.append(head)
@@ -372,7 +525,7 @@ def main():
             if not met:
                 misses.append(f"{label} on {key}: {ratio:.2f}x < {target:.0f}x")
             row = (
-                f"{label:<42} {key:<6} {pmin:>7.1f} ({pmed:>6.1f}) {nmin:>7.1f} ({nmed:>6.1f}) "
+                f"{label:<{lw}} {key:<{kw}} {pmin:>7.1f} ({pmed:>6.1f}) {nmin:>7.1f} ({nmed:>6.1f}) "
                 f"{ratio:>5.2f}x {'>=' + format(target, '.0f') + 'x':>5}{' ' if met else '!'}"
             )
             if has_default:
@@ -395,14 +548,30 @@ def main():
         kinds = sorted({m.joints[j].shortname() for j in range(1, m.njoints)})
         lines.append(
             f"- {robot['key']}: nq = nv = {m.nv}, joint types {', '.join(kinds)}: no continuous "
-            f"joint, so Pinocchio's configuration is the joint angles (no (cos, sin) pairs); "
+            f"joint, so Pinocchio's configuration is the joint positions (no (cos, sin) pairs); "
             f"Pinocchio's regressor is {m.nv} x {pin_runs[robot['key']][0]['regressor_columns']} "
             f"(standard parameters)."
+        )
+    for robot in ROBOTS:
+        m = models[robot["key"]]
+        shape = (
+            f"tree (whole URDF below {robot['base']}, parents "
+            f"{[int(m.parents[j]) for j in range(1, m.njoints)]})"
+            if is_tree(robot) else f"chain {robot['base']} -> {robot['tip']}"
+        )
+        mimic = (
+            f"; <mimic> on {', '.join(mimics[robot['key']])} not applied (an independent "
+            f"coordinate on both sides)" if mimics[robot["key"]] else ""
+        )
+        lines.append(
+            f"- {robot['key']}: {shape}; frame: Pinocchio body frame {pin_frame(robot)} = "
+            f"robodyn {rd_frame(robot)}_jacobian / {rd_frame(robot)}_jacobian_dot_qdot{mimic}."
         )
     lines.append(
         "- Pinocchio is used header-only: its algorithms are instantiated in driver.cpp "
         "(g++ -O3 -march=native -DNDEBUG); the model comes from the URDF through the wheel's "
-        "Python bindings (buildModelFromUrdf, buildReducedModel) and Pinocchio's text archive."
+        "Python bindings (buildModelFromUrdf; buildReducedModel for a chain's locked joints, a "
+        "tree whole) and Pinocchio's text archive."
     )
     lines.append(f"- robodyn[native] was compiled with target features {rd_runs['native'][0]['target_features']}.")
 

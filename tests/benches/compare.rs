@@ -1,15 +1,19 @@
 //! robodyn side of the robodyn/Pinocchio comparison (benches/pinocchio/README.md): times the
-//! generated Panda, UR5 and xArm7 functions with the same plain `Instant` loop as
+//! generated functions of the chains Panda, UR5, xArm7 and iiwa and of the kinematic trees
+//! Allegro hand and Panda with free fingers with the same plain `Instant` loop as
 //! `benches/pinocchio/driver.cpp` (not criterion, so both sides are measured identically), and
-//! times the generation of the complete Panda model.
+//! times the generation of the complete Panda model. The frame Jacobian and drift timed are the
+//! `tool` frame's on a chain and one fingertip's on a tree (`link_3_0_tip`, `panda_leftfinger`);
+//! the JSON keys stay `tool_jacobian` and `tool_jacobian_dot_qdot` for both.
 //!
 //! One timing sample is one sweep over all states (one call per state) between two `Instant`
 //! readings; ns/call = sweep time / number of states; the minimum and the median over the samples
 //! are reported. Inputs and outputs pass through `std::hint::black_box`.
 //!
 //! Environment (all optional; `cargo bench -p robodyn-tests --bench compare` runs standalone):
-//! - `ROBODYN_COMPARE_STATES`: directory with `panda.txt`, `ur5.txt`, `xarm7.txt` and `iiwa.txt` written by
-//!   `benches/pinocchio/harness.py`; without it, 64 random states per robot (fixed seed).
+//! - `ROBODYN_COMPARE_STATES`: directory with `panda.txt`, `ur5.txt`, `xarm7.txt`, `iiwa.txt`,
+//!   `allegro_hand.txt` and `panda_fingers.txt` written by `benches/pinocchio/harness.py`;
+//!   without it, 64 random states per robot (fixed seed).
 //! - `ROBODYN_COMPARE_JSON`: write timings and the values at every state to this file.
 //! - `ROBODYN_COMPARE_PANDA_RS`: write the generated Panda module source to this file.
 //! - `ROBODYN_COMPARE_SAMPLES` (default 2000), `ROBODYN_COMPARE_WARMUP` (default 200): sweeps.
@@ -18,7 +22,8 @@
 use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use robodyn_tests::{iiwa, panda, ur5, xarm7};
+use robodyn_codegen::model::urdf::names::identifier;
+use robodyn_tests::{allegro_hand, iiwa, panda, panda_fingers, ur5, xarm7};
 use serde_json::{Value, json};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
@@ -27,7 +32,8 @@ use std::time::Instant;
 /// Number of random states per robot when no states file is given.
 const DEFAULT_STATES: usize = 64;
 
-/// The generated functions under test, forwarded to the inherent methods of a generated type.
+/// The generated functions under test, forwarded to the inherent methods of a generated type
+/// (`tool_jacobian` and `tool_jacobian_dot_qdot` forward to the compared frame's functions).
 trait Timed<const N: usize, const P: usize> {
     const COORDINATES: [&'static str; N];
     fn coefficients(&self) -> SVector<f64, P>;
@@ -75,6 +81,9 @@ trait Timed<const N: usize, const P: usize> {
 
 macro_rules! forward_timed {
     ($module:ident :: $ty:ident) => {
+        forward_timed!($module::$ty, tool_jacobian, tool_jacobian_dot_qdot);
+    };
+    ($module:ident :: $ty:ident, $jacobian:ident, $drift:ident) => {
         impl Timed<{ $module::NQ }, { $module::P }> for $module::$ty {
             const COORDINATES: [&'static str; $module::NQ] = $module::COORDINATES;
             #[inline(always)]
@@ -106,7 +115,7 @@ macro_rules! forward_timed {
                 &self,
                 q: &SVector<f64, { $module::NQ }>,
             ) -> SMatrix<f64, 6, { $module::NQ }> {
-                $module::$ty::tool_jacobian(self, q)
+                $module::$ty::$jacobian(self, q)
             }
             #[inline(always)]
             fn tool_jacobian_dot_qdot(
@@ -114,7 +123,7 @@ macro_rules! forward_timed {
                 q: &SVector<f64, { $module::NQ }>,
                 qd: &SVector<f64, { $module::NQ }>,
             ) -> SVector<f64, 6> {
-                $module::$ty::tool_jacobian_dot_qdot(self, q, qd)
+                $module::$ty::$drift(self, q, qd)
             }
             #[inline(always)]
             fn regressor(
@@ -184,6 +193,17 @@ forward_timed!(panda::Panda);
 forward_timed!(ur5::Ur5);
 forward_timed!(xarm7::Xarm7);
 forward_timed!(iiwa::Iiwa);
+// Trees: one fingertip frame each (URDF links `link_3.0_tip` and `panda_leftfinger`).
+forward_timed!(
+    allegro_hand::AllegroHand,
+    link_3_0_tip_jacobian,
+    link_3_0_tip_jacobian_dot_qdot
+);
+forward_timed!(
+    panda_fingers::PandaFingers,
+    panda_leftfinger_jacobian,
+    panda_leftfinger_jacobian_dot_qdot
+);
 
 /// Run settings read from the environment.
 struct Settings {
@@ -227,7 +247,9 @@ struct State<const N: usize> {
 }
 
 /// Reads a states file of harness.py: `robot NAME`, `joints N NAME...`, `states K`, then K lines
-/// of 3N numbers (q, q̇, q̈). The joint names must be the model's coordinates, in order.
+/// of 3N numbers (q, q̇, q̈). The joint names are Pinocchio's (the URDF's); each turned into an
+/// identifier as `robodyn import` does (`joint_0.0` → `joint_0_0`) must be the model's
+/// coordinate, in order.
 fn read_states<const N: usize>(
     path: &Path,
     robot: &str,
@@ -257,9 +279,10 @@ fn read_states<const N: usize>(
     }
     for (k, expected) in coordinates.iter().enumerate() {
         let got = tokens.next().unwrap_or("");
-        if got != *expected {
+        if identifier(got) != *expected {
             return Err(err(format!(
-                "joint {k} is `{got}`, the model's coordinate is `{expected}`"
+                "joint {k} is `{got}` (identifier `{}`), the model's coordinate is `{expected}`",
+                identifier(got)
             )));
         }
     }
@@ -543,6 +566,18 @@ fn run() -> Result<(), String> {
         bench_robot("ur5", &ur5::Ur5::default(), 12, &settings)?,
         bench_robot("xarm7", &xarm7::Xarm7::default(), 13, &settings)?,
         bench_robot("iiwa", &iiwa::Iiwa::default(), 14, &settings)?,
+        bench_robot(
+            "allegro_hand",
+            &allegro_hand::AllegroHand::default(),
+            15,
+            &settings,
+        )?,
+        bench_robot(
+            "panda_fingers",
+            &panda_fingers::PandaFingers::default(),
+            16,
+            &settings,
+        )?,
     ];
     let generation = time_generation(&settings)?;
     if let Some(path) = &settings.panda_rs_out {
@@ -555,13 +590,13 @@ fn run() -> Result<(), String> {
         settings.samples
     );
     eprintln!(
-        "{:<24} {:<6} {:>12} {:>12}",
+        "{:<24} {:<13} {:>12} {:>12}",
         "function", "robot", "min ns", "median ns"
     );
     for r in &reports {
         for (f, t) in &r.timings {
             eprintln!(
-                "{f:<24} {:<6} {:>12.1} {:>12.1}",
+                "{f:<24} {:<13} {:>12.1} {:>12.1}",
                 r.name, t.min_ns, t.median_ns
             );
         }
