@@ -32,6 +32,10 @@ pub struct ImportArgs {
     /// (writes `snap_angles = true` in the model; each snapped angle is reported).
     #[arg(long)]
     pub snap_angles: bool,
+    /// Import joints with a URDF `<mimic>` as independent coordinates (Pinocchio's default);
+    /// without it such a joint is an error naming it.
+    #[arg(long)]
+    pub independent_mimic: bool,
     /// Model name (default: the URDF robot name as an identifier).
     #[arg(long)]
     pub name: Option<String>,
@@ -80,6 +84,9 @@ fn command_line(args: &ImportArgs) -> String {
     if args.snap_angles {
         parts.push("--snap-angles".to_string());
     }
+    if args.independent_mimic {
+        parts.push("--independent-mimic".to_string());
+    }
     if let Some(name) = &args.name {
         parts.push(format!("--name {name}"));
     }
@@ -97,6 +104,7 @@ fn rewrite_model(args: &ImportArgs) -> Result<(), String> {
         || args.tip.is_some()
         || !args.locks.is_empty()
         || args.snap_angles
+        || args.independent_mimic
         || args.name.is_some()
     {
         return Err(format!(
@@ -131,6 +139,7 @@ pub fn run(args: &ImportArgs) -> Result<(), String> {
         symbolic_inertia: args.symbolic_inertia,
         name: args.name.clone(),
         snap_angles: args.snap_angles,
+        independent_mimic: args.independent_mimic,
         ..ImportOptions::default()
     };
     let source = UrdfSource::Path(&args.urdf);

@@ -303,3 +303,24 @@ fn unwritable_output_is_reported() {
     ]);
     assert_fails_with(&out, "cannot write");
 }
+
+/// Without `--tip` the whole tree below the root is imported: the finger becomes a coordinate
+/// too, the model resolves, and `--tip` without `--base` is refused.
+#[test]
+fn whole_tree_without_tip() {
+    let urdf = write_urdf("whole_tree", GRIPPER_ARM);
+    let u = urdf.to_str().expect("utf-8 path");
+    let out = robodyn(&["import", u]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).expect("utf-8");
+    assert!(text.contains("# Command: robodyn import "), "{text}");
+    assert!(!text.contains("--tip"), "{text}");
+    let robot = robodyn_codegen::model::parse_str(&text, "tree.toml", "tree").expect("resolves");
+    let names: Vec<&str> = robot.joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(names, ["shoulder", "elbow", "finger_joint"]);
+    assert_eq!(robot.parents(), [None, Some(0), Some(1)]);
+    let frames: Vec<&str> = robot.frames.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(frames, ["finger"]);
+    let out = robodyn(&["import", u, "--tip", "hand"]);
+    assert_fails_with(&out, "importing a chain needs --base LINK with --tip LINK");
+}

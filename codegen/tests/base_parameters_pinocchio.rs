@@ -76,9 +76,14 @@ fn derive_tree(name: &str, fx: &serde_json::Value) -> Derivation {
     let key = name.trim_start_matches("trees/");
     let urdf_path = root().join(format!("tests/fixtures/urdf/{key}.urdf"));
     let locks = locks(fx);
+    // a <mimic> that Pinocchio did not apply is an independent coordinate on both sides
+    let mimic = fx["mimic_ignored"]
+        .as_array()
+        .is_some_and(|m| !m.is_empty());
     let opts = ImportOptions {
         symbolic_inertia: true,
         name: Some(key.to_string()),
+        independent_mimic: mimic,
         ..ImportOptions::default()
     };
     let file =

@@ -180,6 +180,7 @@ impl Resolver<'_> {
 
         let mut frames = Vec::new();
         let mut frame_names: HashMap<String, Range<usize>> = HashMap::new();
+        let mut frame_variants: HashMap<String, (String, Range<usize>)> = HashMap::new();
         for f in &raw.frames {
             let fr = f.get_ref();
             let fname = fr.name.get_ref();
@@ -190,14 +191,25 @@ impl Resolver<'_> {
                     "use letters, digits and `_`, starting with a letter",
                 );
             }
+            let variant = crate::emit::names::camel_case(fname);
             if let Some(first) = frame_names.get(fname) {
                 let line = self.line_of(first.start);
                 self.err(
                     fr.name.span(),
                     format!("duplicate frame name `{fname}` (already used on line {line})"),
                 );
+            } else if let Some((other, span)) = frame_variants.get(&variant) {
+                let line = self.line_of(span.start);
+                self.err_help(
+                    fr.name.span(),
+                    format!(
+                        "frames `{fname}` and `{other}` (line {line}) would both be `Frame::{variant}` in the generated code"
+                    ),
+                    "rename one of them (the variant drops the underscores and capitalizes each word)",
+                );
             } else {
                 frame_names.insert(fname.clone(), fr.name.span());
+                frame_variants.insert(variant, (fname.clone(), fr.name.span()));
             }
             let parent = if fr.parent.get_ref() == "base" {
                 None

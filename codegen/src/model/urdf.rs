@@ -83,6 +83,10 @@ pub struct ImportOptions {
     /// Write `snap_angles = true` into the model: angles near a multiple of π/4 (the URDF's
     /// 1.5708) are then used as that exact multiple (see [`crate::model::angles`]).
     pub snap_angles: bool,
+    /// Import joints with a URDF `<mimic>` as independent coordinates (what Pinocchio's URDF
+    /// parser does by default); otherwise such a joint is an error naming it (lock it, or
+    /// choose this).
+    pub independent_mimic: bool,
 }
 
 impl Default for ImportOptions {
@@ -92,6 +96,7 @@ impl Default for ImportOptions {
             name: None,
             gravity: [0.0, 0.0, -9.81],
             snap_angles: false,
+            independent_mimic: false,
         }
     }
 }
@@ -166,6 +171,26 @@ fn import_extent(
         },
     };
     let chain = chain::extract(&robot, &file, &base, extent, locks)?;
+    if !options.independent_mimic {
+        let mimics: Vec<(String, String)> = chain
+            .joints
+            .iter()
+            .filter_map(|cj| {
+                let j = robot.joints.iter().find(|j| j.name == cj.urdf_name)?;
+                let m = j.mimic.as_ref()?;
+                Some((cj.urdf_name.clone(), m.joint.clone()))
+            })
+            .collect();
+        if !mimics.is_empty() {
+            return Err(UrdfImportError::Mimic {
+                file,
+                joints: mimics
+                    .iter()
+                    .map(|(j, leader)| format!("'{j}' mimics '{leader}'"))
+                    .collect(),
+            });
+        }
+    }
     build_model(&chain, &file, &base, extent, locks, options)
 }
 

@@ -122,6 +122,14 @@ pub enum UrdfImportError {
         /// The tip link.
         tip: String,
     },
+    /// Moving joints with a `<mimic>` element (coupled coordinates, which robodyn does not model).
+    #[error("{file}: {} (a <mimic> couples a joint to another, which robodyn does not model); lock the mimicking joint with --lock JOINT=VALUE, or pass --independent-mimic to import it as an independent coordinate (as Pinocchio does by default)", joints.join(", "))]
+    Mimic {
+        /// The URDF's name.
+        file: String,
+        /// `'joint' mimics 'leader'` for each.
+        joints: Vec<String>,
+    },
     /// A whole-tree import without `--base` of a URDF that has no single root link.
     #[error("{file}: the URDF has {} root links ({}); pass --base LINK", roots.len(), roots.join(", "))]
     Roots {

@@ -713,3 +713,32 @@ fn tree_import_errors() {
         "arm.urdf: joint 'turntable_joint' has type floating, which cannot be imported (supported: revolute, continuous, prismatic, fixed) (in the tree below 'world')"
     );
 }
+
+/// A moving joint with a `<mimic>` is an error naming it and its leader, unless it is locked or
+/// imported as an independent coordinate on request.
+#[test]
+fn mimic_joints_are_named_or_independent_on_request() {
+    let mimic = ARM.replace(
+        r#"<axis xyz="0 -1 0"/>"#,
+        r#"<axis xyz="0 -1 0"/><mimic joint="finger_joint_l" multiplier="1"/>"#,
+    );
+    assert!(mimic.contains("<mimic"));
+    assert_eq!(
+        err(import_tree(
+            src(&mimic),
+            None,
+            &[],
+            &ImportOptions::default()
+        )),
+        "arm.urdf: 'finger_joint_r' mimics 'finger_joint_l' (a <mimic> couples a joint to another, which robodyn does not model); lock the mimicking joint with --lock JOINT=VALUE, or pass --independent-mimic to import it as an independent coordinate (as Pinocchio does by default)"
+    );
+    let independent = ImportOptions {
+        independent_mimic: true,
+        ..ImportOptions::default()
+    };
+    let m = import_tree(src(&mimic), None, &[], &independent).expect("imports");
+    assert_eq!(m.joints.len(), 5);
+    let locked = [("finger_joint_r".to_string(), 0.0)];
+    let m = import_tree(src(&mimic), None, &locked, &ImportOptions::default()).expect("imports");
+    assert_eq!(m.joints.len(), 4);
+}
