@@ -11,6 +11,7 @@
 pub mod constrained;
 pub mod dispatch;
 pub mod elastic;
+pub mod floating;
 pub mod identification;
 pub mod math;
 pub mod model;
