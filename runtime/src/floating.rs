@@ -27,6 +27,16 @@ pub enum FloatingBaseError {
         /// Entries of `v`.
         nv: usize,
     },
+    /// The two configurations of a difference differ in length or lack the base's 7 entries.
+    #[error(
+        "configurations of {q0} and {q1} entries: a difference needs two of the same length, 7 or more"
+    )]
+    Lengths {
+        /// Entries of `q0`.
+        q0: usize,
+        /// Entries of `q1`.
+        q1: usize,
+    },
     /// The quaternion `(x, y, z, w)` of `q[3..7]` has zero or non-finite norm.
     #[error(
         "the base orientation quaternion (x, y, z, w) = {quaternion:?} has norm {norm}: it must be a finite, non-zero quaternion (unit, ideally)"
@@ -94,10 +104,27 @@ fn v_matrix(w: &Vector3<f64>) -> Matrix3<f64> {
         (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
     } else {
         let t = t2.sqrt();
-        ((1.0 - t.cos()) / t2, (t - t.sin()) / (t2 * t))
+        // 1 − cos θ = 2 sin²(θ/2): no cancellation for small θ
+        let h = (0.5 * t).sin();
+        (2.0 * h * h / t2, (t - t.sin()) / (t2 * t))
     };
     let s = skew(w);
     Matrix3::identity() + s * a + s * s * b
+}
+
+/// `V(ω)⁻¹ = I − ½ [ω]× + (1 − (θ/2) cot(θ/2))/θ² [ω]×²`, defined for θ < 2π (the
+/// logarithm's angles are at most π; series near θ = 0).
+fn v_inverse(w: &Vector3<f64>) -> Matrix3<f64> {
+    let t2 = w.norm_squared();
+    let c = if t2 < 1e-8 {
+        1.0 / 12.0 + t2 / 720.0
+    } else {
+        // θ sin θ / (2 (1 − cos θ)) = (θ/2) cot(θ/2), without the cancellation of 1 − cos θ
+        let h = 0.5 * t2.sqrt();
+        (1.0 - h * h.cos() / h.sin()) / t2
+    };
+    let s = skew(w);
+    Matrix3::identity() - s * 0.5 + s * s * c
 }
 
 /// The identity base pose with every joint at zero (`nv` velocity coordinates, `nv + 1`
@@ -133,9 +160,9 @@ pub fn integrate(q: &[f64], v: &[f64], dt: f64) -> Result<Vec<f64>, FloatingBase
 /// `log(M₀⁻¹ M₁)`, rotation angle in `[0, π]`), joints `q1 − q0`.
 pub fn difference(q0: &[f64], q1: &[f64]) -> Result<Vec<f64>, FloatingBaseError> {
     if q0.len() != q1.len() || q0.len() < 7 {
-        return Err(FloatingBaseError::Sizes {
-            nq: q1.len(),
-            nv: q0.len().saturating_sub(1),
+        return Err(FloatingBaseError::Lengths {
+            q0: q0.len(),
+            q1: q1.len(),
         });
     }
     finite("q0", q0)?;
@@ -144,7 +171,7 @@ pub fn difference(q0: &[f64], q1: &[f64]) -> Result<Vec<f64>, FloatingBaseError>
     let rel = r0.inverse() * r1;
     let w = rel.scaled_axis();
     let dp = r0.inverse() * (Vector3::new(q1[0], q1[1], q1[2]) - Vector3::new(q0[0], q0[1], q0[2]));
-    let lin = v_matrix(&w).try_inverse().map(|vi| vi * dp).unwrap_or(dp);
+    let lin = v_inverse(&w) * dp;
     let mut out = vec![lin.x, lin.y, lin.z, w.x, w.y, w.z];
     out.extend(q1[7..].iter().zip(&q0[7..]).map(|(a, b)| a - b));
     Ok(out)
@@ -154,8 +181,9 @@ pub fn difference(q0: &[f64], q1: &[f64]) -> Result<Vec<f64>, FloatingBaseError>
 mod tests {
     use super::*;
 
-    /// `difference(q, integrate(q, v, dt)) = v dt`, and integrating a pure rotation about a base
-    /// axis moves no point of that axis.
+    /// `difference(q, integrate(q, v, dt)) = v dt` (also for a rotation angle near π, where the
+    /// inverse of `V` matters most), and integrating a pure rotation about a base axis moves no
+    /// point of that axis; `V⁻¹ V = I` on the series branch, the closed-form branch and between.
     #[test]
     fn difference_inverts_integrate() {
         let q = [0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.87, 0.7, -1.1];
@@ -169,6 +197,22 @@ mod tests {
                 d[i],
                 0.3 * v[i]
             );
+        }
+        let big = [0.4, 0.2, -0.9, 2.0, -1.6, 1.5];
+        let q3 = integrate(&neutral(6), &big, 1.0).expect("valid");
+        let d3 = difference(&neutral(6), &q3).expect("valid");
+        for i in 0..6 {
+            assert!(
+                (d3[i] - big[i]).abs() < 1e-12,
+                "{i}: {} vs {}",
+                d3[i],
+                big[i]
+            );
+        }
+        for w in [[1e-6, -2e-6, 3e-6], [1e-4, 0.0, 0.0], [0.3, -1.2, 2.5]] {
+            let w = Vector3::from(w);
+            let e = (v_inverse(&w) * v_matrix(&w) - Matrix3::identity()).amax();
+            assert!(e < 1e-14, "{w:?}: {e:e}");
         }
         let spin = [0.0, 0.0, 0.0, 0.0, 0.0, 2.0];
         let q2 = integrate(&neutral(6), &spin, 0.5).expect("valid");
@@ -189,5 +233,10 @@ mod tests {
         assert!(e.to_string().contains("expected nq = nv + 1"), "{e}");
         let e = integrate(&neutral(6), &[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0], 0.1).expect_err("nan");
         assert_eq!(e.to_string(), "v[1] = NaN is not finite");
+        let e = difference(&neutral(6), &neutral(7)).expect_err("lengths");
+        assert_eq!(
+            e.to_string(),
+            "configurations of 7 and 8 entries: a difference needs two of the same length, 7 or more"
+        );
     }
 }

@@ -178,35 +178,16 @@ impl Chain {
         self.kinds.is_empty()
     }
 
-    /// True when every joint is carried by the previous one.
-    pub fn is_serial(&self) -> bool {
-        self.parent
-            .iter()
-            .enumerate()
-            .all(|(j, p)| *p == j.checked_sub(1))
-    }
-
-    /// The ancestors of joint `j`, nearest first (`j` itself excluded).
-    pub fn ancestors(&self, j: usize) -> Vec<usize> {
-        let mut out = Vec::new();
+    /// The joints that move body `j`, from the base outwards (`j` last).
+    pub fn path(&self, j: usize) -> Vec<usize> {
+        let mut out = vec![j];
         let mut k = self.parent[j];
         while let Some(p) = k {
             out.push(p);
             k = self.parent[p];
         }
+        out.reverse();
         out
-    }
-
-    /// True when joint `i` is `j` or one of its ancestors (so that `q_i` moves body `j`).
-    pub fn supports(&self, i: usize, j: usize) -> bool {
-        i == j || self.ancestors(j).contains(&i)
-    }
-
-    /// The joints carried by joint `j`'s link, in index order.
-    pub fn children(&self, j: usize) -> Vec<usize> {
-        (0..self.len())
-            .filter(|&k| self.parent[k] == Some(j))
-            .collect()
     }
 
     /// The transform from body `λ(j)` to body `j` at the current `q_j`: `C_j · Motion_z(q_j)`.

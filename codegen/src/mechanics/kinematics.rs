@@ -50,34 +50,24 @@ pub fn frames(a: &mut Arena, robot: &Robot, ch: &Chain) -> Vec<FrameKinematics> 
         let mut jac = vec![vec![z; nq]; 6];
         let mut planar = true;
         // the joints that move the frame, from the base outwards
-        let path: Vec<usize> = match f.parent {
-            Some(j) => {
-                let mut p = ch.ancestors(j);
-                p.reverse();
-                p.push(j);
-                p
-            }
-            None => Vec::new(),
-        };
-        if f.parent.is_some() {
-            for &i in &path {
-                let zi = chain::z_axis(&bodies[i]);
-                let is_z = a.is_zero(zi[0])
-                    && a.is_zero(zi[1])
-                    && a.as_num(zi[2])
-                        .is_some_and(|n| n.is_one() || n.is_minus_one());
-                planar &= is_z;
-                let col: [Id; 6] = match ch.kinds[i] {
-                    JointKind::Revolute => {
-                        let r = spatial::sub(a, &t.p, &bodies[i].p);
-                        let v = spatial::cross(a, &zi, &r);
-                        [v[0], v[1], v[2], zi[0], zi[1], zi[2]]
-                    }
-                    JointKind::Prismatic => [zi[0], zi[1], zi[2], z, z, z],
-                };
-                for r in 0..6 {
-                    jac[r][i] = col[r];
+        let path = f.parent.map_or_else(Vec::new, |j| ch.path(j));
+        for &i in &path {
+            let zi = chain::z_axis(&bodies[i]);
+            let is_z = a.is_zero(zi[0])
+                && a.is_zero(zi[1])
+                && a.as_num(zi[2])
+                    .is_some_and(|n| n.is_one() || n.is_minus_one());
+            planar &= is_z;
+            let col: [Id; 6] = match ch.kinds[i] {
+                JointKind::Revolute => {
+                    let r = spatial::sub(a, &t.p, &bodies[i].p);
+                    let v = spatial::cross(a, &zi, &r);
+                    [v[0], v[1], v[2], zi[0], zi[1], zi[2]]
                 }
+                JointKind::Prismatic => [zi[0], zi[1], zi[2], z, z, z],
+            };
+            for r in 0..6 {
+                jac[r][i] = col[r];
             }
         }
         // J̇q̇ by an outward recursion at q̈ = 0, in base coordinates: angular velocity ω and

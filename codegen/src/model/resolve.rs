@@ -317,25 +317,7 @@ impl Resolver<'_> {
             match names.iter().position(|n| n == pname) {
                 Some(i) if i < j => joints[j].parent = Some(i),
                 Some(i) => {
-                    // follow the parents from i: back to j is a cycle
-                    let mut k = i;
-                    let mut path = vec![names[j].clone(), names[i].clone()];
-                    let mut cycle = false;
-                    for _ in 0..specs.len() {
-                        if k == j {
-                            cycle = true;
-                            break;
-                        }
-                        let next = match named[k] {
-                            Some(n) if n.get_ref() == "base" => None,
-                            Some(n) => names.iter().position(|x| x == n.get_ref()),
-                            None => k.checked_sub(1),
-                        };
-                        let Some(next) = next else { break };
-                        k = next;
-                        path.push(names[k].clone());
-                    }
-                    if cycle {
+                    if let Some(path) = cycle_back(&names, &named, j, i) {
                         self.err_help(
                             p.span(),
                             format!(
@@ -358,9 +340,7 @@ impl Resolver<'_> {
                     }
                 }
                 None => {
-                    let close = names
-                        .iter()
-                        .find(|n| edit_distance(n, pname) <= 1 + pname.len() / 4);
+                    let close = closest(pname, names.iter().map(String::as_str));
                     self.err_help(
                         p.span(),
                         format!(
@@ -551,12 +531,7 @@ impl Resolver<'_> {
             .collect();
         known.sort();
         known.dedup();
-        let close: Vec<&str> = known
-            .iter()
-            .copied()
-            .filter(|k| edit_distance(k, name) <= 1 + name.len() / 4)
-            .collect();
-        let help = if let Some(c) = close.first() {
+        let help = if let Some(c) = closest(name, known.iter().copied()) {
             format!("did you mean `{c}`? Otherwise define `{name}` under [parameters]")
         } else if known.is_empty() {
             format!("define `{name}` under [parameters] (the model has none)")
@@ -1092,6 +1067,36 @@ impl Resolver<'_> {
 }
 
 /// True for a snake_case identifier (no uppercase letters).
+/// The first of `known` within a few edits of `name` (the "did you mean" of the messages).
+fn closest<'a>(name: &str, mut known: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    known.find(|k| edit_distance(k, name) <= 1 + name.len() / 4)
+}
+
+/// When joint `j` names the later joint `i` as its parent: the names along the parents from `i`
+/// back to `j` (starting `j -> i -> …`) if they lead back to `j` (a cycle), `None` if they end
+/// at the base. `named[k]` is joint `k`'s `parent` key (omitted: the previous joint).
+fn cycle_back(
+    names: &[String],
+    named: &[Option<&Spanned<String>>],
+    j: usize,
+    i: usize,
+) -> Option<Vec<String>> {
+    let mut path = vec![names[j].clone(), names[i].clone()];
+    let mut k = i;
+    for _ in 0..names.len() {
+        if k == j {
+            return Some(path);
+        }
+        k = match named[k] {
+            Some(n) if n.get_ref() == "base" => return None,
+            Some(n) => names.iter().position(|x| x == n.get_ref())?,
+            None => k.checked_sub(1)?,
+        };
+        path.push(names[k].clone());
+    }
+    None
+}
+
 fn is_snake_case(s: &str) -> bool {
     is_identifier(s) && !s.chars().any(|c| c.is_ascii_uppercase())
 }

@@ -172,22 +172,18 @@ fn import_extent(
     };
     let chain = chain::extract(&robot, &file, &base, extent, locks)?;
     if !options.independent_mimic {
-        let mimics: Vec<(String, String)> = chain
+        let mimics: Vec<String> = chain
             .joints
             .iter()
-            .filter_map(|cj| {
-                let j = robot.joints.iter().find(|j| j.name == cj.urdf_name)?;
-                let m = j.mimic.as_ref()?;
-                Some((cj.urdf_name.clone(), m.joint.clone()))
+            .filter_map(|j| {
+                let leader = j.mimics.as_ref()?;
+                Some(format!("'{}' mimics '{leader}'", j.urdf_name))
             })
             .collect();
         if !mimics.is_empty() {
             return Err(UrdfImportError::Mimic {
                 file,
-                joints: mimics
-                    .iter()
-                    .map(|(j, leader)| format!("'{j}' mimics '{leader}'"))
-                    .collect(),
+                joints: mimics,
             });
         }
     }

@@ -88,6 +88,8 @@ pub struct ChainJoint {
     pub axis: Vec3,
     /// The URDF limits.
     pub limit: urdf_rs::JointLimit,
+    /// The joint it mimics, when the URDF gives it a `<mimic>`.
+    pub mimics: Option<String>,
     /// Composite mass properties in this joint's link frame.
     pub mass: MassProps,
     /// URDF links folded into this one (the joint's child link first).
@@ -293,13 +295,9 @@ impl<'a> Tree<'a> {
         Ok(joints)
     }
 
-    /// The movable joints below `base`, depth first, each link's child joints by name; unlocked
-    /// one-dof joints are returned, other movable kinds are an error.
-    fn subtree(
-        &self,
-        base: &str,
-        locked: &HashMap<&str, f64>,
-    ) -> Result<Vec<&'a Joint>, UrdfImportError> {
+    /// Every joint below `base`, depth first, each link's child joints by name (the caller
+    /// sorts them into moving, fixed, locked and unsupported, as for a chain's path).
+    fn subtree(&self, base: &str) -> Result<Vec<&'a Joint>, UrdfImportError> {
         let kids = |link: &str| -> Vec<&'a Joint> {
             let mut k: Vec<&Joint> = self.children.get(link).cloned().unwrap_or_default();
             // reversed: the stack pops the first name first
@@ -318,27 +316,7 @@ impl<'a> Tree<'a> {
             order.push(joint);
             todo.extend(kids(joint.child.link.as_str()));
         }
-        let mut out = Vec::new();
-        for joint in order {
-            if locked.contains_key(joint.name.as_str()) {
-                continue;
-            }
-            match joint.joint_type {
-                JointType::Fixed => {}
-                JointType::Revolute | JointType::Continuous | JointType::Prismatic => {
-                    out.push(joint)
-                }
-                _ => {
-                    return Err(UrdfImportError::UnsupportedJointType {
-                        file: self.file.to_string(),
-                        joint: joint.name.clone(),
-                        kind: kind_name(&joint.joint_type).to_string(),
-                        context: format!(" (in the tree below '{base}')"),
-                    });
-                }
-            }
-        }
-        Ok(out)
+        Ok(order)
     }
 
     /// The joint axis scaled to unit length (unchanged when it has unit length already).
@@ -491,7 +469,7 @@ pub fn extract(
 
     let path = match extent {
         Extent::Chain(tip) => tree.chain(base, tip)?,
-        Extent::Tree => tree.subtree(base, &locked)?,
+        Extent::Tree => tree.subtree(base)?,
     };
     let mut chain_joints: Vec<ChainJoint> = Vec::new();
     let mut body_of_joint: HashMap<&str, usize> = HashMap::new();
@@ -508,6 +486,7 @@ pub fn extract(
                 origin: Placement::IDENTITY,
                 axis,
                 limit: joint.limit.clone(),
+                mimics: joint.mimic.as_ref().map(|m| m.joint.clone()),
                 mass: MassProps::ZERO,
                 links: Vec::new(),
             });
@@ -525,12 +504,15 @@ pub fn extract(
         }
     }
     if chain_joints.is_empty() {
-        return Err(UrdfImportError::NoMovableJoint {
-            file: file.to_string(),
-            base: base.to_string(),
-            tip: match extent {
-                Extent::Chain(tip) => tip.to_string(),
-                Extent::Tree => "any link".to_string(),
+        return Err(match extent {
+            Extent::Chain(tip) => UrdfImportError::NoMovableJoint {
+                file: file.to_string(),
+                base: base.to_string(),
+                tip: tip.to_string(),
+            },
+            Extent::Tree => UrdfImportError::NoMovableJointBelow {
+                file: file.to_string(),
+                base: base.to_string(),
             },
         });
     }

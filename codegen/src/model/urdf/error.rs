@@ -138,6 +138,14 @@ pub enum UrdfImportError {
         /// The links that are no joint's child.
         roots: Vec<String>,
     },
+    /// A whole-tree import found no movable joint below the base.
+    #[error("{file}: there is no movable joint below base link '{base}'")]
+    NoMovableJointBelow {
+        /// The URDF's name.
+        file: String,
+        /// The base link.
+        base: String,
+    },
     /// A movable joint with a zero axis.
     #[error("{file}: joint '{joint}' has axis {axis:?}, which has zero length")]
     ZeroAxis {

@@ -683,7 +683,7 @@ fn the_whole_tree_is_imported_without_a_tip() {
 }
 
 /// A whole-tree import with two root links and no `--base` names the roots; a floating joint
-/// in the tree is refused with its name.
+/// in the tree is refused with its name; a base with nothing movable below it is named.
 #[test]
 fn tree_import_errors() {
     let two_roots = ARM.replace(
@@ -711,6 +711,15 @@ fn tree_import_errors() {
             &ImportOptions::default()
         )),
         "arm.urdf: joint 'turntable_joint' has type floating, which cannot be imported (supported: revolute, continuous, prismatic, fixed) (in the tree below 'world')"
+    );
+    assert_eq!(
+        err(import_tree(
+            src(ARM),
+            Some("sensor"),
+            &[],
+            &ImportOptions::default()
+        )),
+        "arm.urdf: there is no movable joint below base link 'sensor'"
     );
 }
 
