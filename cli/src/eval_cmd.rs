@@ -36,6 +36,10 @@ fn matrix(m: &[Vec<f64>]) -> Value {
 
 /// Runs the subcommand.
 pub fn run(args: &EvalArgs) -> Result<(), String> {
+    let robot = model_arg::load(&args.model)?;
+    if robot.is_floating() {
+        return run_floating(&robot, args);
+    }
     let d = model_arg::derive(&args.model)?;
     let robot = &d.robot;
     let names = robot.coordinate_names();
@@ -86,6 +90,75 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
             "names": d.dynamic.names,
             "values": ev.coefficients(),
             "Y": matrix(&ev.regressor(&q, &qd, &qdd)),
+        },
+        "frames": frames,
+    });
+    crate::model_arg::emit(&format!(
+        "{}\n",
+        serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
+    ))?;
+    Ok(())
+}
+
+/// `eval` of a floating-base model: `--q` has the configuration's entries (the base's seven:
+/// position and quaternion `x y z w`, then the joints; default the neutral configuration),
+/// `--qd` and `--qdd` the velocity's (the base's six, then the joints); `coordinates` names the
+/// velocity coordinates.
+fn run_floating(robot: &robodyn_codegen::model::Robot, args: &EvalArgs) -> Result<(), String> {
+    use robodyn_codegen::emit::floating::{configuration_names, velocity_names};
+    use robodyn_codegen::numeric::FloatingEvaluator as E;
+    let d = robodyn_codegen::floating::FloatingDerivation::new(robot).map_err(|e| e.to_string())?;
+    let (cnames, vnames) = (configuration_names(&d), velocity_names(&d));
+    let (nq, nv) = (cnames.len(), vnames.len());
+    let q = match args.q.as_deref() {
+        None => robodyn::floating::neutral(nv),
+        Some(t) => model_arg::vector_of(Some(t), nq, "--q", &cnames)?,
+    };
+    robodyn::floating::orientation(&q).map_err(|e| format!("--q: {e}"))?;
+    let v = model_arg::vector_of(args.qd.as_deref(), nv, "--qd", &vnames)?;
+    let a = model_arg::vector_of(args.qdd.as_deref(), nv, "--qdd", &vnames)?;
+    let params = model_arg::parameter_values(robot, &args.set)?;
+    let ev = E::new(&d, params.clone());
+    let dy = |outs: &[robodyn_codegen::expr::Id]| ev.eval(outs, true, &q, &v, &a, &[]);
+    let mut frames = serde_json::Map::new();
+    for f in &d.frames {
+        frames.insert(
+            f.name.clone(),
+            json!({
+                "position": dy(&f.position),
+                "rotation": matrix(&E::rows(dy(&f.rotation.concat()), 3)),
+                "J": matrix(&E::rows(dy(&f.jacobian.concat()), nv)),
+                "Jdot_v": dy(&f.jdot_v),
+            }),
+        );
+    }
+    let tau = dy(&d.inverse_dynamics);
+    let out = json!({
+        "model": robot.name,
+        "floating_base": true,
+        "configuration": cnames,
+        "coordinates": vnames,
+        "parameters": robot.symbols.iter().zip(&params).map(|(s, v)| (s.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "q": q, "qd": v, "qdd": a,
+        "M": matrix(&E::rows(ev.eval(&d.mass_matrix.concat(), false, &q, &v, &a, &[]), nv)),
+        "tau": tau,
+        "c": dy(&d.coriolis),
+        "g": dy(&d.gravity),
+        "qdd_forward": ev.eval(&d.forward_dynamics, true, &q, &v, &a, &tau),
+        "Ag": matrix(&E::rows(dy(&d.centroidal_map.concat()), nv)),
+        "Ag_dot_v": dy(&d.centroidal_drift),
+        "com": dy(&d.com),
+        "Jcom": matrix(&E::rows(dy(&d.com_jacobian.concat()), nv)),
+        "mass": dy(&[d.total_mass])[0],
+        "inertial": {
+            "names": d.inertial.names,
+            "values": ev.inertial_coefficients(),
+            "Y_M": matrix(&E::rows(ev.eval(&d.inertial_regressor.concat(), false, &q, &v, &a, &[]), d.inertial.len())),
+        },
+        "dynamic": {
+            "names": d.dynamic.names,
+            "values": ev.coefficients(),
+            "Y": matrix(&E::rows(dy(&d.regressor.concat()), d.dynamic.len())),
         },
         "frames": frames,
     });

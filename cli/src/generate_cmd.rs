@@ -5,6 +5,7 @@ use crate::model_arg;
 use crate::progress;
 use robodyn_codegen::derivation::Derivation;
 use robodyn_codegen::emit::module;
+use robodyn_codegen::floating::FloatingDerivation;
 
 /// Arguments of `robodyn generate`.
 #[derive(clap::Args, Debug)]
@@ -34,8 +35,8 @@ pub fn run(args: &GenerateArgs) -> Result<(), String> {
         // the bar goes before anything else reaches the terminal
         bar.finish_and_clear();
     }
-    let (d, src) = result?;
-    for w in robodyn_codegen::builder::warnings(&d) {
+    let (warnings, src) = result?;
+    for w in warnings {
         eprintln!("warning: {w}");
     }
     match &args.output {
@@ -44,13 +45,19 @@ pub fn run(args: &GenerateArgs) -> Result<(), String> {
     }
 }
 
-/// The derivation and the module source, reporting each stage.
+/// The warnings of the derivation and the module source, reporting each stage.
 fn generate(
     robot: &robodyn_codegen::model::Robot,
     report: &mut dyn FnMut(robodyn_codegen::progress::Stage),
-) -> Result<(Derivation, String), String> {
+) -> Result<(Vec<String>, String), String> {
+    if robot.is_floating() {
+        let d = FloatingDerivation::with_progress(robot, report).map_err(|e| e.to_string())?;
+        let src = robodyn_codegen::emit::floating::module(&d, &Default::default(), report)
+            .map_err(|e| format!("internal error: {e}"))?;
+        return Ok((robodyn_codegen::builder::floating_warnings(&d), src));
+    }
     let d = Derivation::with_progress(robot, report).map_err(|e| e.to_string())?;
     let src = module::module_with_progress(&d, &Default::default(), report)
         .map_err(|e| format!("internal error: {e}"))?;
-    Ok((d, src))
+    Ok((robodyn_codegen::builder::warnings(&d), src))
 }

@@ -36,6 +36,11 @@ pub struct ImportArgs {
     /// without it such a joint is an error naming it.
     #[arg(long)]
     pub independent_mimic: bool,
+    /// Give the model a floating base: the base link (with every link fixed to it) becomes a
+    /// free body, configuration `(position, quaternion x y z w, joints)`, velocity `(linear,
+    /// angular in the base frame, joint rates)`, gravity in world coordinates.
+    #[arg(long)]
+    pub floating: bool,
     /// Model name (default: the URDF robot name as an identifier).
     #[arg(long)]
     pub name: Option<String>,
@@ -87,6 +92,9 @@ fn command_line(args: &ImportArgs) -> String {
     if args.independent_mimic {
         parts.push("--independent-mimic".to_string());
     }
+    if args.floating {
+        parts.push("--floating".to_string());
+    }
     if let Some(name) = &args.name {
         parts.push(format!("--name {name}"));
     }
@@ -105,6 +113,7 @@ fn rewrite_model(args: &ImportArgs) -> Result<(), String> {
         || !args.locks.is_empty()
         || args.snap_angles
         || args.independent_mimic
+        || args.floating
         || args.name.is_some()
     {
         return Err(format!(
@@ -140,6 +149,7 @@ pub fn run(args: &ImportArgs) -> Result<(), String> {
         name: args.name.clone(),
         snap_angles: args.snap_angles,
         independent_mimic: args.independent_mimic,
+        floating: args.floating,
         ..ImportOptions::default()
     };
     let source = UrdfSource::Path(&args.urdf);

@@ -100,6 +100,7 @@ impl Printer<'_> {
                 }
             }
             Var::Input(i) => format!("u{i}"),
+            Var::Base(i) => format!("base{i}"),
         }
     }
     /// An expression, expanded into a canonical sum when small enough.
@@ -162,6 +163,10 @@ fn latex_name(n: &str) -> String {
 
 /// Runs the subcommand.
 pub fn run(args: &ShowArgs) -> Result<(), String> {
+    let robot = model_arg::load(&args.model)?;
+    if robot.is_floating() {
+        return show_floating(&robot, args);
+    }
     let d = model_arg::derive(&args.model)?;
     let style = match args.format {
         Format::Text => Style::Text,
@@ -405,6 +410,69 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
     }
     crate::model_arg::emit(&out)?;
     Ok(())
+}
+
+/// `show` of a floating-base model: its coordinates, its coefficients with their closed forms
+/// and, with `--stats`, the operation counts beside the numeric recursions'.
+fn show_floating(robot: &robodyn_codegen::model::Robot, args: &ShowArgs) -> Result<(), String> {
+    use robodyn_codegen::emit::floating::{configuration_names, velocity_names};
+    if !args.fix.is_empty() {
+        return Err(format!(
+            "model `{}` has a floating base: `--fix` (reduced dynamics) is not supported for floating bases yet",
+            robot.name
+        ));
+    }
+    let d = robodyn_codegen::floating::FloatingDerivation::new(robot).map_err(|e| e.to_string())?;
+    let mut out = String::new();
+    let mut line = |s: String| {
+        out.push_str(&s);
+        out.push('\n');
+    };
+    line(format!("model {} (floating base)", robot.name));
+    line(format!(
+        "configuration q ({}): {}",
+        robot.dof() + 7,
+        configuration_names(&d).join(", ")
+    ));
+    line(format!(
+        "velocity v ({}): {}",
+        robot.dof() + 6,
+        velocity_names(&d).join(", ")
+    ));
+    let names = |v: Var| -> String {
+        match v {
+            Var::Param(i) => robot.symbols[i as usize].name.clone(),
+            other => format!("{other:?}"),
+        }
+    };
+    for (label, set) in [
+        ("inertial coefficients a_M", &d.inertial),
+        ("coefficients a", &d.dynamic),
+    ] {
+        line(format!("{label} (p = {}):", set.len()));
+        for (k, (n, &v)) in set.names.iter().zip(&set.values).enumerate() {
+            line(format!(
+                "  a{} = {n} = {}",
+                k + 1,
+                render(&d.arena, v, Style::Text, &names)
+            ));
+        }
+    }
+    if args.stats {
+        line(String::new());
+        line("operation counts: generated code, and the numeric recursion it replaces on the same model (generic numbers)".into());
+        line(format!(
+            "{:<28} {:>8} {:>8} {:>8}   {:>10} {:>10}",
+            "function", "mul", "add", "sin/cos", "rec. mul", "rec. add"
+        ));
+        for (name, c, rc) in robodyn_codegen::mechanics::reference::floating_side_by_side(&d) {
+            line(format!(
+                "{name:<28} {:>8} {:>8} {:>8}   {:>10} {:>10}",
+                c.mul, c.add, c.trig, rc.mul, rc.add
+            ));
+        }
+    }
+    crate::model_arg::emit(&out)
 }
 
 /// `show --fix`: the reduced model's blocks, written with the inertial (M) and dynamic (n)

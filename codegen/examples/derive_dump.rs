@@ -31,6 +31,7 @@ fn main() {
             Qdd(i) => format!("dd{}", names[i as usize]),
             Coef(i) => gn[i as usize].clone(),
             Input(i) => format!("u{i}"),
+            Base(i) => format!("base{i}"),
         }
     };
     use robodyn_codegen::expr::print::{Style, render};

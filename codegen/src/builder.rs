@@ -68,6 +68,24 @@ pub enum Error {
     /// Two models share a name.
     #[error("two models are named `{0}`: model names must be unique within one build")]
     DuplicateModel(String),
+    /// A reduced model (locked joints) of a floating-base model.
+    #[error(
+        "reduced model `{reduced}`: model `{model}` has a floating base; holding joints of a floating-base model fixed is not supported yet (lock them in the model instead: `robodyn import --lock JOINT=VALUE`)"
+    )]
+    FloatingReduction {
+        /// The reduced model.
+        reduced: String,
+        /// The floating-base model.
+        model: String,
+    },
+    /// An option the floating-base generator does not support.
+    #[error(
+        "model `{model}` has a floating base: its generated code needs the runtime crate (std, f64); `float32` and `no_std` are not supported for floating bases yet"
+    )]
+    FloatingOptions {
+        /// Model name.
+        model: String,
+    },
 }
 
 /// One generated module.
@@ -227,6 +245,7 @@ impl Builder {
         let mut derived: Vec<(Option<usize>, Derivation)> = Vec::new();
         let explicit = self.models.len();
         let mut robots: Vec<(Option<usize>, Robot)> = Vec::new();
+        let mut floating: Vec<(Option<usize>, String)> = Vec::new();
         for (k, p) in self.model_paths()?.iter().enumerate() {
             robots.push(((k < explicit).then_some(k), model::load(p)?));
         }
@@ -236,6 +255,11 @@ impl Builder {
         for (k, robot) in robots {
             if out.iter().any(|g| g.name == robot.name) {
                 return Err(Error::DuplicateModel(robot.name));
+            }
+            if robot.is_floating() {
+                out.push(generate_floating(&robot, &self.emit)?);
+                floating.push((k, robot.name.clone()));
+                continue;
             }
             let d = Derivation::new(&robot)?;
             let source = module::module(&d, &self.emit).map_err(|e| Error::Emit {
@@ -257,6 +281,18 @@ impl Builder {
                     .checked_sub(1)
                     .and_then(|k| derived.iter().position(|(i, _)| *i == Some(k))),
             };
+            let on_floating = match (&r.model, r.after) {
+                (Some(name), _) => floating.iter().find(|(_, f)| f == name),
+                (None, after) => after
+                    .checked_sub(1)
+                    .and_then(|k| floating.iter().find(|(i, _)| *i == Some(k))),
+            };
+            if let (None, Some((_, model))) = (pos, on_floating) {
+                return Err(Error::FloatingReduction {
+                    reduced: r.name.clone(),
+                    model: model.clone(),
+                });
+            }
             let Some(pos) = pos else {
                 return Err(Error::UnknownModel {
                     reduced: r.name.clone(),
@@ -393,6 +429,9 @@ fn load_urdf(u: &UrdfSpec) -> Result<Robot, Error> {
 
 /// Generates the module source for a resolved robot (pure).
 pub fn generate_robot(robot: &Robot, opts: &EmitOptions) -> Result<String, Error> {
+    if robot.is_floating() {
+        return generate_floating(robot, opts).map(|g| g.source);
+    }
     let d = Derivation::new(robot)?;
     module::module(&d, opts).map_err(|e| Error::Emit {
         model: robot.name.clone(),
@@ -402,26 +441,60 @@ pub fn generate_robot(robot: &Robot, opts: &EmitOptions) -> Result<String, Error
 
 /// Warnings about a derivation that a user should see (nearly dependent parameters).
 pub fn warnings(d: &Derivation) -> Vec<String> {
+    warnings_of(&d.robot, &d.grouped.names, &d.inertial, &d.dynamic)
+}
+
+/// The warnings of a floating-base derivation (as [`warnings`]).
+pub fn floating_warnings(d: &crate::floating::FloatingDerivation) -> Vec<String> {
+    warnings_of(&d.robot, &d.grouped.names, &d.inertial, &d.dynamic)
+}
+
+/// The module of floating-base `robot` ([`crate::floating`], [`crate::emit::floating`]).
+fn generate_floating(robot: &Robot, opts: &EmitOptions) -> Result<Generated, Error> {
+    if !opts.runtime() {
+        return Err(Error::FloatingOptions {
+            model: robot.name.clone(),
+        });
+    }
+    let d = crate::floating::FloatingDerivation::new(robot)?;
+    let source = crate::emit::floating::module(&d, opts, &mut |_| {}).map_err(|e| Error::Emit {
+        model: robot.name.clone(),
+        message: e.to_string(),
+    })?;
+    Ok(Generated {
+        name: robot.name.clone(),
+        path: robot.path.clone(),
+        source,
+        warnings: floating_warnings(&d),
+    })
+}
+
+fn warnings_of(
+    robot: &Robot,
+    grouped: &[String],
+    inertial: &crate::derivation::CoefficientSet,
+    dynamic: &crate::derivation::CoefficientSet,
+) -> Vec<String> {
     let mut out = Vec::new();
-    let name = &d.robot.name;
-    for n in crate::model::angles::near_special(&d.robot) {
+    let name = &robot.name;
+    for n in crate::model::angles::near_special(robot) {
         out.push(format!(
             "model `{name}`: {}: honoured as written (nothing folds, the generated code is slower); set `snap_angles = true` in [model] (or import with `robodyn import --snap-angles`) to use the exact value",
             n.describe()
         ));
     }
-    for n in &d.robot.snapped {
+    for n in &robot.snapped {
         out.push(format!(
             "model `{name}`: {}: snapped to {} (snap_angles = true)",
             n.describe(),
             n.exact_text()
         ));
     }
-    for (label, set) in [("inertial", &d.inertial), ("dynamic", &d.dynamic)] {
+    for (label, set) in [("inertial", inertial), ("dynamic", dynamic)] {
         for &(k, res) in &set.basis.near {
             out.push(format!(
-                "model `{}`: {label} coefficient `{}` is nearly dependent on the others (relative residual {res:.1e}); the model probably rounds an angle (1.5708 for pi/2): it is kept so that the model stays exact",
-                d.robot.name, d.grouped.names[k]
+                "model `{name}`: {label} coefficient `{}` is nearly dependent on the others (relative residual {res:.1e}); the model probably rounds an angle (1.5708 for pi/2): it is kept so that the model stays exact",
+                grouped[k]
             ));
         }
     }

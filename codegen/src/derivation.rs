@@ -112,9 +112,14 @@ pub enum DerivationError {
         /// Cause.
         source: BasisError,
     },
+    /// The model has a floating base: its outputs are a [`crate::floating::FloatingDerivation`].
+    #[error(
+        "model `{0}` has a floating base (`[base] type = \"floating\"`): this needs the floating-base derivation (robodyn_codegen::floating::FloatingDerivation); the fixed-base tools (partial and time derivatives, C(q, q̇), elastic control, reduced dynamics) do not support floating bases yet"
+    )]
+    FloatingBase(String),
 }
 
-fn vars(a: &mut Arena, n: usize, f: fn(u32) -> Var) -> Vec<Id> {
+pub(crate) fn vars(a: &mut Arena, n: usize, f: fn(u32) -> Var) -> Vec<Id> {
     (0..n).map(|i| a.var(f(i as u32))).collect()
 }
 
@@ -129,6 +134,9 @@ impl Derivation {
         robot: &Robot,
         progress: &mut dyn FnMut(Stage),
     ) -> Result<Self, DerivationError> {
+        if robot.is_floating() {
+            return Err(DerivationError::FloatingBase(robot.name.clone()));
+        }
         progress(Stage::Mechanics);
         let mut a = Arena::new();
         let chain = Chain::new(&mut a, robot);
@@ -230,7 +238,6 @@ impl Derivation {
             inertial: &inertial,
             dynamic: &dynamic,
             grouped: &grouped,
-            nq,
         };
         let plain = Chain {
             shared: false,
@@ -402,17 +409,16 @@ impl Derivation {
 
 /// Which coefficient set an expression is written with.
 #[derive(Debug, Clone, Copy)]
-enum Coefs {
+pub(crate) enum Coefs {
     Inertial,
     Dynamic,
 }
 
 /// The coefficient sets that the generated functions are written with.
-struct Sets<'s> {
-    inertial: &'s CoefficientSet,
-    dynamic: &'s CoefficientSet,
-    grouped: &'s Grouped,
-    nq: usize,
+pub(crate) struct Sets<'s> {
+    pub(crate) inertial: &'s CoefficientSet,
+    pub(crate) dynamic: &'s CoefficientSet,
+    pub(crate) grouped: &'s Grouped,
 }
 
 impl Sets<'_> {
@@ -426,7 +432,13 @@ impl Sets<'_> {
     /// `exprs` in the grouped parameters, rewritten with the coefficients of one set:
     /// coefficients outside the set → 0, merged ones → their combination of kept ones, and
     /// (with `fold`) coefficients whose closed form is a constant → that constant.
-    fn restrict(&self, a: &mut Arena, which: Coefs, exprs: &[Id], fold: bool) -> Vec<Id> {
+    pub(crate) fn restrict(
+        &self,
+        a: &mut Arena,
+        which: Coefs,
+        exprs: &[Id],
+        fold: bool,
+    ) -> Vec<Id> {
         self.restrict_scaled(a, which, exprs, fold, Number::one())
     }
 
@@ -480,10 +492,10 @@ impl Sets<'_> {
 
     /// The regressor of `tau` (grouped parameters) for one set, row-major `nq × p`: the
     /// derivatives of the restricted `tau` with respect to each kept coefficient.
-    fn columns(&self, a: &mut Arena, which: Coefs, tau: &[Id]) -> Vec<Id> {
+    pub(crate) fn columns(&self, a: &mut Arena, which: Coefs, tau: &[Id]) -> Vec<Id> {
         let tau = self.restrict(a, which, tau, false);
         let set = self.get(which);
-        let mut out = vec![a.zero(); self.nq * set.len()];
+        let mut out = vec![a.zero(); tau.len() * set.len()];
         for (col, &c) in set.grouped.iter().enumerate() {
             debug_assert!(c < self.grouped.names.len());
             let mut d = Differentiator::new(Var::Coef(c as u32));
@@ -525,7 +537,7 @@ fn christoffel(a: &mut Arena, m: &[Vec<Id>], qd: &[Id]) -> Vec<Id> {
 }
 
 /// Splits a row-major flat matrix into rows of `cols`.
-fn rows(flat: &[Id], cols: usize) -> Vec<Vec<Id>> {
+pub(crate) fn rows(flat: &[Id], cols: usize) -> Vec<Vec<Id>> {
     if cols == 0 {
         return vec![Vec::new(); flat.len()];
     }
@@ -597,7 +609,7 @@ fn cheapest(
 
 /// The outputs of one generated function under the recursive formulation (`shared`: per-body
 /// quantities kept as shared temporaries) or the expanded one (`plain`), whichever costs less.
-fn cheaper(
+pub(crate) fn cheaper(
     a: &mut Arena,
     shared: &Chain,
     plain: &Chain,
@@ -608,7 +620,12 @@ fn cheaper(
 
 /// Kinematics of the named frames, each function (pose, Jacobian, `J̇q̇`) in its cheaper
 /// formulation (see [`candidates`]).
-fn frames(a: &mut Arena, robot: &Robot, shared: &Chain, plain: &Chain) -> Vec<FrameKinematics> {
+pub(crate) fn frames(
+    a: &mut Arena,
+    robot: &Robot,
+    shared: &Chain,
+    plain: &Chain,
+) -> Vec<FrameKinematics> {
     let mut all = candidates(
         a,
         |a| kinematics::frames(a, robot, shared),
@@ -638,7 +655,7 @@ fn frames(a: &mut Arena, robot: &Robot, shared: &Chain, plain: &Chain) -> Vec<Fr
 }
 
 /// Removes the coefficients of `set` whose values depend linearly on kept ones.
-fn merge_values(
+pub(crate) fn merge_values(
     a: &mut Arena,
     robot: &Robot,
     forms: &[Id],
@@ -682,7 +699,7 @@ fn merge_values(
     })
 }
 
-fn coefficient_set(a: &mut Arena, g: &Grouped, basis: Basis) -> CoefficientSet {
+pub(crate) fn coefficient_set(a: &mut Arena, g: &Grouped, basis: Basis) -> CoefficientSet {
     let mut names = Vec::new();
     let mut values = Vec::new();
     for (i, &k) in basis.kept.iter().enumerate() {

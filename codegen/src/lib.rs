@@ -22,6 +22,7 @@ pub mod derivatives;
 pub mod emit;
 pub mod expr;
 pub mod factor;
+pub mod floating;
 pub mod jets;
 pub mod mechanics;
 pub mod model;

@@ -88,6 +88,7 @@ impl<'d> Evaluator<'d> {
             Var::Qdd(i) => qdd[i as usize],
             Var::Coef(k) => s.position(k as usize).map_or(f64::NAN, |p| coefs[p]),
             Var::Input(i) => inputs.get(i as usize).copied().unwrap_or(f64::NAN),
+            Var::Base(_) => f64::NAN,
         })
     }
 
@@ -265,4 +266,70 @@ pub struct FrameValues {
     pub jacobian: Vec<Vec<f64>>,
     /// `J̇ q̇`.
     pub jdot_qd: Vec<f64>,
+}
+
+/// Numerical evaluation of a [`crate::floating::FloatingDerivation`] (what `robodyn eval` prints
+/// for a floating-base model): `q` has `7 + nq` entries (position, quaternion `x y z w`, joints),
+/// `v` and `a` `6 + nq` (base linear and angular velocity in the base frame, joint rates).
+pub struct FloatingEvaluator<'d> {
+    d: &'d crate::floating::FloatingDerivation,
+    params: Vec<f64>,
+    inertial: Vec<f64>,
+    dynamic: Vec<f64>,
+}
+
+impl<'d> FloatingEvaluator<'d> {
+    /// An evaluator for parameter values `params` (one per symbol, in model order).
+    pub fn new(d: &'d crate::floating::FloatingDerivation, params: Vec<f64>) -> Self {
+        FloatingEvaluator {
+            inertial: d.coefficient_values(&d.inertial, &params),
+            dynamic: d.coefficient_values(&d.dynamic, &params),
+            d,
+            params,
+        }
+    }
+    /// Inertial coefficient values `a_M`.
+    pub fn inertial_coefficients(&self) -> &[f64] {
+        &self.inertial
+    }
+    /// Dynamic coefficient values `a`.
+    pub fn coefficients(&self) -> &[f64] {
+        &self.dynamic
+    }
+    /// `outs` at `(q, v, a)` with forces `tau` (`Var::Input`), in the inertial (`dynamic =
+    /// false`) or the dynamic coefficients.
+    pub fn eval(
+        &self,
+        outs: &[Id],
+        dynamic: bool,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        tau: &[f64],
+    ) -> Vec<f64> {
+        let (set, vals) = if dynamic {
+            (&self.d.dynamic, &self.dynamic)
+        } else {
+            (&self.d.inertial, &self.inertial)
+        };
+        let at = |x: &[f64], i: usize| x.get(i).copied().unwrap_or(f64::NAN);
+        Program::new(&self.d.arena, outs).eval(&|var| match var {
+            Var::Param(i) => self.params[i as usize],
+            Var::Base(k) if k < 7 => at(q, k as usize),
+            Var::Base(k) if k < 13 => at(v, k as usize - 7),
+            Var::Base(k) => at(a, k as usize - 13),
+            Var::Q(i) => at(q, 7 + i as usize),
+            Var::Qd(i) => at(v, 6 + i as usize),
+            Var::Qdd(i) => at(a, 6 + i as usize),
+            Var::Coef(k) => set.position(k as usize).map_or(f64::NAN, |p| vals[p]),
+            Var::Input(k) => at(tau, k as usize),
+        })
+    }
+    /// Rows of `cols` entries.
+    pub fn rows(v: Vec<f64>, cols: usize) -> Vec<Vec<f64>> {
+        if cols == 0 {
+            return vec![Vec::new(); v.len()];
+        }
+        v.chunks(cols).map(|c| c.to_vec()).collect()
+    }
 }

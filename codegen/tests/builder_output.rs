@@ -13,7 +13,8 @@ fn models() -> PathBuf {
 fn generation_is_deterministic_and_path_free() {
     let b = robodyn_codegen::Builder::new()
         .model("../models/planar_2r_elastic.toml")
-        .model("../models/panda.toml");
+        .model("../models/panda.toml")
+        .model("../models/solo12.toml");
     let here = std::env::current_dir().expect("cwd");
     std::env::set_current_dir(env!("CARGO_MANIFEST_DIR")).expect("cd");
     let first = b.generate().expect("generates");
@@ -83,4 +84,27 @@ fn missing_out_dir_is_an_error_not_a_panic() {
             .expect_err("no OUT_DIR");
         assert!(err.to_string().contains("OUT_DIR"), "{err}");
     }
+}
+
+#[test]
+fn floating_base_limits_are_errors_naming_the_model() {
+    // holding joints of a floating-base model fixed
+    let err = robodyn_codegen::Builder::new()
+        .model(models().join("solo12.toml"))
+        .reduced_of("solo12", "solo12_locked", &["fl_haa"])
+        .generate()
+        .expect_err("not supported");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("solo12_locked") && msg.contains("floating base"),
+        "{msg}"
+    );
+    // no_std code of a floating-base model
+    let err = robodyn_codegen::Builder::new()
+        .model(models().join("solo12.toml"))
+        .no_std()
+        .generate()
+        .expect_err("not supported");
+    let msg = err.to_string();
+    assert!(msg.contains("`solo12`") && msg.contains("no_std"), "{msg}");
 }

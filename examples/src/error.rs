@@ -23,6 +23,8 @@ pub enum ExampleError {
         /// The runtime's error.
         source: SnsError,
     },
+    /// A constrained-dynamics computation failed.
+    Constraint(robodyn::constrained::ConstraintError),
     /// A simulation setting is out of range (named, with its value).
     InvalidSetting {
         /// The setting.
@@ -46,6 +48,7 @@ impl fmt::Display for ExampleError {
         match self {
             Self::Dynamics { t, source } => write!(f, "forward dynamics at t = {t} s: {source}"),
             Self::Sns { t, source } => write!(f, "SNS at t = {t} s: {source}"),
+            Self::Constraint(source) => write!(f, "constrained dynamics: {source}"),
             Self::InvalidSetting { what, value } => {
                 write!(f, "{what} = {value} is out of range")
             }
@@ -55,11 +58,19 @@ impl fmt::Display for ExampleError {
     }
 }
 
+impl ExampleError {
+    /// A constrained-dynamics error (for `map_err`).
+    pub fn constraint(source: robodyn::constrained::ConstraintError) -> Self {
+        Self::Constraint(source)
+    }
+}
+
 impl std::error::Error for ExampleError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             Self::Dynamics { source, .. } => Some(source),
             Self::Sns { source, .. } => Some(source),
+            Self::Constraint(source) => Some(source),
             Self::Io { source, .. } => Some(source),
             Self::InvalidSetting { .. } | Self::Plot(_) => None,
         }

@@ -8,6 +8,8 @@
 //! - [`elastic_circle`]: the elastic 2R (reduced rotor model) with its tip on a circle, feedback
 //!   linearization against a rigid motor PD.
 //! - [`sns_path`]: SNS at the acceleration level on the seed's 4R along a Cartesian circle.
+//! - [`solo12_standing`]: the floating-base quadruped solo12 standing on its four feet, gravity
+//!   compensation through the contact Jacobians.
 //! - [`plot`]: the SVG figures (plotters, SVG backend only).
 //!
 //! Every example writes its figure under `target/examples/` of the workspace ([`output_path`]).
@@ -18,6 +20,7 @@ robodyn::include_model!("planar_2r_elastic");
 robodyn::include_model!("planar_4r");
 robodyn::include_model!("planar_2r_elastic_simplified");
 robodyn::include_model!("scara_elastic");
+robodyn::include_model!("solo12");
 
 pub mod elastic_2r;
 pub mod elastic_circle;
@@ -25,6 +28,7 @@ pub mod error;
 pub mod integrate;
 pub mod plot;
 pub mod sns_path;
+pub mod solo12_standing;
 pub mod user_robot;
 
 pub use error::ExampleError;

@@ -42,6 +42,8 @@ pub enum DynamicsError {
     },
     /// The inertia matrix is not positive definite (non-physical parameters).
     NotPositiveDefinite,
+    /// A floating base's configuration is unusable (a quaternion of zero norm).
+    Configuration(crate::floating::FloatingBaseError),
 }
 
 impl fmt::Display for DynamicsError {
@@ -56,11 +58,20 @@ impl fmt::Display for DynamicsError {
                 f,
                 "the inertia matrix is not positive definite: check masses and inertias"
             ),
+            DynamicsError::Configuration(e) => write!(f, "{e}"),
         }
     }
 }
 
 impl std::error::Error for DynamicsError {}
+
+/// Checks that the floating-base configuration `q` (position, quaternion `x y z w`, joints) has
+/// a quaternion of finite, nonzero norm (the generated functions normalize it).
+pub fn check_quaternion<const N: usize>(q: &SVector<f64, N>) -> Result<(), DynamicsError> {
+    crate::floating::orientation(q.as_slice())
+        .map(|_| ())
+        .map_err(DynamicsError::Configuration)
+}
 
 /// Checks that every component of `v` is finite.
 pub fn check_finite<const N: usize>(
@@ -212,6 +223,62 @@ pub trait Kinematics<const N: usize> {
         q: &SVector<f64, N>,
         qd: &SVector<f64, N>,
     ) -> SVector<f64, 6>;
+}
+
+/// The generated functions of a floating-base model (`[base] type = "floating"`), with `NQ`
+/// configuration entries `q = (position, quaternion x y z w, joints)` and `NV = NQ − 1`
+/// velocity coordinates `v = (base linear, base angular velocity in the base frame, joint
+/// rates)`, Pinocchio's free-flyer convention. Frames and the centre of mass are in world
+/// coordinates; Jacobians are LOCAL_WORLD_ALIGNED with the base's six columns first.
+pub trait FloatingBase<const NQ: usize, const NV: usize> {
+    /// The model's frames.
+    type Frame: Copy + 'static;
+    /// Every frame, in model order.
+    const FRAMES: &'static [Self::Frame];
+    /// Names of the velocity coordinates (the base's six, then the joints).
+    const COORDINATES: [&'static str; NV];
+    /// `M(q)` (NV × NV).
+    fn mass_matrix(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NV, NV>;
+    /// `τ(q, v, a)`: the base wrench in the base frame (force, torque), then joint forces.
+    fn inverse_dynamics(
+        &self,
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        a: &SVector<f64, NV>,
+    ) -> SVector<f64, NV>;
+    /// `g(q)`.
+    fn gravity(&self, q: &SVector<f64, NQ>) -> SVector<f64, NV>;
+    /// `c(q, v)`.
+    fn coriolis(&self, q: &SVector<f64, NQ>, v: &SVector<f64, NV>) -> SVector<f64, NV>;
+    /// `a = M⁻¹ (τ − c − g − τ_j)`, checked.
+    fn forward_dynamics(
+        &self,
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        tau: &SVector<f64, NV>,
+    ) -> Result<SVector<f64, NV>, DynamicsError>;
+    /// Pose of `frame` in the world.
+    fn pose(&self, frame: Self::Frame, q: &SVector<f64, NQ>) -> Pose;
+    /// Jacobian of `frame` (6 × NV).
+    fn jacobian(&self, frame: Self::Frame, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NV>;
+    /// Drift `J̇ v` of `frame` at `a = 0`.
+    fn jacobian_dot_v(
+        &self,
+        frame: Self::Frame,
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+    ) -> SVector<f64, 6>;
+    /// Centroidal momentum matrix `A_g(q)` (linear, then angular momentum about the centre of
+    /// mass, world axes).
+    fn centroidal_map(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NV>;
+    /// `Ȧ_g(q, v) v`.
+    fn centroidal_map_dot_v(&self, q: &SVector<f64, NQ>, v: &SVector<f64, NV>) -> SVector<f64, 6>;
+    /// Centre of mass in the world.
+    fn center_of_mass(&self, q: &SVector<f64, NQ>) -> SVector<f64, 3>;
+    /// Jacobian of the centre of mass (3 × NV).
+    fn center_of_mass_jacobian(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, 3, NV>;
+    /// Total mass.
+    fn total_mass(&self) -> f64;
 }
 
 /// First-order derivatives of the dynamics: what model-predictive control, DDP/iLQR, trajectory

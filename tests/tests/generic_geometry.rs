@@ -35,10 +35,16 @@ fn total(c: OpCount) -> usize {
     c.mul + c.add
 }
 
-/// Generated count ≤ numeric recursion count, function by function.
+/// Generated count ≤ numeric recursion count, function by function (a floating base's functions
+/// against the floating-base recursions).
 fn check_counts(robot: &Robot) {
-    let d = Derivation::new(robot).expect("derives");
-    for (name, generated, rec) in reference::side_by_side(&d) {
+    let pairs = if robot.is_floating() {
+        let d = robodyn_codegen::floating::FloatingDerivation::new(robot).expect("derives");
+        reference::floating_side_by_side(&d)
+    } else {
+        reference::side_by_side(&Derivation::new(robot).expect("derives"))
+    };
+    for (name, generated, rec) in pairs {
         assert!(
             total(generated) <= total(rec),
             "{}: {name}: generated {generated:?} costs more than the numeric recursion {rec:?}",

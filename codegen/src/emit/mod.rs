@@ -1,9 +1,10 @@
 //! Rust emission: expressions to straight-line code ([`code`]), identifiers ([`names`]) and the
-//! whole generated module ([`module`]), each function in a portable and an AVX2+FMA copy chosen at
+//! whole generated module ([`module`]; [`floating`] for a floating base), each function in a portable and an AVX2+FMA copy chosen at
 //! run time (`multiversion`).
 
 pub mod code;
 mod derivatives;
+pub mod floating;
 mod jets;
 pub mod module;
 mod multiversion;

@@ -56,6 +56,9 @@ pub(crate) struct Ctx<'d> {
     pub(crate) flavor: code::Flavor,
     /// See [`EmitOptions::dispatched`].
     pub(crate) dispatched: bool,
+    /// A floating-base model: coordinates are read from `q` (position, quaternion, joints), `v`
+    /// and `a` (base then joints) instead of `q`, `qd`, `qdd`.
+    pub(crate) floating: bool,
 }
 
 /// Doc attributes for `text`: one `#[doc]` per line, wrapped at 96 columns (prettyplease prints
@@ -118,7 +121,37 @@ impl Ctx<'_> {
     }
 
     pub(crate) fn leaf(&self, coefs: Coefs) -> impl Fn(Var) -> TokenStream + '_ {
+        let floating = self.floating;
         move |v| match v {
+            Var::Q(i) if floating => {
+                let i = idx(i as usize + 7);
+                quote! { q[#i] }
+            }
+            Var::Qd(i) if floating => {
+                let i = idx(i as usize + 6);
+                quote! { v[#i] }
+            }
+            Var::Qdd(i) if floating => {
+                let i = idx(i as usize + 6);
+                quote! { a[#i] }
+            }
+            Var::Base(k) => {
+                let k = k as usize;
+                match k {
+                    0..7 => {
+                        let i = idx(k);
+                        quote! { q[#i] }
+                    }
+                    7..13 => {
+                        let i = idx(k - 7);
+                        quote! { v[#i] }
+                    }
+                    _ => {
+                        let i = idx(k - 13);
+                        quote! { a[#i] }
+                    }
+                }
+            }
             Var::Q(i) => {
                 let i = idx(i as usize);
                 quote! { q[#i] }
@@ -256,7 +289,7 @@ impl Ctx<'_> {
         quote! { { #(#stmts)* [#(#outputs),*] } }
     }
 
-    fn coefficient_docs(&self, set: &CoefficientSet) -> String {
+    pub(crate) fn coefficient_docs(&self, set: &CoefficientSet) -> String {
         let syms = &self.symbols;
         let namer = |v: Var| match v {
             Var::Param(i) => syms[i as usize].name.clone(),
@@ -308,6 +341,7 @@ pub fn module_with_progress(
         dynamic: &d.dynamic,
         flavor: opts.flavor(),
         dispatched: opts.dispatched(),
+        floating: false,
     };
     let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
     let robot = &d.robot;

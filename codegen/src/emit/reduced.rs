@@ -23,6 +23,7 @@ pub fn module(d: &Derivation, r: &Reduction, opts: &EmitOptions) -> Result<Strin
         dynamic: &d.dynamic,
         flavor: opts.flavor(),
         dispatched: opts.dispatched(),
+        floating: false,
     };
     let names_all = d.robot.coordinate_names();
     let free: Vec<&str> = r.free.iter().map(|&i| names_all[i].as_str()).collect();

@@ -38,6 +38,9 @@ pub enum Var {
     Coef(u32),
     /// An extra input of a generated function (meaning set by its creator).
     Input(u32),
+    /// An entry of a floating base's state ([`crate::floating`]): `0..7` the configuration's
+    /// position and quaternion `x y z w`, `7..13` the velocity, `13..19` the acceleration.
+    Base(u32),
 }
 
 /// One node of the expression DAG.

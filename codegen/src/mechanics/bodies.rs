@@ -39,6 +39,9 @@ pub struct Dynamics {
     pub motor_coord: Vec<Option<usize>>,
     /// Number of generalized coordinates.
     pub nq: usize,
+    /// The floating base body's parameters in the base frame (with the rigid part of the rotors
+    /// it carries); `None` for a fixed base.
+    pub base: Option<Std>,
 }
 
 impl Dynamics {
@@ -63,29 +66,13 @@ pub fn physical(a: &mut Arena, robot: &Robot, chain: &Chain) -> Dynamics {
     }
     let mut bodies = Vec::with_capacity(n);
     for (j, joint) in robot.joints.iter().enumerate() {
-        let l = &joint.link;
-        let m = lower(&l.mass, a);
-        let c_l = [
-            lower(&l.com[0], a),
-            lower(&l.com[1], a),
-            lower(&l.com[2], a),
-        ];
-        let ic: Vec<Id> = l.inertia.iter().map(|s| lower(s, a)).collect();
-        let post = chain.post[j];
-        // centre and inertia in body axes
-        let c = post.point(a, &c_l);
-        let t = [
-            [ic[0], ic[3], ic[4]],
-            [ic[3], ic[1], ic[5]],
-            [ic[4], ic[5], ic[2]],
-        ];
-        let rt = spatial::mat_mul(a, &post.r, &t);
-        let rtr = spatial::mat_mul(a, &rt, &spatial::transpose(&post.r));
-        let ic_b = [
-            rtr[0][0], rtr[1][1], rtr[2][2], rtr[0][1], rtr[0][2], rtr[1][2],
-        ];
-        bodies.push(Std::from_com(a, m, c, ic_b));
+        bodies.push(link_parameters(a, &joint.link, Some(&chain.post[j])));
     }
+    // the floating base body, in its own frame
+    let mut base = match &robot.base {
+        crate::model::Base::Fixed => None,
+        crate::model::Base::Floating { link } => Some(link_parameters(a, link, None)),
+    };
     // rigid part of each rotor, on the body that carries it
     let mut rotors = vec![None; n];
     for (j, joint) in robot.joints.iter().enumerate() {
@@ -95,9 +82,9 @@ pub fn physical(a: &mut Arena, robot: &Robot, chain: &Chain) -> Dynamics {
         let trans = lower(&mo.transverse, a);
         let ratio = lower(&mo.ratio, a);
         rotors[j] = Some(Rotor { spin: axial, ratio });
-        let Some(carrier) = chain.parent[j] else {
+        if chain.parent[j].is_none() && base.is_none() {
             continue; // carried by the fixed base
-        };
+        }
         let z = a.zero();
         let rigid = if robot.simplified_rotors {
             Std::from_com(a, mass, [z; 3], [z; 6])
@@ -106,7 +93,11 @@ pub fn physical(a: &mut Arena, robot: &Robot, chain: &Chain) -> Dynamics {
         };
         let at: Transform = chain.c[j];
         let moved = rigid.moved(a, &at);
-        bodies[carrier] = bodies[carrier].plus(a, &moved);
+        match (chain.parent[j], &mut base) {
+            (Some(carrier), _) => bodies[carrier] = bodies[carrier].plus(a, &moved),
+            (None, Some(b)) => *b = b.plus(a, &moved),
+            (None, None) => {}
+        }
     }
     let opt = |a: &mut Arena, s: &Option<crate::model::Scalar>| s.as_ref().map(|x| lower(x, a));
     let stiffness = robot.joints.iter().map(|j| opt(a, &j.stiffness)).collect();
@@ -135,5 +126,36 @@ pub fn physical(a: &mut Arena, robot: &Robot, chain: &Chain) -> Dynamics {
         simplified: robot.simplified_rotors,
         motor_coord,
         nq: robot.dof(),
+        base,
+    }
+}
+
+/// Standard parameters of `l` in body axes: its link frame is `post` in the body frame (the
+/// identity when `None`: the base, whose body frame is its link frame).
+fn link_parameters(a: &mut Arena, l: &crate::model::Link, post: Option<&Transform>) -> Std {
+    let m = lower(&l.mass, a);
+    let c_l = [
+        lower(&l.com[0], a),
+        lower(&l.com[1], a),
+        lower(&l.com[2], a),
+    ];
+    let ic: Vec<Id> = l.inertia.iter().map(|s| lower(s, a)).collect();
+    let t = [
+        [ic[0], ic[3], ic[4]],
+        [ic[3], ic[1], ic[5]],
+        [ic[4], ic[5], ic[2]],
+    ];
+    match post {
+        // centre and inertia in body axes
+        Some(post) => {
+            let c = post.point(a, &c_l);
+            let rt = spatial::mat_mul(a, &post.r, &t);
+            let rtr = spatial::mat_mul(a, &rt, &spatial::transpose(&post.r));
+            let ic_b = [
+                rtr[0][0], rtr[1][1], rtr[2][2], rtr[0][1], rtr[0][2], rtr[1][2],
+            ];
+            Std::from_com(a, m, c, ic_b)
+        }
+        None => Std::from_com(a, m, c_l, [ic[0], ic[1], ic[2], ic[3], ic[4], ic[5]]),
     }
 }

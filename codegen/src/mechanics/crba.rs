@@ -17,14 +17,37 @@ use crate::model::JointKind;
 
 /// `M(q)` as an `nq × nq` matrix of expressions (row-major, symmetric).
 pub fn mass_matrix(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Vec<Vec<Id>> {
+    composite(a, chain, d, false)
+}
+
+/// `M(q)` of a floating-base model (`d.base` set), `(6 + nq) × (6 + nq)`: the base's linear and
+/// angular velocity coordinates (base frame) first, then the `nq` joint and motor coordinates.
+/// The base block is the spatial inertia of the whole robot about the base origin; the base row
+/// of a joint is its unit-rate momentum (force, then moment) in base coordinates.
+pub fn mass_matrix_floating(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Vec<Vec<Id>> {
+    composite(a, chain, d, true)
+}
+
+fn composite(a: &mut Arena, chain: &Chain, d: &Dynamics, floating: bool) -> Vec<Vec<Id>> {
     let n = chain.len();
     let z = a.zero();
-    let mut m = vec![vec![z; d.nq]; d.nq];
+    // coordinate offset of the joints: the base's six come first
+    let o = if floating { 6 } else { 0 };
+    let nv = d.nq + o;
+    let mut m = vec![vec![z; nv]; nv];
     let steps: Vec<Transform> = (0..n).map(|j| chain.step(a, j)).collect();
     // composite inertias, tip to base
     let mut comp: Vec<Std> = d.bodies.clone();
+    let mut comp_base = match (floating, d.base) {
+        (true, Some(b)) => Some(b),
+        (true, None) => Some(Std::zero(a)),
+        (false, _) => None,
+    };
     for j in (0..n).rev() {
-        let Some(p) = chain.parent[j] else { continue };
+        let parent = chain.parent[j];
+        if parent.is_none() && comp_base.is_none() {
+            continue;
+        }
         // a revolute step is Rz(q) then the fixed transform: rotate about z first (cheaply)
         let moved = match (chain.kinds[j], chain.trig[j]) {
             (JointKind::Revolute, Some((c, s))) => {
@@ -33,12 +56,43 @@ pub fn mass_matrix(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Vec<Vec<Id>> {
             }
             _ => comp[j].moved(a, &steps[j]),
         };
-        let sum = comp[p].plus(a, &moved);
-        comp[p] = Std::from_array(sum.to_array().map(|x| chain.keep(a, x)));
+        let into = match parent {
+            Some(p) => &mut comp[p],
+            None => comp_base.as_mut().expect("checked above"),
+        };
+        let sum = into.plus(a, &moved);
+        *into = Std::from_array(sum.to_array().map(|x| chain.keep(a, x)));
     }
+    // `i`, `j`: coordinates of the joints' numbering (the base's rows are written directly)
     let add = |a: &mut Arena, m: &mut Vec<Vec<Id>>, i: usize, j: usize, v: Id| {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
-        m[i][j] = a.add2(m[i][j], v);
+        m[i + o][j + o] = a.add2(m[i + o][j + o], v);
+    };
+    // the base block: [[m·1, −[h]×], [[h]×, I_O]] of the whole robot about the base origin
+    if let Some(c) = &comp_base {
+        let h = c.h;
+        let t = c.tensor();
+        for k in 0..3 {
+            m[k][k] = c.m;
+            for l in 0..3 {
+                m[3 + k][3 + l] = t[k][l];
+            }
+        }
+        // [h]× = [[0, −hz, hy], [hz, 0, −hx], [−hy, hx, 0]]; the upper block −[h]×
+        let (nx, ny, nz) = (a.neg(h[0]), a.neg(h[1]), a.neg(h[2]));
+        let upper = [[z, h[2], ny], [nz, z, h[0]], [h[1], nx, z]];
+        for k in 0..3 {
+            for l in 0..3 {
+                m[k][3 + l] = upper[k][l];
+            }
+        }
+    }
+    // the base rows of a momentum `(f, n)` of body `j`'s frame that reached the root
+    let base_rows = |a: &mut Arena, m: &mut Vec<Vec<Id>>, col: usize, f: Vec3, n: Vec3| {
+        for k in 0..3 {
+            m[k][col] = a.add2(m[k][col], f[k]);
+            m[3 + k][col] = a.add2(m[3 + k][col], n[k]);
+        }
     };
     for j in 0..n {
         let c = &comp[j];
@@ -55,9 +109,13 @@ pub fn mass_matrix(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Vec<Vec<Id>> {
         };
         let diag = project(chain.kinds[j], &f, &nn);
         add(a, &mut m, j, j, diag);
-        propagate(a, chain, &steps, j, f, nn, &mut |a, i, v| {
+        let root = propagate(a, chain, &steps, j, f, nn, &mut |a, i, v| {
             add(a, &mut m, i, j, v)
         });
+        if floating {
+            let (f0, n0) = to_base(a, chain, &steps, root);
+            base_rows(a, &mut m, j + o, f0, n0);
+        }
     }
     // rotors
     for j in 0..n {
@@ -65,21 +123,30 @@ pub fn mass_matrix(a: &mut Arena, chain: &Chain, d: &Dynamics) -> Vec<Vec<Id>> {
         let s = d.spin_coord(j);
         let r2 = a.mul([rot.ratio, rot.ratio, rot.spin]);
         add(a, &mut m, s, s, r2);
-        let Some(k) = chain.parent[j].filter(|_| !d.simplified) else {
+        if d.simplified || (chain.parent[j].is_none() && !floating) {
             continue;
-        };
-        // spin momentum r·Ia·z of the rotor frame, in the carrier's (body λ(j)) coordinates
+        }
+        // spin momentum r·Ia·z of the rotor frame, in the carrier's (body λ(j), or the
+        // floating base) coordinates
         let ria = a.mul2(rot.ratio, rot.spin);
         let axis = [chain.c[j].r[0][2], chain.c[j].r[1][2], chain.c[j].r[2][2]];
         let nn = spatial::scale(a, ria, &axis);
         let f = spatial::zero3(a);
+        let Some(k) = chain.parent[j] else {
+            base_rows(a, &mut m, s + o, f, nn);
+            continue;
+        };
         let v = project(chain.kinds[k], &f, &nn);
         add(a, &mut m, k, s, v);
-        propagate(a, chain, &steps, k, f, nn, &mut |a, i, v| {
+        let root = propagate(a, chain, &steps, k, f, nn, &mut |a, i, v| {
             add(a, &mut m, i, s, v)
         });
+        if floating {
+            let (f0, n0) = to_base(a, chain, &steps, root);
+            base_rows(a, &mut m, s + o, f0, n0);
+        }
     }
-    for i in 0..d.nq {
+    for i in 0..nv {
         for j in 0..i {
             m[i][j] = m[j][i];
         }
@@ -94,9 +161,26 @@ fn project(kind: JointKind, f: &Vec3, n: &Vec3) -> Id {
     }
 }
 
+/// A force/moment pair in the frame of root body `k` (the last of [`propagate`]), in base
+/// coordinates about the base origin.
+fn to_base(
+    a: &mut Arena,
+    chain: &Chain,
+    steps: &[Transform],
+    (k, f, n): (usize, Vec3, Vec3),
+) -> (Vec3, Vec3) {
+    let t = &steps[k];
+    let rf = spatial::mat_vec(a, &t.r, &f);
+    let rn = spatial::mat_vec(a, &t.r, &n);
+    let pf = spatial::cross(a, &t.p, &rf);
+    let ns = spatial::add(a, &rn, &pf);
+    (chain.keep3(a, &rf), chain.keep3(a, &ns))
+}
+
 /// Carries a force/moment pair from body `from` down to the base, calling `sink(i, projection)`
 /// for every ancestor joint `i` of `from` (the other entries of the column stay structural
-/// zeros: a joint off the path to the base does not see the body).
+/// zeros: a joint off the path to the base does not see the body); returns the root body
+/// reached and the pair in its frame.
 fn propagate(
     a: &mut Arena,
     chain: &Chain,
@@ -105,7 +189,7 @@ fn propagate(
     mut f: Vec3,
     mut n: Vec3,
     sink: &mut dyn FnMut(&mut Arena, usize, Id),
-) {
+) -> (usize, Vec3, Vec3) {
     let mut k = from;
     while let Some(p) = chain.parent[k] {
         let t = &steps[k];
@@ -119,4 +203,5 @@ fn propagate(
         sink(a, p, v);
         k = p;
     }
+    (k, f, n)
 }

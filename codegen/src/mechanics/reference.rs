@@ -67,8 +67,27 @@ impl Inputs {
     }
 }
 
+/// A model whose every number is an opaque input (see the module documentation).
+struct Opaque {
+    a: Arena,
+    chain: Chain,
+    d: Dynamics,
+    /// The inertial parameters' inputs (the regressor's columns).
+    params: Vec<Var>,
+}
+
 /// The operation counts of the numeric recursions of `robot`.
 pub fn counts(robot: &Robot) -> Reference {
+    let Opaque {
+        a,
+        chain,
+        d,
+        params,
+    } = opaque(robot);
+    counts_of(robot, a, chain, d, params)
+}
+
+fn opaque(robot: &Robot) -> Opaque {
     let mut a = Arena::new();
     let mut inputs = Inputs(0);
     let model = Chain::new(&mut a, robot);
@@ -114,6 +133,15 @@ pub fn counts(robot: &Robot) -> Reference {
         .map(|&x| inputs.like(&mut a, x))
         .collect();
     let gravity = inputs.vec3(&mut a);
+    // a floating base's ten parameters: regressor columns too
+    let first_base = inputs.0;
+    let base = phys
+        .base
+        .map(|_| Std::from_array(std::array::from_fn(|_| inputs.next(&mut a))));
+    let params: Vec<Var> = params
+        .into_iter()
+        .chain((first_base..inputs.0).map(Var::Input))
+        .collect();
     let d = Dynamics {
         bodies: generic_bodies,
         rotors,
@@ -121,8 +149,25 @@ pub fn counts(robot: &Robot) -> Reference {
         viscous,
         coulomb,
         gravity,
+        base,
         ..phys
     };
+    Opaque {
+        a,
+        chain,
+        d,
+        params,
+    }
+}
+
+/// [`counts`], continued.
+fn counts_of(
+    robot: &Robot,
+    mut a: Arena,
+    chain: Chain,
+    d: Dynamics,
+    params: Vec<Var>,
+) -> Reference {
     let nq = d.nq;
     let vars = |a: &mut Arena, f: fn(u32) -> Var| -> Vec<Id> {
         (0..nq).map(|i| a.var(f(i as u32))).collect()
@@ -218,4 +263,138 @@ pub fn side_by_side(d: &Derivation) -> Vec<(String, OpCount, OpCount)> {
     fns.into_iter()
         .map(|(name, outs, rec)| (name, stats::count(&d.arena, &outs), rec))
         .collect()
+}
+
+/// The floating-base counterpart of [`side_by_side`]: every generated function of `d` with its
+/// count and that of the same recursions run numerically (the base's state, its ten parameters
+/// and gravity opaque inputs; the orientation computed from the quaternion as the generated
+/// code does). `M` is counted over its upper triangle.
+pub fn floating_side_by_side(
+    d: &crate::floating::FloatingDerivation,
+) -> Vec<(String, OpCount, OpCount)> {
+    use crate::floating as fl;
+    let Opaque {
+        mut a,
+        chain,
+        d: dy,
+        params,
+    } = opaque(&d.robot);
+    let nq = dy.nq;
+    let nv = nq + 6;
+    let qd: Vec<Id> = (0..nq).map(|i| a.var(Var::Qd(i as u32))).collect();
+    let qdd: Vec<Id> = (0..nq).map(|i| a.var(Var::Qdd(i as u32))).collect();
+    let zeros = vec![a.zero(); nq];
+    let r = fl::rotation(&mut a);
+    let g = dy.gravity;
+    let full = fl::base_motion(&mut a, &r, &g, true, true);
+    let still = fl::base_motion(&mut a, &r, &g, false, false);
+    let moving = fl::base_motion(&mut a, &r, &g, true, false);
+    let accel = fl::base_motion(&mut a, &r, &g, false, true);
+    let m = super::crba::mass_matrix_floating(&mut a, &chain, &dy);
+    let upper: Vec<Id> = (0..nv).flat_map(|i| m[i][i..].to_vec()).collect();
+    let id = |a: &mut Arena, b: &rnea::BaseMotion, v: &[Id], w: &[Id], t: Terms| {
+        rnea::inverse_dynamics_floating(a, &chain, &dy, b, v, w, t)
+    };
+    let tau = id(&mut a, &full, &qd, &qdd, Terms::ALL);
+    let grav = id(&mut a, &still, &zeros, &zeros, Terms::RIGID);
+    let cor = id(&mut a, &moving, &qd, &zeros, Terms::INERTIAL);
+    let tau_m = id(&mut a, &accel, &zeros, &qdd, Terms::INERTIAL);
+    let columns = |a: &mut Arena, t: &[Id]| -> Vec<Id> {
+        let mut out = Vec::new();
+        for &p in &params {
+            let mut diff = Differentiator::new(p);
+            out.extend(t.iter().map(|&x| diff.diff(a, x)));
+        }
+        out
+    };
+    let y = columns(&mut a, &tau);
+    let ym = columns(&mut a, &tau_m);
+    let p_b = [0u32, 1, 2].map(|k| a.var(Var::Base(k)));
+    let v_b = [7u32, 8, 9].map(|k| a.var(Var::Base(k)));
+    let w_b = [10u32, 11, 12].map(|k| a.var(Var::Base(k)));
+    let frames: Vec<(OpCount, OpCount)> = kinematics::frames(&mut a, &d.robot, &chain)
+        .iter()
+        .map(|f| {
+            let w = fl::world_frame(&mut a, f, &r, &p_b, &v_b, &w_b, &qd);
+            (
+                stats::count(&a, &w.jacobian.concat()),
+                stats::count(&a, &w.jdot_v),
+            )
+        })
+        .collect();
+    let (c_l, _) = fl::com_local(&mut a, &m);
+    let ag = fl::centroidal(&mut a, &r, &c_l, &m[..6]);
+    let drift_rows: Vec<Vec<Id>> = cor[..6].iter().map(|&x| vec![x]).collect();
+    let ag_dot = fl::centroidal(&mut a, &r, &c_l, &drift_rows);
+    let tau_in: Vec<Id> = (0..nv)
+        .map(|k| a.var(Var::Input(1_000_000 + k as u32)))
+        .collect();
+    let rhs: Vec<Id> = (0..nv)
+        .map(|k| {
+            let h = a.add2(cor[k], grav[k]);
+            let h = a.share(h);
+            a.sub(tau_in[k], h)
+        })
+        .collect();
+    let fd = crate::factor::ltdl(&mut a, &m).solve(&mut a, &rhs);
+    let rec: Vec<(String, Vec<Id>, OpCount)> = vec![
+        (
+            "mass_matrix".into(),
+            d.upper_mass_matrix(),
+            stats::count(&a, &upper),
+        ),
+        (
+            "inverse_dynamics".into(),
+            d.inverse_dynamics.clone(),
+            stats::count(&a, &tau),
+        ),
+        ("gravity".into(), d.gravity.clone(), stats::count(&a, &grav)),
+        (
+            "coriolis".into(),
+            d.coriolis.clone(),
+            stats::count(&a, &cor),
+        ),
+        (
+            "inertial_regressor".into(),
+            d.inertial_regressor.concat(),
+            stats::count(&a, &ym),
+        ),
+        (
+            "regressor".into(),
+            d.regressor.concat(),
+            stats::count(&a, &y),
+        ),
+        (
+            "forward_dynamics".into(),
+            d.forward_dynamics.clone(),
+            stats::count(&a, &fd),
+        ),
+        (
+            "centroidal_map".into(),
+            d.centroidal_map.concat(),
+            stats::count(&a, &ag.concat()),
+        ),
+        (
+            "centroidal_map_dot_v".into(),
+            d.centroidal_drift.clone(),
+            stats::count(&a, &ag_dot.concat()),
+        ),
+    ];
+    let mut out: Vec<(String, OpCount, OpCount)> = rec
+        .into_iter()
+        .map(|(name, outs, r)| (name, stats::count(&d.arena, &outs), r))
+        .collect();
+    for (f, (j, jd)) in d.frames.iter().zip(frames) {
+        out.push((
+            format!("{}_jacobian", f.name),
+            stats::count(&d.arena, &f.jacobian.concat()),
+            j,
+        ));
+        out.push((
+            format!("{}_jacobian_dot_v", f.name),
+            stats::count(&d.arena, &f.jdot_v),
+            jd,
+        ));
+    }
+    out
 }

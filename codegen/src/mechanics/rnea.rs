@@ -47,6 +47,19 @@ impl Terms {
     };
 }
 
+/// The motion of a floating base, in the base frame: the linear velocity of its origin and its
+/// angular velocity (`v`), their time derivatives (`a`: Pinocchio's free-flyer acceleration,
+/// the spatial acceleration in body coordinates), and gravity in base coordinates.
+#[derive(Debug, Clone, Copy)]
+pub struct BaseMotion {
+    /// Linear, then angular velocity.
+    pub v: [Id; 6],
+    /// Linear, then angular acceleration (derivatives of `v`).
+    pub a: [Id; 6],
+    /// Gravity in base coordinates (`Rᵀ g`).
+    pub gravity: [Id; 3],
+}
+
 /// Generalized forces `τ(q, q̇, q̈)` for the given velocity and acceleration expressions
 /// (`qd`, `qdd` of length `nq`; positions are the `Var::Q` of the chain).
 pub fn inverse_dynamics(
@@ -57,18 +70,70 @@ pub fn inverse_dynamics(
     qdd: &[Id],
     terms: Terms,
 ) -> Vec<Id> {
+    recursion(a, chain, d, None, qd, qdd, terms).0
+}
+
+/// The generalized forces of a floating-base model (`d.base` set): the wrench on the base in
+/// base coordinates (force, then torque about its origin), then the `nq` joint and motor
+/// forces, for base motion `base` and joint rates `qd`, `qdd`.
+pub fn inverse_dynamics_floating(
+    a: &mut Arena,
+    chain: &Chain,
+    d: &Dynamics,
+    base: &BaseMotion,
+    qd: &[Id],
+    qdd: &[Id],
+    terms: Terms,
+) -> Vec<Id> {
+    let (tau, wrench) = recursion(a, chain, d, Some(base), qd, qdd, terms);
+    let z = a.zero();
+    wrench.unwrap_or([z; 6]).into_iter().chain(tau).collect()
+}
+
+/// Newton–Euler over the tree; with a floating base also the base's wrench.
+fn recursion(
+    a: &mut Arena,
+    chain: &Chain,
+    d: &Dynamics,
+    base: Option<&BaseMotion>,
+    qd: &[Id],
+    qdd: &[Id],
+    terms: Terms,
+) -> (Vec<Id>, Option<[Id; 6]>) {
     let n = chain.len();
     let z = a.zero();
     let mut tau = vec![z; d.nq];
     let steps: Vec<Transform> = (0..n).map(|j| chain.step(a, j)).collect();
     let ez = spatial::ez(a);
-    let base_acc = if terms.gravity {
-        let g = d.gravity;
-        [a.neg(g[0]), a.neg(g[1]), a.neg(g[2])]
+    let gravity = base.map_or(d.gravity, |b| b.gravity);
+    let g_acc = if terms.gravity {
+        [a.neg(gravity[0]), a.neg(gravity[1]), a.neg(gravity[2])]
     } else {
         spatial::zero3(a)
     };
     let zero3 = spatial::zero3(a);
+    // the base's motion: at rest and accelerating by −g, or the floating base's own (origin
+    // acceleration a + ω × v − g)
+    let root = match base {
+        None => (zero3, zero3, g_acc, [[z; 3]; 3]),
+        Some(b) => {
+            let v = [b.v[0], b.v[1], b.v[2]];
+            let w = [b.v[3], b.v[4], b.v[5]];
+            let dv = [b.a[0], b.a[1], b.a[2]];
+            let dw = [b.a[3], b.a[4], b.a[5]];
+            let wv = spatial::cross(a, &w, &v);
+            let acc = spatial::add(a, &dv, &wv);
+            let acc = spatial::add(a, &acc, &g_acc);
+            let acc = chain.keep3(a, &acc);
+            let um = spatial::u_matrix(a, &w, &dw);
+            let u = [
+                chain.keep3(a, &um[0]),
+                chain.keep3(a, &um[1]),
+                chain.keep3(a, &um[2]),
+            ];
+            (w, dw, acc, u)
+        }
+    };
     let mut ws: Vec<Vec3> = Vec::with_capacity(n);
     let mut dws: Vec<Vec3> = Vec::with_capacity(n);
     let mut accs: Vec<Vec3> = Vec::with_capacity(n);
@@ -78,7 +143,7 @@ pub fn inverse_dynamics(
         // the parent's motion (the base: at rest, accelerating by −g)
         let (w, dw, acc, u) = match chain.parent[j] {
             Some(p) => (ws[p], dws[p], accs[p], us[p]),
-            None => (zero3, zero3, base_acc, [[z; 3]; 3]),
+            None => root,
         };
         let t = &steps[j];
         // origin acceleration of frame j expressed in the parent: acc + U p, where
@@ -136,22 +201,36 @@ pub fn inverse_dynamics(
         f.push(chain.keep3(a, &fj));
         nn.push(chain.keep3(a, &nj));
     }
-    // rotors: own equation and couple on the carrier
+    // the floating base's own wrench
+    let mut base_wrench: Option<(Vec3, Vec3)> = match (base, &d.base) {
+        (Some(_), Some(body)) => {
+            let (f0, n0) = body.wrench(a, &root.0, &root.1, &root.2);
+            Some((chain.keep3(a, &f0), chain.keep3(a, &n0)))
+        }
+        (Some(_), None) => Some((zero3, zero3)),
+        (None, _) => None,
+    };
+    // rotors: own equation and couple on the carrier (a link, or the floating base)
     for j in 0..n {
         let Some(rot) = d.rotors[j] else { continue };
         let s = d.spin_coord(j);
         let rs_dd = a.mul2(rot.ratio, qdd[s]);
         let carrier = match chain.parent[j] {
-            Some(p) if !d.simplified => p,
+            Some(p) if !d.simplified => Some(p),
+            None if !d.simplified && base_wrench.is_some() => None,
             _ => {
                 let v = a.mul([rot.ratio, rot.spin, rs_dd]);
                 tau[s] = a.add2(tau[s], v);
                 continue;
             }
         };
+        let (w_c, dw_c) = match carrier {
+            Some(p) => (ws[p], dws[p]),
+            None => (root.0, root.1),
+        };
         let c = &chain.c[j];
-        let w_r = spatial::mat_t_vec(a, &c.r, &ws[carrier]);
-        let dw_r = spatial::mat_t_vec(a, &c.r, &dws[carrier]);
+        let w_r = spatial::mat_t_vec(a, &c.r, &w_c);
+        let dw_r = spatial::mat_t_vec(a, &c.r, &dw_c);
         let sum = a.add2(dw_r[2], rs_dd);
         let v = a.mul([rot.ratio, rot.spin, sum]);
         tau[s] = a.add2(tau[s], v);
@@ -162,7 +241,11 @@ pub fn inverse_dynamics(
         let couple_r = spatial::add(a, &acc_s, &gyro);
         let couple_r = spatial::scale(a, rot.spin, &couple_r);
         let couple = spatial::mat_vec(a, &c.r, &couple_r);
-        nn[carrier] = spatial::add(a, &nn[carrier], &couple);
+        match (carrier, &mut base_wrench) {
+            (Some(p), _) => nn[p] = spatial::add(a, &nn[p], &couple),
+            (None, Some(bw)) => bw.1 = spatial::add(a, &bw.1, &couple),
+            (None, None) => {}
+        }
     }
     // backward pass
     for j in (0..n).rev() {
@@ -170,20 +253,35 @@ pub fn inverse_dynamics(
             JointKind::Revolute => a.add2(tau[j], nn[j][2]),
             JointKind::Prismatic => a.add2(tau[j], f[j][2]),
         };
-        if let Some(p) = chain.parent[j] {
-            let t = &steps[j];
-            let rf = spatial::mat_vec(a, &t.r, &f[j]);
-            let rn = spatial::mat_vec(a, &t.r, &nn[j]);
-            let pf = spatial::cross(a, &t.p, &rf);
-            let np = spatial::add(a, &rn, &pf);
-            let fs = spatial::add(a, &f[p], &rf);
-            let ns = spatial::add(a, &nn[p], &np);
-            f[p] = chain.keep3(a, &fs);
-            nn[p] = chain.keep3(a, &ns);
+        let parent = chain.parent[j];
+        if parent.is_none() && base_wrench.is_none() {
+            continue;
+        }
+        let t = &steps[j];
+        let rf = spatial::mat_vec(a, &t.r, &f[j]);
+        let rn = spatial::mat_vec(a, &t.r, &nn[j]);
+        let pf = spatial::cross(a, &t.p, &rf);
+        let np = spatial::add(a, &rn, &pf);
+        let (fp, np_) = match (parent, &base_wrench) {
+            (Some(p), _) => (f[p], nn[p]),
+            (None, Some(bw)) => *bw,
+            (None, None) => continue,
+        };
+        let fs = spatial::add(a, &fp, &rf);
+        let ns = spatial::add(a, &np_, &np);
+        let (fs, ns) = (chain.keep3(a, &fs), chain.keep3(a, &ns));
+        match (parent, &mut base_wrench) {
+            (Some(p), _) => {
+                f[p] = fs;
+                nn[p] = ns;
+            }
+            (None, Some(bw)) => *bw = (fs, ns),
+            (None, None) => {}
         }
     }
     extra_forces(a, d, qd, terms, &mut tau);
-    tau
+    let wrench = base_wrench.map(|(f0, n0)| [f0[0], f0[1], f0[2], n0[0], n0[1], n0[2]]);
+    (tau, wrench)
 }
 
 /// A run of consecutive revolute joints with parallel axes (`C_j` a rotation about z, the

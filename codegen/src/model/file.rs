@@ -32,6 +32,9 @@ pub struct ModelFile {
     /// Model-level settings.
     #[serde(default)]
     pub model: ModelSection,
+    /// The base: fixed to the world (default) or a free-floating body.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<Spanned<BaseSpec>>,
     /// Named parameters, in file order.
     #[serde(default)]
     pub parameters: IndexMap<String, Spanned<ParamSpec>>,
@@ -41,6 +44,18 @@ pub struct ModelFile {
     /// Named frames attached to links (tool, end-effector, camera, ...).
     #[serde(default)]
     pub frames: Vec<Spanned<FrameSpec>>,
+}
+
+/// The `[base]` table.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseSpec {
+    /// `"fixed"` (default) or `"floating"`.
+    #[serde(rename = "type", default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<Spanned<String>>,
+    /// Mass properties of the floating base body, in the base frame (only for `"floating"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<Spanned<LinkSpec>>,
 }
 
 /// The `[model]` table.

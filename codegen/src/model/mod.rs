@@ -11,5 +11,5 @@ pub mod urdf;
 
 pub use diagnostics::ModelError;
 pub use resolve::{load, parse_str};
-pub use robot::{Frame, Geometry, Joint, JointKind, Link, Motor, Robot, Symbol};
+pub use robot::{Base, Frame, Geometry, Joint, JointKind, Link, Motor, Robot, Symbol};
 pub use scalar::Scalar;

@@ -6,7 +6,7 @@
 use super::diagnostics::{self, Diagnostic, ModelError};
 use super::file::{self, ModelFile, ParamSpec, SScalar};
 use super::robot::{
-    Frame, Friction, Geometry, Joint, JointKind, Limits, Link, Motor, Robot, Symbol,
+    Base, Frame, Friction, Geometry, Joint, JointKind, Limits, Link, Motor, Robot, Symbol,
 };
 use super::scalar::{self, ParseError, Scalar, Unresolved};
 use crate::expr::Number;
@@ -150,6 +150,8 @@ impl Resolver<'_> {
             None => zero3(),
         };
 
+        let base = self.base(raw);
+
         let mut joints = Vec::new();
         let mut seen: HashMap<String, Range<usize>> = HashMap::new();
         for j in &raw.joints {
@@ -255,6 +257,7 @@ impl Resolver<'_> {
             source: raw.model.source.clone(),
             symbols: self.symbols.clone(),
             gravity,
+            base,
             simplified_rotors: raw.model.simplified_rotors.unwrap_or(false),
             joints,
             frames,
@@ -294,6 +297,51 @@ impl Resolver<'_> {
             robot.snapped = super::angles::snap(&mut robot);
         }
         robot
+    }
+
+    /// The `[base]` table: fixed (the default) or floating with the base body's mass properties.
+    fn base(&mut self, raw: &ModelFile) -> Base {
+        let Some(spec) = &raw.base else {
+            return Base::Fixed;
+        };
+        let b = spec.get_ref();
+        let floating = match &b.kind {
+            None => false,
+            Some(k) => match k.get_ref().as_str() {
+                "fixed" => false,
+                "floating" => true,
+                other => {
+                    self.err_help(
+                        k.span(),
+                        format!("unknown base type `{other}`"),
+                        "use `type = \"fixed\"` (the default) or `type = \"floating\"`",
+                    );
+                    return Base::Fixed;
+                }
+            },
+        };
+        match (&b.link, floating) {
+            (Some(l), true) => Base::Floating {
+                link: Box::new(self.link(l, "base")),
+            },
+            (None, true) => {
+                self.err_help(
+                    spec.span(),
+                    "a floating base needs the mass properties of its body",
+                    "add `link = { mass = ..., com = [...], inertia = { ... } }` under `[base]` (mass 0 for a massless base)",
+                );
+                Base::Fixed
+            }
+            (Some(l), false) => {
+                self.err_help(
+                    l.span(),
+                    "a fixed base has no dynamics: its `link` would be ignored",
+                    "remove `link`, or make the base free with `type = \"floating\"`",
+                );
+                Base::Fixed
+            }
+            (None, false) => Base::Fixed,
+        }
     }
 
     /// Resolves each joint's `parent` key (omitted: the previous joint). A parent must be declared
@@ -816,40 +864,7 @@ impl Resolver<'_> {
         }
         let geometry = self.geometry(js, &name);
 
-        let ls = js.link.get_ref();
-        let mass = match &ls.mass {
-            Some(m) => {
-                let v = self.value(m);
-                if let Some(x) = v.as_ref().and_then(|v| self.nominal(v).map(|x| (v, x))) {
-                    if x.1 < 0.0 {
-                        let msg = format!(
-                            "mass of link `{name}` is negative ({})",
-                            Self::shown(x.0, x.1)
-                        );
-                        self.diags
-                            .push(Self::nominal_help(Diagnostic::new(m.span(), msg), x.0));
-                    }
-                }
-                v.unwrap_or_else(Scalar::zero)
-            }
-            None => {
-                self.err_help(
-                    js.link.span(),
-                    format!("link of joint `{name}` has no `mass`"),
-                    "add `mass = ...` (0 for a massless link)",
-                );
-                Scalar::zero()
-            }
-        };
-        let com = ls
-            .com
-            .as_ref()
-            .and_then(|v| self.vec3(v, "com"))
-            .unwrap_or_else(zero3);
-        let inertia = match &ls.inertia {
-            Some(i) => self.inertia(i, &name),
-            None => std::array::from_fn(|_| Scalar::zero()),
-        };
+        let link = self.link(&js.link, &name);
 
         let motor = js.motor.as_ref().map(|m| {
             let ms = m.get_ref();
@@ -921,12 +936,61 @@ impl Resolver<'_> {
             parent: None,
             kind,
             geometry,
-            link: Link { mass, com, inertia },
+            link,
             motor,
             stiffness,
             friction,
             limits,
         }
+    }
+
+    /// Mass properties of a link (`what` names its owner in messages: "joint `q1`", "the base").
+    fn link(&mut self, spec: &Spanned<file::LinkSpec>, name: &str) -> Link {
+        let what = if name == "base" {
+            "the base".to_string()
+        } else {
+            format!("joint `{name}`")
+        };
+        let ls = spec.get_ref();
+        let mass = match &ls.mass {
+            Some(m) => {
+                let v = self.value(m);
+                if let Some(x) = v.as_ref().and_then(|v| self.nominal(v).map(|x| (v, x))) {
+                    if x.1 < 0.0 {
+                        let msg = if name == "base" {
+                            format!("mass of the base is negative ({})", Self::shown(x.0, x.1))
+                        } else {
+                            format!(
+                                "mass of link `{name}` is negative ({})",
+                                Self::shown(x.0, x.1)
+                            )
+                        };
+                        self.diags
+                            .push(Self::nominal_help(Diagnostic::new(m.span(), msg), x.0));
+                    }
+                }
+                v.unwrap_or_else(Scalar::zero)
+            }
+            None => {
+                self.err_help(
+                    spec.span(),
+                    format!("link of {what} has no `mass`"),
+                    "add `mass = ...` (0 for a massless link)",
+                );
+                Scalar::zero()
+            }
+        };
+        let com = ls
+            .com
+            .as_ref()
+            .and_then(|v| self.vec3(v, "com"))
+            .unwrap_or_else(zero3);
+        let inertia = match &ls.inertia {
+            Some(i) => self.inertia(i, name),
+            None => std::array::from_fn(|_| Scalar::zero()),
+        };
+
+        Link { mass, com, inertia }
     }
 
     fn geometry(&mut self, js: &file::JointSpec, name: &str) -> Geometry {

@@ -145,6 +145,21 @@ pub struct Frame {
     pub rpy: [Scalar; 3],
 }
 
+/// What the tree is mounted on.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Base {
+    /// Fixed to the world: the base frame is the world frame.
+    #[default]
+    Fixed,
+    /// A free body with six degrees of freedom of its own (Pinocchio's free flyer): the
+    /// configuration starts with its position in the world and a unit quaternion `x y z w`, the
+    /// velocity with its linear and angular velocity in the base frame.
+    Floating {
+        /// Mass properties of the base body, in the base frame.
+        link: Box<Link>,
+    },
+}
+
 /// A validated robot model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Robot {
@@ -158,8 +173,10 @@ pub struct Robot {
     pub source: Option<String>,
     /// Symbolic parameters, in file order.
     pub symbols: Vec<Symbol>,
-    /// Gravity in the base frame.
+    /// Gravity in the base frame (a fixed base) or in the world frame (a floating base).
     pub gravity: [Scalar; 3],
+    /// The base (`[base]`).
+    pub base: Base,
     /// Neglect the carrier's angular velocity in rotor kinetic energy.
     pub simplified_rotors: bool,
     /// The chain.
@@ -227,6 +244,10 @@ impl Robot {
             k = self.joints[x].parent;
         }
         false
+    }
+    /// True for a floating base.
+    pub fn is_floating(&self) -> bool {
+        matches!(self.base, Base::Floating { .. })
     }
     /// Nominal values of all symbols (`None` if some symbol has none).
     pub fn nominal_values(&self) -> Option<Vec<f64>> {

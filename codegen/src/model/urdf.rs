@@ -53,8 +53,8 @@ pub use error::UrdfImportError;
 use self::chain::{Chain, ChainJoint, Extent, MotionKind};
 use self::rigid::Vec3;
 use super::file::{
-    FrameSpec, InertiaSpec, JointSpec, LimitsSpec, LinkSpec, ModelFile, ModelSection, OriginSpec,
-    ParamSpec, SScalar, Scalar, SymbolSpec,
+    BaseSpec, FrameSpec, InertiaSpec, JointSpec, LimitsSpec, LinkSpec, ModelFile, ModelSection,
+    OriginSpec, ParamSpec, SScalar, Scalar, SymbolSpec,
 };
 
 /// Where the URDF comes from.
@@ -87,6 +87,9 @@ pub struct ImportOptions {
     /// parser does by default); otherwise such a joint is an error naming it (lock it, or
     /// choose this).
     pub independent_mimic: bool,
+    /// Give the model a floating base (`[base] type = "floating"`) whose body is the base link
+    /// with every link fixed to it; gravity is then in world coordinates.
+    pub floating: bool,
 }
 
 impl Default for ImportOptions {
@@ -97,6 +100,7 @@ impl Default for ImportOptions {
             gravity: [0.0, 0.0, -9.81],
             snap_angles: false,
             independent_mimic: false,
+            floating: false,
         }
     }
 }
@@ -345,7 +349,17 @@ fn link_spec(
     coordinate: &str,
     params: &mut Option<Parameters<'_>>,
 ) -> Result<LinkSpec, UrdfImportError> {
-    let m = &joint.mass;
+    mass_spec(&joint.mass, coordinate, &joint.links, params)
+}
+
+/// The `link = { ... }` of mass properties `m`, whose symbols (with `--symbolic-inertia`) are
+/// named after `coordinate` and documented with the URDF `links` they merge.
+fn mass_spec(
+    m: &rigid::MassProps,
+    coordinate: &str,
+    links: &[String],
+    params: &mut Option<Parameters<'_>>,
+) -> Result<LinkSpec, UrdfImportError> {
     let i = &m.inertia;
     let values = [
         m.mass, m.com[0], m.com[1], m.com[2], i[0][0], i[1][1], i[2][2], i[0][1], i[0][2], i[1][2],
@@ -356,7 +370,7 @@ fn link_spec(
             Some(p) => p.symbol(
                 format!("{coordinate}_{suffix}"),
                 values[k],
-                inertia_parameter_doc(coordinate, Some(&joint.links), what),
+                inertia_parameter_doc(coordinate, Some(links), what),
             ),
             None => Ok(num(values[k])),
         }
@@ -466,12 +480,29 @@ fn build_model(
             chain.joints.len()
         ),
         Extent::Tree => format!(
-            "URDF robot '{}', tree below {base} ({} joints{locked})",
+            "URDF robot '{}', tree below {base} ({} joints{locked}{})",
             chain.robot_name,
-            chain.joints.len()
+            chain.joints.len(),
+            if options.floating {
+                "; floating base"
+            } else {
+                ""
+            }
         ),
     };
     let source = source_text(file, &chain.robot_name);
+    let base = match options.floating {
+        true => Some(spanned(BaseSpec {
+            kind: Some(spanned("floating".to_string())),
+            link: Some(spanned(mass_spec(
+                &chain.base_mass,
+                "base",
+                &chain.base_links,
+                &mut params,
+            )?)),
+        })),
+        false => None,
+    };
     Ok(ModelFile {
         model: ModelSection {
             name: Some(spanned(name)),
@@ -485,6 +516,7 @@ fn build_model(
         parameters: params.map(|p| p.map).unwrap_or_default(),
         joints,
         frames,
+        base,
     })
 }
 

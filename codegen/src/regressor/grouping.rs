@@ -29,6 +29,12 @@ pub enum Kind {
         /// Component.
         component: usize,
     },
+    /// A standard parameter component of the floating base body (index into
+    /// `inertia::STD_NAMES`).
+    Base {
+        /// Component.
+        component: usize,
+    },
     /// Axial rotor inertia of a joint's motor.
     Rotor(usize),
     /// Stiffness of a joint.
@@ -83,9 +89,15 @@ fn order(kind: JointKind) -> &'static [(usize, &'static str)] {
     }
 }
 
-/// The leaves-to-base merging of invariant parts (each into the parent body): each body's parameters after grouping, in its body
-/// frame (linear in the input parameters).
-pub fn transfer(a: &mut Arena, chain: &Chain, input: &[Std]) -> Vec<Std> {
+/// The leaves-to-base merging of invariant parts (each into the parent body): each body's
+/// parameters after grouping, in its body frame (linear in the input parameters), and those of
+/// the floating base `base` (`None`: a fixed base, where what reaches it vanishes).
+pub fn transfer(
+    a: &mut Arena,
+    chain: &Chain,
+    input: &[Std],
+    mut base: Option<Std>,
+) -> (Vec<Std>, Option<Std>) {
     let n = chain.len();
     let mut bodies = input.to_vec();
     let z = a.zero();
@@ -122,18 +134,25 @@ pub fn transfer(a: &mut Arena, chain: &Chain, input: &[Std]) -> Vec<Std> {
             ),
         };
         bodies[j] = kept;
-        if let Some(p) = chain.parent[j] {
-            let moved = transfer.moved(a, &chain.c[j]);
-            bodies[p] = bodies[p].plus(a, &moved);
+        match (chain.parent[j], &mut base) {
+            (Some(p), _) => {
+                let moved = transfer.moved(a, &chain.c[j]);
+                bodies[p] = bodies[p].plus(a, &moved);
+            }
+            (None, Some(b)) => {
+                let moved = transfer.moved(a, &chain.c[j]);
+                *b = b.plus(a, &moved);
+            }
+            (None, None) => {}
         }
     }
-    bodies
+    (bodies, base)
 }
 
 /// Groups the physical parameters of `phys`.
 pub fn group(a: &mut Arena, robot: &Robot, chain: &Chain, phys: &Dynamics) -> Grouped {
     let n = chain.len();
-    let bodies = transfer(a, chain, &phys.bodies);
+    let (bodies, base) = transfer(a, chain, &phys.bodies, phys.base);
     let z = a.zero();
     let mut names = Vec::new();
     let mut values = Vec::new();
@@ -179,6 +198,17 @@ pub fn group(a: &mut Arena, robot: &Robot, chain: &Chain, phys: &Dynamics) -> Gr
         }
         sym_bodies.push(Std::from_array(out));
     }
+    // the floating base: nothing to merge it into, every component kept
+    let sym_base = base.map(|b| {
+        let arr = b.to_array();
+        let mut out = [z; 10];
+        for (c, name) in crate::mechanics::inertia::STD_NAMES.iter().enumerate() {
+            if let Some(s) = push(a, format!("{name}0"), arr[c], Kind::Base { component: c }) {
+                out[c] = s;
+            }
+        }
+        Std::from_array(out)
+    });
     let mut rotors = vec![None; n];
     for j in 0..n {
         if let Some(r) = phys.rotors[j] {
@@ -212,6 +242,7 @@ pub fn group(a: &mut Arena, robot: &Robot, chain: &Chain, phys: &Dynamics) -> Gr
         simplified: phys.simplified,
         motor_coord: phys.motor_coord.clone(),
         nq: phys.nq,
+        base: sym_base,
     };
     Grouped {
         names,

@@ -44,12 +44,27 @@ pub fn linear_forms(a: &mut Arena, chain: &Chain, phys: &Dynamics, grouped: &Gro
         }
         input_bodies.push(Std::from_array(out));
     }
-    let transferred = grouping::transfer(a, chain, &input_bodies);
+    // the floating base's components after the links' rotors, springs and friction
+    let input_base = phys.base.map(|b| {
+        let arr = b.to_array();
+        let mut out = [a.zero(); 10];
+        for c in 0..10 {
+            let zero = poly::expand(a, arr[c], 20_000)
+                .map(|p| p.is_zero())
+                .unwrap_or(false);
+            if !zero {
+                out[c] = a.var(Var::Input((14 * n + c) as u32));
+            }
+        }
+        Std::from_array(out)
+    });
+    let (transferred, base) = grouping::transfer(a, chain, &input_bodies, input_base);
     grouped
         .kinds
         .iter()
         .map(|k| match k {
             Kind::Body { body, component } => transferred[*body].to_array()[*component],
+            Kind::Base { component } => base.map_or(a.zero(), |b| b.to_array()[*component]),
             Kind::Rotor(j) => a.var(Var::Input((10 * n + j) as u32)),
             Kind::Stiffness(j) => a.var(Var::Input((11 * n + j) as u32)),
             Kind::Viscous(j) => a.var(Var::Input((12 * n + j) as u32)),
@@ -67,7 +82,8 @@ pub fn find(
     n_joints: usize,
 ) -> Result<ValueMerge, BasisError> {
     let prog = Program::new(a, coefs);
-    let inputs = 14 * n_joints;
+    // the links' inputs, then the floating base's ten (unused for a fixed base: zero columns)
+    let inputs = 14 * n_joints + if robot.is_floating() { 10 } else { 0 };
     let stack = |seed: u64| -> Stack {
         let mut rng = SplitMix(seed);
         let params: Vec<f64> = robot

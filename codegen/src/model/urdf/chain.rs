@@ -116,6 +116,11 @@ pub struct Chain {
     pub joints: Vec<ChainJoint>,
     /// Named frames: the tip of a chain, or every leaf link of a tree that moves.
     pub frames: Vec<ChainFrame>,
+    /// Mass of the base link and of every link fixed to it, in the base link's frame (the body
+    /// of a floating base; a fixed base ignores it).
+    pub base_mass: MassProps,
+    /// The URDF links that make up the base body.
+    pub base_links: Vec<String>,
 }
 
 /// Which bodies to extract.
@@ -607,11 +612,16 @@ pub fn extract(
     }
 
     // Fold the mass of every link into its body, in file order for reproducible sums.
+    let mut base_mass = MassProps::ZERO;
+    let mut base_links = Vec::new();
     for link in &robot.links {
         let Some(att) = attached.get(link.name.as_str()) else {
             continue;
         };
         if att.body == 0 {
+            let own = tree.link_mass(link)?;
+            base_mass = base_mass.merged(&own.transformed(&att.placement.pose));
+            base_links.push(link.name.clone());
             continue;
         }
         let own = tree.link_mass(link)?;
@@ -660,5 +670,7 @@ pub fn extract(
         robot_name: robot.name.clone(),
         joints: chain_joints,
         frames,
+        base_mass,
+        base_links,
     })
 }

@@ -1,0 +1,482 @@
+//! The generated module of a floating-base model ([`FloatingDerivation`]): constants (`NQ`
+//! configuration entries, `NV` velocity coordinates), `Params`, the robot type with its
+//! coefficient arrays, one documented method per derived quantity, the frames, the centroidal
+//! quantities, the configuration-space operations (`integrate`, `difference`, `neutral`, from
+//! `robodyn::floating`) and the `robodyn::model::FloatingBase` impl.
+//!
+//! Floating-base code needs the runtime crate (std, `f64`); the time derivatives, partial
+//! derivatives, `C(q, v)` and the elastic-joint control of fixed-base models are not generated
+//! for it yet.
+
+use super::code::{self, Lowered};
+use super::derivatives::Inputs;
+use super::module::{Coefs, Ctx, EmitOptions, doc_attrs, ident, idx};
+use super::names;
+use crate::floating::FloatingDerivation;
+use crate::progress::Stage;
+use proc_macro2::TokenStream;
+use quote::quote;
+
+/// Names of the base's velocity coordinates (base frame): linear, then angular.
+pub const BASE_VELOCITY: [&str; 6] = [
+    "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+];
+/// Names of the base's configuration entries: position in the world, quaternion `x y z w`.
+pub const BASE_CONFIGURATION: [&str; 7] = [
+    "base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw",
+];
+
+/// Velocity coordinate names of a floating-base robot: the base's six, then the joints (and
+/// motors of elastic joints).
+pub fn velocity_names(d: &FloatingDerivation) -> Vec<String> {
+    BASE_VELOCITY
+        .iter()
+        .map(|s| s.to_string())
+        .chain(d.robot.coordinate_names())
+        .collect()
+}
+
+/// Configuration entry names: the base's seven, then the joints.
+pub fn configuration_names(d: &FloatingDerivation) -> Vec<String> {
+    BASE_CONFIGURATION
+        .iter()
+        .map(|s| s.to_string())
+        .chain(d.robot.coordinate_names())
+        .collect()
+}
+
+/// The module source of floating-base model `d`.
+pub fn module(
+    d: &FloatingDerivation,
+    opts: &EmitOptions,
+    progress: &mut dyn FnMut(Stage),
+) -> Result<String, syn::Error> {
+    if !opts.runtime() {
+        return Err(syn::Error::new(
+            proc_macro2::Span::call_site(),
+            format!(
+                "model `{}` has a floating base: its generated code needs the runtime crate (std, f64); `float32` and `no_std` are not supported for floating bases yet",
+                d.robot.name
+            ),
+        ));
+    }
+    progress(Stage::Emission);
+    let ctx = Ctx {
+        arena: &d.arena,
+        symbols: &d.robot.symbols,
+        inertial: &d.inertial,
+        dynamic: &d.dynamic,
+        flavor: opts.flavor(),
+        dispatched: opts.dispatched(),
+        floating: true,
+    };
+    let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
+    let robot = &d.robot;
+    let nj = robot.dof();
+    let (nq, nv, njl) = (idx(nj + 7), idx(nj + 6), idx(nj));
+    let modname = ident(&robot.name);
+    let tname = ident(&names::camel_case(&robot.name));
+    let vnames = velocity_names(d);
+    let cnames = configuration_names(d);
+    let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
+    let (p, pm) = (idx(p_n), idx(pm_n));
+    let dyn_names = &d.dynamic.names;
+    let in_names = &d.inertial.names;
+    let sym_names: Vec<&str> = robot.symbols.iter().map(|s| s.name.as_str()).collect();
+    let nsym = idx(sym_names.len());
+    let (fields, default_impl) = ctx.params_items(
+        &tname,
+        "The nominal values given in the model file.",
+        "The robot with nominal parameters.",
+    );
+    let (in_init, dyn_init) = (
+        ctx.coefficient_init(&d.inertial),
+        ctx.coefficient_init(&d.dynamic),
+    );
+
+    let q_t = quote! { &SVector<#t, NQ> };
+    let v_t = quote! { &SVector<#t, NV> };
+    let methods = [
+        (
+            quote! {
+                /// Inertia matrix `M(q)` (NV × NV), symmetric positive definite: the kinetic
+                /// energy is `½ vᵀ M v`. Rows and columns: the base's linear and angular velocity
+                /// (base frame), then the joints. It depends on the joints only (not on the base
+                /// pose).
+                pub fn mass_matrix(&self, q: #q_t) -> SMatrix<#t, NV, NV>
+            },
+            ctx.matrix_fn(&d.mass_matrix, Coefs::Inertial),
+        ),
+        (
+            quote! {
+                /// Inertial regressor `Y_M(q, a)`: `M(q) a = Y_M(q, a) a_M`.
+                pub fn inertial_regressor(&self, q: #q_t, a: #v_t) -> SMatrix<#t, NV, P_INERTIAL>
+            },
+            ctx.matrix_fn(&d.inertial_regressor, Coefs::Inertial),
+        ),
+        (
+            quote! {
+                /// Full regressor `Y(q, v, a)`: `τ = Y(q, v, a) a_coef`.
+                pub fn regressor(&self, q: #q_t, v: #v_t, a: #v_t) -> SMatrix<#t, NV, P>
+            },
+            ctx.matrix_fn(&d.regressor, Coefs::Dynamic),
+        ),
+        (
+            quote! {
+                /// Inverse dynamics `τ = M(q) a + c(q, v) + g(q) + τ_j`: the wrench on the base
+                /// in the base frame (force, then torque about the base origin) that, with the
+                /// joint forces, produces acceleration `a` (Pinocchio's `rnea` with a free flyer).
+                pub fn inverse_dynamics(&self, q: #q_t, v: #v_t, a: #v_t) -> SVector<#t, NV>
+            },
+            ctx.vector_fn(&d.inverse_dynamics, Coefs::Dynamic),
+        ),
+        (
+            quote! {
+                /// Gravity term `g(q)` (gravity in world coordinates, entering as `Rᵀ g`).
+                pub fn gravity(&self, q: #q_t) -> SVector<#t, NV>
+            },
+            ctx.vector_fn(&d.gravity, Coefs::Dynamic),
+        ),
+        (
+            quote! {
+                /// Coriolis and centrifugal term `c(q, v)` (the inverse dynamics at `a = 0`
+                /// without gravity).
+                pub fn coriolis(&self, q: #q_t, v: #v_t) -> SVector<#t, NV>
+            },
+            ctx.vector_fn(&d.coriolis, Coefs::Dynamic),
+        ),
+        (
+            quote! {
+                /// Centroidal momentum matrix `A_g(q)` (6 × NV): `A_g v` is the linear momentum,
+                /// then the angular momentum about the centre of mass, world axes (Pinocchio's
+                /// `computeCentroidalMap`).
+                pub fn centroidal_map(&self, q: #q_t) -> SMatrix<#t, 6, NV>
+            },
+            ctx.matrix_fn(&d.centroidal_map, Coefs::Dynamic),
+        ),
+        (
+            quote! {
+                /// Centroidal drift `Ȧ_g(q, v) v`: the rate of change of the centroidal momentum
+                /// at `a = 0` (Pinocchio's `dccrba` times `v`).
+                pub fn centroidal_map_dot_v(&self, q: #q_t, v: #v_t) -> SVector<#t, 6>
+            },
+            ctx.vector_fn(&d.centroidal_drift, Coefs::Dynamic),
+        ),
+        (
+            quote! {
+                /// Centre of mass of the whole robot (links, base, rotors) in the world.
+                pub fn center_of_mass(&self, q: #q_t) -> SVector<#t, 3>
+            },
+            ctx.vector_fn(&d.com, Coefs::Dynamic),
+        ),
+        (
+            quote! {
+                /// Jacobian of the centre of mass (3 × NV), world axes: `ċ = J_c v`.
+                pub fn center_of_mass_jacobian(&self, q: #q_t) -> SMatrix<#t, 3, NV>
+            },
+            ctx.matrix_fn(&d.com_jacobian, Coefs::Dynamic),
+        ),
+    ]
+    .into_iter()
+    .map(|(sig, body)| ctx.method(sig, body))
+    .collect::<syn::Result<Vec<_>>>()?;
+
+    let total_mass = {
+        let Lowered { stmts, outputs } = ctx.body(&[d.total_mass], Coefs::Dynamic);
+        quote! {
+            /// Total mass of the robot (links, base, rotors).
+            pub fn total_mass(&self) -> #t { #(#stmts)* #(#outputs)* }
+        }
+    };
+
+    let forward = {
+        let tau = Inputs(&["tau"]);
+        let outs: Vec<_> = d
+            .forward_dynamics
+            .iter()
+            .chain(&d.forward_pivots)
+            .copied()
+            .collect();
+        let Lowered { stmts, outputs } = ctx.lower_with(&outs, Coefs::Dynamic, &tau, nj + 6);
+        let (acc, piv) = outputs.split_at(nj + 6);
+        ctx.method(
+            quote! {
+                /// Forward dynamics `a = M(q)⁻¹ (τ − c(q, v) − g(q) − τ_j)`, solved with the
+                /// `Lᵀ D L` factorization generated for this model (the base block is the root of
+                /// the tree: no fill-in). Rejects non-finite inputs, a quaternion of zero norm
+                /// and a non-positive-definite `M`.
+                pub fn forward_dynamics(&self, q: #q_t, v: #v_t, tau: #v_t) -> Result<SVector<#t, NV>, ::robodyn::model::DynamicsError>
+            },
+            quote! {
+                ::robodyn::model::check_finite("q", q)?;
+                ::robodyn::model::check_finite("v", v)?;
+                ::robodyn::model::check_finite("tau", tau)?;
+                ::robodyn::model::check_quaternion(q)?;
+                #(#stmts)*
+                let pivots: [#t; NV] = [#(#piv),*];
+                let a = #na::SVector::<#t, NV>::from_array_storage(#na::ArrayStorage([[#(#acc),*]]));
+                ::robodyn::model::checked_solution(&pivots, a)
+            },
+        )?
+    };
+
+    let kin = frames_tokens(&ctx, d, &tname)?;
+
+    let mod_doc = doc_attrs(&format!(
+        "Generated dynamics of `{}`{}, on a floating base.\n\nConfiguration `q` = ({}): the base origin in the world, its orientation as a unit quaternion `x y z w` (normalized by every function, so any nonzero multiple gives the same result), then the joints. Velocity `v` = ({}): the linear velocity of the base origin and the angular velocity, both in base coordinates, then the joint rates; `a` = `v̇` likewise. Generalized forces: the wrench on the base in base coordinates (force, then torque about its origin), then the joint forces. Gravity is given in world coordinates. This is Pinocchio's free-flyer convention. {}",
+        robot.name,
+        robot
+            .description
+            .as_ref()
+            .map(|s| format!(": {s}"))
+            .unwrap_or_default(),
+        cnames.join(", "),
+        vnames.join(", "),
+        robot
+            .source
+            .as_ref()
+            .map(|s| format!("Source: {s}."))
+            .unwrap_or_default()
+    ));
+    let type_doc = doc_attrs(&format!(
+        "The `{}` robot (floating base): its parameters and the coefficient values computed from them.",
+        robot.name
+    ));
+    let dyn_doc = doc_attrs(&format!(
+        "Names of the {p_n} coefficients `a` of the full model, `τ = Y(q, v, a) a`; closed forms:{}",
+        ctx.coefficient_docs(&d.dynamic)
+    ));
+    let in_doc = doc_attrs(&format!(
+        "Names of the {pm_n} coefficients `a_M` of the inertial term, `M(q) a = Y_M(q, a) a_M`; closed forms:{}",
+        ctx.coefficient_docs(&d.inertial)
+    ));
+    let prelude = &ctx.flavor.prelude;
+    let tokens = quote! {
+        #mod_doc
+        pub mod #modname {
+            // Parameter and coordinate names follow the model file, as in textbooks.
+            #![allow(non_snake_case)]
+            // Geometry and inertia from data files carry all the digits they were given.
+            #![allow(clippy::excessive_precision)]
+            // Numeric model values such as 1.5707963 are data, not approximations of constants.
+            #![allow(clippy::approx_constant)]
+            // Straight-line code from a symbolic derivation: long bodies, many locals.
+            #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
+            // Terms come out of the symbolic engine in canonical order, `-x + y` included.
+            #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
+            // `let` bindings keep the symbolic structure visible even when used once.
+            #![allow(clippy::let_and_return)]
+            #![allow(clippy::type_complexity, clippy::too_many_arguments)]
+            #![allow(unused_variables)]
+
+            use #na::{SMatrix, SVector};
+            #prelude
+
+            /// Number of configuration entries (7 for the base, then the joints).
+            pub const NQ: usize = #nq;
+            /// Number of velocity coordinates (6 for the base, then the joints).
+            pub const NV: usize = #nv;
+            /// Number of joint (and motor) coordinates.
+            pub const NJ: usize = #njl;
+            /// Names of the configuration entries, in order.
+            pub const CONFIGURATION: [&str; NQ] = [#(#cnames),*];
+            /// Names of the velocity coordinates, in order (the rows of `M`, `τ`, `J`'s columns).
+            pub const COORDINATES: [&str; NV] = [#(#vnames),*];
+            /// Names of the symbolic parameters (the fields of [`Params`]).
+            pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
+            /// Number of coefficients of the full model.
+            pub const P: usize = #p;
+            /// Number of coefficients of the inertial term.
+            pub const P_INERTIAL: usize = #pm;
+            #dyn_doc
+            pub const COEFFICIENTS: [&str; P] = [#(#dyn_names),*];
+            #in_doc
+            pub const INERTIAL_COEFFICIENTS: [&str; P_INERTIAL] = [#(#in_names),*];
+
+            /// Symbolic parameters of the model (SI units).
+            #[derive(Debug, Clone, Copy, PartialEq)]
+            pub struct Params { #(#fields),* }
+
+            #type_doc
+            #[derive(Debug, Clone, PartialEq)]
+            pub struct #tname {
+                params: Params,
+                inertial: [#t; P_INERTIAL],
+                dynamic: [#t; P],
+            }
+
+            #default_impl
+
+            impl #tname {
+                /// The robot with the given parameters; computes the coefficient values once.
+                pub fn new(params: Params) -> Self {
+                    let inertial = #in_init;
+                    let dynamic = #dyn_init;
+                    #tname { params, inertial, dynamic }
+                }
+
+                /// The parameters.
+                pub fn params(&self) -> &Params { &self.params }
+
+                /// The coefficients `a` of the full model (see [`COEFFICIENTS`]).
+                pub fn coefficients(&self) -> SVector<#t, P> { SVector::<#t, P>::from_column_slice(&self.dynamic) }
+
+                /// The coefficients `a_M` of the inertial term (see [`INERTIAL_COEFFICIENTS`]).
+                pub fn inertial_coefficients(&self) -> SVector<#t, P_INERTIAL> { SVector::<#t, P_INERTIAL>::from_column_slice(&self.inertial) }
+
+                #(#methods)*
+
+                #total_mass
+
+                #forward
+
+                /// The configuration reached from `q` by moving with constant velocity `v` for
+                /// `dt` (the base by the SE(3) exponential of its twist, Pinocchio's `integrate`).
+                pub fn integrate(&self, q: #q_t, v: #v_t, dt: #t) -> Result<SVector<#t, NQ>, ::robodyn::floating::FloatingBaseError> {
+                    ::robodyn::floating::integrate(q.as_slice(), v.as_slice(), dt).map(|x| SVector::<#t, NQ>::from_column_slice(&x))
+                }
+
+                /// The constant velocity that moves `q0` to `q1` in unit time (the base by the
+                /// SE(3) logarithm, Pinocchio's `difference`).
+                pub fn difference(&self, q0: #q_t, q1: #q_t) -> Result<SVector<#t, NV>, ::robodyn::floating::FloatingBaseError> {
+                    ::robodyn::floating::difference(q0.as_slice(), q1.as_slice()).map(|x| SVector::<#t, NV>::from_column_slice(&x))
+                }
+
+                /// The neutral configuration: base at the origin, identity orientation, joints at 0.
+                pub fn neutral(&self) -> SVector<#t, NQ> {
+                    SVector::<#t, NQ>::from_column_slice(&::robodyn::floating::neutral(NV))
+                }
+            }
+
+            #kin
+
+            impl ::robodyn::model::FloatingBase<NQ, NV> for #tname {
+                type Frame = Frame;
+                const FRAMES: &'static [Frame] = &Frame::ALL;
+                const COORDINATES: [&'static str; NV] = COORDINATES;
+                fn mass_matrix(&self, q: #q_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix(self, q) }
+                fn inverse_dynamics(&self, q: #q_t, v: #v_t, a: #v_t) -> SVector<#t, NV> { #tname::inverse_dynamics(self, q, v, a) }
+                fn gravity(&self, q: #q_t) -> SVector<#t, NV> { #tname::gravity(self, q) }
+                fn coriolis(&self, q: #q_t, v: #v_t) -> SVector<#t, NV> { #tname::coriolis(self, q, v) }
+                fn forward_dynamics(&self, q: #q_t, v: #v_t, tau: #v_t) -> Result<SVector<#t, NV>, ::robodyn::model::DynamicsError> { #tname::forward_dynamics(self, q, v, tau) }
+                fn pose(&self, frame: Frame, q: #q_t) -> ::robodyn::model::Pose { #tname::pose(self, frame, q) }
+                fn jacobian(&self, frame: Frame, q: #q_t) -> SMatrix<#t, 6, NV> { #tname::jacobian(self, frame, q) }
+                fn jacobian_dot_v(&self, frame: Frame, q: #q_t, v: #v_t) -> SVector<#t, 6> { #tname::jacobian_dot_v(self, frame, q, v) }
+                fn centroidal_map(&self, q: #q_t) -> SMatrix<#t, 6, NV> { #tname::centroidal_map(self, q) }
+                fn centroidal_map_dot_v(&self, q: #q_t, v: #v_t) -> SVector<#t, 6> { #tname::centroidal_map_dot_v(self, q, v) }
+                fn center_of_mass(&self, q: #q_t) -> SVector<#t, 3> { #tname::center_of_mass(self, q) }
+                fn center_of_mass_jacobian(&self, q: #q_t) -> SMatrix<#t, 3, NV> { #tname::center_of_mass_jacobian(self, q) }
+                fn total_mass(&self) -> #t { #tname::total_mass(self) }
+            }
+        }
+    };
+    progress(Stage::Formatting);
+    let file: syn::File = syn::parse2(tokens)?;
+    let body = prettyplease::unparse(&file);
+    let header = format!(
+        "// @generated by robodyn-codegen {} from {}. Do not edit: change the model file and rebuild.\n// Floating base; p = {p_n} coefficients (full model), p_M = {pm_n} (inertial term); velocity coordinates:\n// {}.\n\n",
+        env!("CARGO_PKG_VERSION"),
+        robot.path,
+        vnames.join(", ")
+    );
+    Ok(header + &body)
+}
+
+/// The `Frame` enum and the per-frame kinematics methods (world coordinates).
+fn frames_tokens(
+    ctx: &Ctx<'_>,
+    d: &FloatingDerivation,
+    tname: &proc_macro2::Ident,
+) -> syn::Result<TokenStream> {
+    let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
+    let variants: Vec<proc_macro2::Ident> = d
+        .frames
+        .iter()
+        .map(|f| ident(&names::camel_case(&f.name)))
+        .collect();
+    let fnames: Vec<&str> = d.frames.iter().map(|f| f.name.as_str()).collect();
+    let nf = idx(d.frames.len());
+    let vdocs: Vec<String> = d
+        .robot
+        .frames
+        .iter()
+        .map(|f| match f.parent {
+            Some(j) => format!(
+                "Frame `{}`, carried by the link of joint `{}`.",
+                f.name, d.robot.joints[j].name
+            ),
+            None => format!("Frame `{}`, fixed to the floating base.", f.name),
+        })
+        .collect();
+    let mut methods = Vec::new();
+    let (mut pose_arms, mut jac_arms, mut jd_arms) = (Vec::new(), Vec::new(), Vec::new());
+    for (f, v) in d.frames.iter().zip(&variants) {
+        let pose_fn = ident(&format!("{}_pose", f.name));
+        let jac_fn = ident(&format!("{}_jacobian", f.name));
+        let jd_fn = ident(&format!("{}_jacobian_dot_v", f.name));
+        let mut outs: Vec<crate::expr::Id> = f.position.to_vec();
+        outs.extend(f.rotation.iter().flatten());
+        let leaf = ctx.leaf(Coefs::Dynamic);
+        let Lowered { stmts, outputs } = code::lower(&d.arena, &outs, &leaf, &ctx.flavor);
+        let (p, r) = outputs.split_at(3);
+        let pdoc = doc_attrs(&format!("Pose of frame `{}` in the world.", f.name));
+        let jdoc = doc_attrs(&format!(
+            "Jacobian of frame `{}` (6 × NV, LOCAL_WORLD_ALIGNED): rows 0–2 the linear velocity of its origin, rows 3–5 its angular velocity, world axes; columns the velocity coordinates (base first).",
+            f.name
+        ));
+        let jddoc = doc_attrs(&format!(
+            "Drift `J̇(q, v) v` of frame `{}`: the classical acceleration of its origin (rows 0–2) and its angular acceleration (rows 3–5) at `a = 0`, world axes.",
+            f.name
+        ));
+        methods.push(ctx.method(
+            quote! { #pdoc pub fn #pose_fn(&self, q: &SVector<#t, NQ>) -> ::robodyn::model::Pose },
+            quote! { #(#stmts)* ::robodyn::model::Pose { position: #na::Vector3::new(#(#p),*), rotation: #na::Matrix3::new(#(#r),*) } },
+        )?);
+        methods.push(ctx.method(
+            quote! { #jdoc pub fn #jac_fn(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, 6, NV> },
+            ctx.matrix_fn(&f.jacobian, Coefs::Dynamic),
+        )?);
+        methods.push(ctx.method(
+            quote! { #jddoc pub fn #jd_fn(&self, q: &SVector<#t, NQ>, v: &SVector<#t, NV>) -> SVector<#t, 6> },
+            ctx.vector_fn(&f.jdot_v, Coefs::Dynamic),
+        )?);
+        pose_arms.push(quote! { Frame::#v => self.#pose_fn(q) });
+        jac_arms.push(quote! { Frame::#v => self.#jac_fn(q) });
+        jd_arms.push(quote! { Frame::#v => self.#jd_fn(q, v) });
+    }
+    Ok(quote! {
+        /// The named frames of the model.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Frame { #(#[doc = #vdocs] #variants),* }
+
+        impl Frame {
+            /// Every frame, in model order.
+            pub const ALL: [Frame; #nf] = [#(Frame::#variants),*];
+            /// The frame's name in the model file.
+            pub fn name(self) -> &'static str {
+                match self { #(Frame::#variants => #fnames),* }
+            }
+            /// The frame with this name.
+            pub fn from_name(name: &str) -> Option<Frame> {
+                Frame::ALL.into_iter().find(|f| f.name() == name)
+            }
+        }
+
+        impl #tname {
+            #(#methods)*
+
+            /// Pose of `frame` in the world.
+            pub fn pose(&self, frame: Frame, q: &SVector<#t, NQ>) -> ::robodyn::model::Pose {
+                match frame { #(#pose_arms),* }
+            }
+            /// Jacobian of `frame` (LOCAL_WORLD_ALIGNED, 6 × NV).
+            pub fn jacobian(&self, frame: Frame, q: &SVector<#t, NQ>) -> SMatrix<#t, 6, NV> {
+                match frame { #(#jac_arms),* }
+            }
+            /// Drift `J̇(q, v) v` of `frame`.
+            pub fn jacobian_dot_v(&self, frame: Frame, q: &SVector<#t, NQ>, v: &SVector<#t, NV>) -> SVector<#t, 6> {
+                match frame { #(#jd_arms),* }
+            }
+        }
+    })
+}

@@ -1,0 +1,595 @@
+//! Every symbolic output of a floating-base model (`[base] type = "floating"`), in Pinocchio's
+//! free-flyer convention so that results compare entry by entry:
+//!
+//! - configuration `q = (p, x, y, z, w, q_joints)`: the base origin in the world, the unit
+//!   quaternion of its orientation `R` (normalized here, so any nonzero multiple gives the
+//!   same result), then the joint and motor coordinates;
+//! - velocity `v = (v_b, ω_b, q̇_joints)`: the linear velocity of the base origin and the
+//!   angular velocity, both in base coordinates; `a = v̇` likewise (the base's spatial
+//!   acceleration in body coordinates);
+//! - generalized forces: the wrench on the base in base coordinates (force, then torque about the
+//!   base origin), then the joint forces; gravity `g` is given in world coordinates and enters
+//!   the recursion as `Rᵀ g`.
+//!
+//! The recursions are the fixed-base ones with the base as a moving root body
+//! ([`rnea::inverse_dynamics_floating`], [`crba::mass_matrix_floating`]); the base pose enters
+//! only through gravity and the world-frame kinematics. Derived from them:
+//! - frames: `p = p_b + R p_l`, `R R_l`, the LOCAL_WORLD_ALIGNED Jacobian `[R, −R[p_l]×, R J_l;
+//!   0, R, R J_ω]` and the classical drift `J̇ v` (the derivative of `J v` at `a = 0`);
+//! - the centroidal momentum matrix `A_g = [R·M_b,lin; R·(M_b,ang − [c]× M_b,lin)]` (the base
+//!   rows of `M` are the system's momentum about the base origin per unit velocity; `c` the
+//!   centre of mass in base coordinates, read from the base block of `M`) and its drift `Ȧ_g v`:
+//!   at `a = 0` the momentum changes only by the base wrench `c(q, v)` of the velocity terms,
+//!   moved to the centre of mass the same way;
+//! - the centre of mass and its Jacobian (`A_g`'s linear rows over the total mass);
+//! - forward dynamics through `LᵀDL` of `M` (no fill-in: the base block is the tree's root).
+//!
+//! Variables: `Var::Base(0..7)` the base's configuration entries, `Var::Base(7..13)` its
+//! velocity, `Var::Base(13..19)` its acceleration, `Var::Q/Qd/Qdd(i)` the joint coordinates
+//! (entries `7 + i` of `q`, `6 + i` of `v` and `a`), `Var::Input(k)` the forces of
+//! [`FloatingDerivation::forward_dynamics`].
+
+use crate::derivation::{
+    self, CoefficientSet, Coefs, DerivationError, Sets, cheaper, coefficient_set, merge_values,
+    rows, vars,
+};
+use crate::expr::transform::Differentiator;
+use crate::expr::{Arena, Id, Var, eval::Program};
+use crate::factor;
+use crate::mechanics::chain::Chain;
+use crate::mechanics::kinematics::FrameKinematics;
+use crate::mechanics::rnea::{self, BaseMotion, Terms};
+use crate::mechanics::spatial::{self, Mat3, Vec3};
+use crate::mechanics::{bodies, crba};
+use crate::model::Robot;
+use crate::progress::Stage;
+use crate::regressor::base::{self, SplitMix};
+use crate::regressor::grouping::{self, Grouped};
+use crate::regressor::values;
+
+/// Kinematics of one named frame of a floating-base model, in world coordinates.
+#[derive(Debug, Clone)]
+pub struct FloatingFrame {
+    /// Frame name.
+    pub name: String,
+    /// Origin in the world.
+    pub position: [Id; 3],
+    /// Orientation (columns: frame axes in world coordinates).
+    pub rotation: [[Id; 3]; 3],
+    /// LOCAL_WORLD_ALIGNED Jacobian, `6 × nv`.
+    pub jacobian: Vec<Vec<Id>>,
+    /// `J̇ v` (6): the classical acceleration of the origin and the angular acceleration at
+    /// `a = 0`.
+    pub jdot_v: Vec<Id>,
+}
+
+/// Every symbolic output of a floating-base model.
+#[derive(Debug, Clone)]
+pub struct FloatingDerivation {
+    /// The model.
+    pub robot: Robot,
+    /// The arena holding every expression below.
+    pub arena: Arena,
+    /// The tree in body frames.
+    pub chain: Chain,
+    /// Grouped parameters (the base's ten, `M0` … `ZZ0`, among them).
+    pub grouped: Grouped,
+    /// Coefficients of `M(q)` (and `Y_M`).
+    pub inertial: CoefficientSet,
+    /// Coefficients of the full model (and `Y`, the centroidal quantities, the forward dynamics).
+    pub dynamic: CoefficientSet,
+    /// `M(q)`, `nv × nv`, inertial coefficients.
+    pub mass_matrix: Vec<Vec<Id>>,
+    /// `Y_M(q, a)`, `nv × p_M`.
+    pub inertial_regressor: Vec<Vec<Id>>,
+    /// `τ(q, v, a)` (nv).
+    pub inverse_dynamics: Vec<Id>,
+    /// `g(q)` (nv).
+    pub gravity: Vec<Id>,
+    /// `c(q, v)` (nv).
+    pub coriolis: Vec<Id>,
+    /// `Y(q, v, a)`, `nv × p`.
+    pub regressor: Vec<Vec<Id>>,
+    /// Kinematics of the named frames.
+    pub frames: Vec<FloatingFrame>,
+    /// `A_g(q)`, `6 × nv`.
+    pub centroidal_map: Vec<Vec<Id>>,
+    /// `Ȧ_g(q, v) v` (6).
+    pub centroidal_drift: Vec<Id>,
+    /// Centre of mass in the world (3).
+    pub com: Vec<Id>,
+    /// Jacobian of the centre of mass, `3 × nv`.
+    pub com_jacobian: Vec<Vec<Id>>,
+    /// Total mass.
+    pub total_mass: Id,
+    /// `a = M⁻¹ (τ − c − g)` with `τ = Var::Input(0..nv)` (nv).
+    pub forward_dynamics: Vec<Id>,
+    /// The pivots of `M`'s `LᵀDL` factorization in the forward dynamics (all positive exactly
+    /// when `M` is positive definite).
+    pub forward_pivots: Vec<Id>,
+}
+
+/// `1/x` as a shared temporary (`1/0`, infinite, for a constant zero: a massless robot's centre
+/// of mass is then non-finite, not silently wrong).
+fn recip(a: &mut Arena, x: Id) -> Id {
+    match a.recip(x) {
+        Some(r) => a.share(r),
+        None => a.recip_of_zero(),
+    }
+}
+
+/// Entries of `v` and `a` of the base as variables.
+pub(crate) fn base_motion(
+    a: &mut Arena,
+    r: &Mat3,
+    g: &[Id; 3],
+    with_v: bool,
+    with_a: bool,
+) -> BaseMotion {
+    let z = a.zero();
+    let v = std::array::from_fn(|k| {
+        if with_v {
+            a.var(Var::Base(7 + k as u32))
+        } else {
+            z
+        }
+    });
+    let acc = std::array::from_fn(|k| {
+        if with_a {
+            a.var(Var::Base(13 + k as u32))
+        } else {
+            z
+        }
+    });
+    let gravity = spatial::mat_t_vec(a, r, g);
+    BaseMotion { v, a: acc, gravity }
+}
+
+/// The base orientation from the (normalized) quaternion `x y z w` of `q[3..7]`.
+pub(crate) fn rotation(a: &mut Arena) -> Mat3 {
+    let [x, y, z, w] = [3u32, 4, 5, 6].map(|k| a.var(Var::Base(k)));
+    let sq = |a: &mut Arena, u: Id| a.mul2(u, u);
+    let (xx, yy, zz, ww) = (sq(a, x), sq(a, y), sq(a, z), sq(a, w));
+    let norm = a.add([xx, yy, zz, ww]);
+    let inv = recip(a, norm);
+    let two = a.int(2);
+    let s = a.mul2(two, inv);
+    let s = a.share(s);
+    let one = a.one();
+    let p = |a: &mut Arena, u: Id, v: Id| a.mul2(u, v);
+    let (xy, xz, yz, xw, yw, zw) = (
+        p(a, x, y),
+        p(a, x, z),
+        p(a, y, z),
+        p(a, x, w),
+        p(a, y, w),
+        p(a, z, w),
+    );
+    let diag = |a: &mut Arena, u: Id, v: Id| {
+        let t = a.add2(u, v);
+        let t = a.mul2(s, t);
+        a.sub(one, t)
+    };
+    let off = |a: &mut Arena, u: Id, v: Id, plus: bool| {
+        let t = if plus { a.add2(u, v) } else { a.sub(u, v) };
+        let t = a.mul2(s, t);
+        a.share(t)
+    };
+    let r00 = diag(a, yy, zz);
+    let r11 = diag(a, xx, zz);
+    let r22 = diag(a, xx, yy);
+    let r01 = off(a, xy, zw, false);
+    let r10 = off(a, xy, zw, true);
+    let r02 = off(a, xz, yw, true);
+    let r20 = off(a, xz, yw, false);
+    let r12 = off(a, yz, xw, false);
+    let r21 = off(a, yz, xw, true);
+    let r = [[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]];
+    r.map(|row| row.map(|e| a.share(e)))
+}
+
+/// `[p]×` applied to the columns of `m` (3 × n): `p × m_col` for each column.
+fn cross_columns(a: &mut Arena, p: &Vec3, m: &[Vec<Id>]) -> Vec<Vec<Id>> {
+    let n = m.first().map_or(0, Vec::len);
+    let mut out = vec![vec![a.zero(); n]; 3];
+    for c in 0..n {
+        let col = [m[0][c], m[1][c], m[2][c]];
+        let x = spatial::cross(a, p, &col);
+        for k in 0..3 {
+            out[k][c] = x[k];
+        }
+    }
+    out
+}
+
+/// `r · m` for a 3 × n block `m`.
+fn rotate_columns(a: &mut Arena, r: &Mat3, m: &[Vec<Id>]) -> Vec<Vec<Id>> {
+    let n = m.first().map_or(0, Vec::len);
+    let mut out = vec![vec![a.zero(); n]; 3];
+    for c in 0..n {
+        let col = [m[0][c], m[1][c], m[2][c]];
+        let x = spatial::mat_vec(a, r, &col);
+        for k in 0..3 {
+            out[k][c] = x[k];
+        }
+    }
+    out
+}
+
+/// The centre of mass in base coordinates and the total mass, from the base block of `m`
+/// (`m[0][0]` the mass, the first moment `h` in `−[h]×` at rows 0–2, columns 3–5).
+pub(crate) fn com_local(a: &mut Arena, m: &[Vec<Id>]) -> (Vec3, Id) {
+    let mass = m[0][0];
+    let inv = recip(a, mass);
+    let h = [m[1][5], a.neg(m[0][5]), m[0][4]];
+    let c = h.map(|x| {
+        let y = a.mul2(x, inv);
+        a.share(y)
+    });
+    (c, mass)
+}
+
+/// `A_g` (6 × nv) from the base rows of `m`, and the centre of mass `c` in base coordinates.
+pub(crate) fn centroidal(a: &mut Arena, r: &Mat3, c: &Vec3, base_rows: &[Vec<Id>]) -> Vec<Vec<Id>> {
+    let lin = &base_rows[..3];
+    let ang = &base_rows[3..6];
+    let cx = cross_columns(a, c, lin);
+    let nv = lin[0].len();
+    let mut about_c = vec![vec![a.zero(); nv]; 3];
+    for k in 0..3 {
+        for j in 0..nv {
+            about_c[k][j] = a.sub(ang[k][j], cx[k][j]);
+        }
+    }
+    let top = rotate_columns(a, r, lin);
+    let bottom = rotate_columns(a, r, &about_c);
+    top.into_iter().chain(bottom).collect()
+}
+
+impl FloatingDerivation {
+    /// Derives everything for the floating-base `robot`.
+    pub fn new(robot: &Robot) -> Result<Self, DerivationError> {
+        Self::with_progress(robot, &mut |_| {})
+    }
+
+    /// [`FloatingDerivation::new`], calling `progress` as each [`Stage`] starts.
+    pub fn with_progress(
+        robot: &Robot,
+        progress: &mut dyn FnMut(Stage),
+    ) -> Result<Self, DerivationError> {
+        progress(Stage::Mechanics);
+        let mut a = Arena::new();
+        let chain = Chain::new(&mut a, robot);
+        let phys = bodies::physical(&mut a, robot, &chain);
+        let grouped = grouping::group(&mut a, robot, &chain, &phys);
+        let nq = robot.dof();
+        let nv = nq + 6;
+        let k = grouped.names.len();
+        let qd = vars(&mut a, nq, Var::Qd);
+        let qdd = vars(&mut a, nq, Var::Qdd);
+        let zeros = vec![a.zero(); nq];
+        let r = rotation(&mut a);
+        let g_world = phys.gravity;
+        let full = base_motion(&mut a, &r, &g_world, true, true);
+        let sym = &grouped.symbolic;
+        let tau_sym =
+            rnea::inverse_dynamics_floating(&mut a, &chain, sym, &full, &qd, &qdd, Terms::ALL);
+        let m_sym = crba::mass_matrix_floating(&mut a, &chain, sym);
+
+        progress(Stage::Coefficients);
+        let mut tau_cols: Vec<Vec<Id>> = Vec::with_capacity(k);
+        let mut m_cols: Vec<Vec<Id>> = Vec::with_capacity(k);
+        for c in 0..k {
+            let mut d = Differentiator::new(Var::Coef(c as u32));
+            tau_cols.push(tau_sym.iter().map(|&t| d.diff(&mut a, t)).collect());
+            let mut upper = Vec::new();
+            for i in 0..nv {
+                for j in i..nv {
+                    upper.push(d.diff(&mut a, m_sym[i][j]));
+                }
+            }
+            m_cols.push(upper);
+        }
+        let model = robot.name.clone();
+        let err = |source| DerivationError::Basis {
+            model: model.clone(),
+            source,
+        };
+        let order: Vec<usize> = (0..k).collect();
+        let n_states = |rows: usize| -> usize { (12 + 4 * nv).min((4 * k).div_ceil(rows).max(12)) };
+        let tau_prog = Program::new(&a, &tau_cols.concat());
+        let m_prog = Program::new(&a, &m_cols.concat());
+        let stacks = |prog: &Program, rows: usize, seed: u64| -> base::Stack {
+            let mut rng = SplitMix(seed);
+            let params: Vec<f64> = robot
+                .symbols
+                .iter()
+                .map(|_| rng.uniform(0.5, 1.5))
+                .collect();
+            let mut out = Vec::new();
+            let mut scratch = Vec::new();
+            for _ in 0..n_states(rows) {
+                let q: Vec<f64> = (0..nq).map(|_| rng.uniform(-3.1, 3.1)).collect();
+                let v: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
+                let w: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
+                let b: Vec<f64> = (0..19).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let vals = prog.eval_into(
+                    &|var| match var {
+                        Var::Param(i) => params[i as usize],
+                        Var::Q(i) => q[i as usize],
+                        Var::Qd(i) => v[i as usize],
+                        Var::Qdd(i) => w[i as usize],
+                        Var::Base(i) => b[i as usize],
+                        _ => 0.0,
+                    },
+                    &mut scratch,
+                );
+                for r in 0..rows {
+                    out.push((0..k).map(|c| vals[c * rows + r]).collect());
+                }
+            }
+            out
+        };
+        let upper_len = nv * (nv + 1) / 2;
+        let dyn_basis = base::find_basis(
+            &stacks(&tau_prog, nv, 1),
+            &stacks(&tau_prog, nv, 2),
+            &order,
+            &grouped.names,
+        )
+        .map_err(err)?;
+        let m_basis = base::find_basis(
+            &stacks(&m_prog, upper_len, 3),
+            &stacks(&m_prog, upper_len, 4),
+            &order,
+            &grouped.names,
+        )
+        .map_err(err)?;
+        let dynamic = coefficient_set(&mut a, &grouped, dyn_basis);
+        let inertial = coefficient_set(&mut a, &grouped, m_basis);
+        let forms = values::linear_forms(&mut a, &chain, &phys, &grouped);
+        let dynamic = merge_values(&mut a, robot, &forms, dynamic).map_err(err)?;
+        let inertial = merge_values(&mut a, robot, &forms, inertial).map_err(err)?;
+
+        progress(Stage::Dynamics);
+        let sets = Sets {
+            inertial: &inertial,
+            dynamic: &dynamic,
+            grouped: &grouped,
+        };
+        let plain = Chain {
+            shared: false,
+            ..chain.clone()
+        };
+        let gravity_only = base_motion(&mut a, &r, &g_world, false, false);
+        let velocity_only = base_motion(&mut a, &r, &g_world, true, false);
+        let accel_only = base_motion(&mut a, &r, &g_world, false, true);
+        let mass_matrix = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let m = crba::mass_matrix_floating(a, ch, sym);
+            sets.restrict(a, Coefs::Inertial, &m.concat(), true)
+        });
+        let mass_matrix = rows(&mass_matrix, nv);
+        let inverse_dynamics = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let t = rnea::inverse_dynamics_floating(a, ch, sym, &full, &qd, &qdd, Terms::ALL);
+            sets.restrict(a, Coefs::Dynamic, &t, true)
+        });
+        let gravity = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let t = rnea::inverse_dynamics_floating(
+                a,
+                ch,
+                sym,
+                &gravity_only,
+                &zeros,
+                &zeros,
+                Terms::RIGID,
+            );
+            sets.restrict(a, Coefs::Dynamic, &t, true)
+        });
+        let coriolis_of = |a: &mut Arena, ch: &Chain| {
+            let t = rnea::inverse_dynamics_floating(
+                a,
+                ch,
+                sym,
+                &velocity_only,
+                &qd,
+                &zeros,
+                Terms::INERTIAL,
+            );
+            sets.restrict(a, Coefs::Dynamic, &t, true)
+        };
+        let coriolis = cheaper(&mut a, &chain, &plain, coriolis_of);
+        let regressor = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let t = rnea::inverse_dynamics_floating(a, ch, sym, &full, &qd, &qdd, Terms::ALL);
+            sets.columns(a, Coefs::Dynamic, &t)
+        });
+        let regressor = rows(&regressor, dynamic.len());
+        let inertial_regressor = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let t = rnea::inverse_dynamics_floating(
+                a,
+                ch,
+                sym,
+                &accel_only,
+                &zeros,
+                &qdd,
+                Terms::INERTIAL,
+            );
+            sets.columns(a, Coefs::Inertial, &t)
+        });
+        let inertial_regressor = rows(&inertial_regressor, inertial.len());
+
+        progress(Stage::Kinematics);
+        let p_b: Vec3 = [0u32, 1, 2].map(|k| a.var(Var::Base(k)));
+        let w_b: Vec3 = [10u32, 11, 12].map(|k| a.var(Var::Base(k)));
+        let v_b: Vec3 = [7u32, 8, 9].map(|k| a.var(Var::Base(k)));
+        let local = derivation::frames(&mut a, robot, &chain, &plain);
+        let frames = local
+            .iter()
+            .map(|f| world_frame(&mut a, f, &r, &p_b, &v_b, &w_b, &qd))
+            .collect();
+
+        // centroidal quantities, all in the dynamic set (M's entries are exact in it)
+        let m_dyn = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let m = crba::mass_matrix_floating(a, ch, sym);
+            sets.restrict(a, Coefs::Dynamic, &m.concat(), true)
+        });
+        let m_dyn = rows(&m_dyn, nv);
+        let (c_l, total_mass) = com_local(&mut a, &m_dyn);
+        let centroidal_map = centroidal(&mut a, &r, &c_l, &m_dyn[..6]);
+        let c_velocity = coriolis.clone();
+        let drift_rows: Vec<Vec<Id>> = c_velocity[..6].iter().map(|&x| vec![x]).collect();
+        let centroidal_drift: Vec<Id> = centroidal(&mut a, &r, &c_l, &drift_rows)
+            .into_iter()
+            .map(|row| row[0])
+            .collect();
+        let rc = spatial::mat_vec(&mut a, &r, &c_l);
+        let com = spatial::add(&mut a, &p_b, &rc).to_vec();
+        let inv_m = recip(&mut a, total_mass);
+        let com_jacobian = centroidal_map[..3]
+            .iter()
+            .map(|row| row.iter().map(|&x| a.mul2(x, inv_m)).collect())
+            .collect();
+
+        progress(Stage::Derivatives);
+        let tau_in: Vec<Id> = (0..nv).map(|k| a.var(Var::Input(k as u32))).collect();
+        let h: Vec<Id> = (0..nv)
+            .map(|k| {
+                let t = a.add2(coriolis[k], gravity[k]);
+                a.share(t)
+            })
+            .collect();
+        let rhs: Vec<Id> = (0..nv).map(|k| a.sub(tau_in[k], h[k])).collect();
+        let factors = factor::ltdl(&mut a, &m_dyn);
+        let forward_dynamics = factors.solve(&mut a, &rhs);
+        let forward_pivots = factors.pivots.clone();
+
+        Ok(FloatingDerivation {
+            robot: robot.clone(),
+            arena: a,
+            chain,
+            grouped,
+            inertial,
+            dynamic,
+            mass_matrix,
+            inertial_regressor,
+            inverse_dynamics,
+            gravity,
+            coriolis,
+            regressor,
+            frames,
+            centroidal_map,
+            centroidal_drift,
+            com,
+            com_jacobian,
+            total_mass,
+            forward_dynamics,
+            forward_pivots,
+        })
+    }
+
+    /// The upper triangle of `M`, row by row (what the recursion computes).
+    pub fn upper_mass_matrix(&self) -> Vec<Id> {
+        let n = self.mass_matrix.len();
+        (0..n)
+            .flat_map(|i| self.mass_matrix[i][i..].to_vec())
+            .collect()
+    }
+
+    /// Numerical values of a coefficient set for parameter values `params`.
+    pub fn coefficient_values(&self, set: &CoefficientSet, params: &[f64]) -> Vec<f64> {
+        let prog = Program::new(&self.arena, &set.values);
+        prog.eval(&|v| match v {
+            Var::Param(i) => params[i as usize],
+            _ => f64::NAN,
+        })
+    }
+}
+
+/// A frame's world kinematics from its kinematics relative to the base (`f`: pose, Jacobian
+/// and drift in base coordinates, joint columns only), the base orientation `r`, position
+/// `p_b`, linear and angular velocity `v_b`, `w_b` (base coordinates) and the joint rates `qd`.
+pub(crate) fn world_frame(
+    a: &mut Arena,
+    f: &FrameKinematics,
+    r: &Mat3,
+    p_b: &Vec3,
+    v_b: &Vec3,
+    w_b: &Vec3,
+    qd: &[Id],
+) -> FloatingFrame {
+    let nq = qd.len();
+    let p_l = f.position;
+    let rp = spatial::mat_vec(a, r, &p_l);
+    let position = spatial::add(a, p_b, &rp);
+    let rotation = spatial::mat_mul(a, r, &f.rotation);
+    let z = a.zero();
+    let mut jac = vec![vec![z; nq + 6]; 6];
+    // base columns: [R, −R [p_l]×; 0, R]
+    let skew_t = {
+        // −[p_l]× column k = e_k × p_l
+        let one = a.one();
+        let cols: Vec<Vec3> = (0..3)
+            .map(|k| {
+                let mut ek = [z; 3];
+                ek[k] = one;
+                spatial::cross(a, &ek, &p_l)
+            })
+            .collect();
+        [
+            [cols[0][0], cols[1][0], cols[2][0]],
+            [cols[0][1], cols[1][1], cols[2][1]],
+            [cols[0][2], cols[1][2], cols[2][2]],
+        ]
+    };
+    let r_skew = spatial::mat_mul(a, r, &skew_t);
+    for i in 0..3 {
+        for k in 0..3 {
+            jac[i][k] = r[i][k];
+            jac[i][3 + k] = r_skew[i][k];
+            jac[3 + i][3 + k] = r[i][k];
+        }
+    }
+    let lin = rotate_columns(a, r, &f.jacobian[..3]);
+    let ang = rotate_columns(a, r, &f.jacobian[3..]);
+    for i in 0..3 {
+        for j in 0..nq {
+            jac[i][6 + j] = lin[i][j];
+            jac[3 + i][6 + j] = ang[i][j];
+        }
+    }
+    // relative velocities in base coordinates
+    let mut v_l = [z; 3];
+    let mut w_l = [z; 3];
+    for i in 0..3 {
+        let terms: Vec<Id> = (0..nq).map(|j| a.mul2(f.jacobian[i][j], qd[j])).collect();
+        v_l[i] = a.add(terms);
+        let terms: Vec<Id> = (0..nq)
+            .map(|j| a.mul2(f.jacobian[3 + i][j], qd[j]))
+            .collect();
+        w_l[i] = a.add(terms);
+    }
+    let v_l = v_l.map(|x| a.share(x));
+    let w_l = w_l.map(|x| a.share(x));
+    // classical drift: R (ω × v_b + ω × (ω × p_l) + 2 ω × v_l + J̇_l q̇) and R (ω × ω_l + J̇_ω q̇)
+    let wv = spatial::cross(a, w_b, v_b);
+    let wp = spatial::cross(a, w_b, &p_l);
+    let wwp = spatial::cross(a, w_b, &wp);
+    let wvl = spatial::cross(a, w_b, &v_l);
+    let two = a.int(2);
+    let wvl2 = spatial::scale(a, two, &wvl);
+    let jl = [f.jdot_qd[0], f.jdot_qd[1], f.jdot_qd[2]];
+    let jw = [f.jdot_qd[3], f.jdot_qd[4], f.jdot_qd[5]];
+    let s1 = spatial::add(a, &wv, &wwp);
+    let s2 = spatial::add(a, &wvl2, &jl);
+    let lin_d = spatial::add(a, &s1, &s2);
+    let wwl = spatial::cross(a, w_b, &w_l);
+    let ang_d = spatial::add(a, &wwl, &jw);
+    let lin_w = spatial::mat_vec(a, r, &lin_d);
+    let ang_w = spatial::mat_vec(a, r, &ang_d);
+    FloatingFrame {
+        name: f.name.clone(),
+        position,
+        rotation,
+        jacobian: jac,
+        jdot_v: lin_w.into_iter().chain(ang_w).collect(),
+    }
+}
