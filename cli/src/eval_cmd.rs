@@ -2,7 +2,12 @@
 //! model's dynamics at one state and prints one JSON object: `M`, `tau`, `c`, `g`, the
 //! derivatives `dtau_dq`, `dtau_dqd`, `dg_dq`, `Minv`, and `dqdd_dq`, `dqdd_dqd` of the forward
 //! dynamics at `tau` (where it returns `qdd`), the regressors, and per frame pose, `J`, `Jdot_qd`
-//! and `Jdot`.
+//! and `Jdot`. For a floating-base model `--q` has the configuration's entries (the base's
+//! position and quaternion `x y z w`, then the joints), `--qd` and `--qdd` the velocity's (the
+//! base's linear and angular velocity in the base frame, then the joints), and the object has
+//! `configuration`, `coordinates` (the velocity coordinates), `M`, `tau`, `c`, `g`,
+//! `qdd_forward` (the forward dynamics at `tau`), `Ag`, `Ag_dot_v`, `com`, `Jcom`, `mass`, the
+//! regressors and per frame `position`, `rotation`, `J`, `Jdot_v`.
 
 use crate::model_arg;
 use robodyn_codegen::numeric::Evaluator;
@@ -93,11 +98,7 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
         },
         "frames": frames,
     });
-    crate::model_arg::emit(&format!(
-        "{}\n",
-        serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
-    ))?;
-    Ok(())
+    print_json(&out)
 }
 
 /// `eval` of a floating-base model: `--q` has the configuration's entries (the base's seven:
@@ -162,9 +163,13 @@ fn run_floating(robot: &robodyn_codegen::model::Robot, args: &EvalArgs) -> Resul
         },
         "frames": frames,
     });
+    print_json(&out)
+}
+
+/// Prints `out` as pretty JSON on standard output.
+fn print_json(out: &Value) -> Result<(), String> {
     crate::model_arg::emit(&format!(
         "{}\n",
-        serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
-    ))?;
-    Ok(())
+        serde_json::to_string_pretty(out).map_err(|e| e.to_string())?
+    ))
 }

@@ -324,3 +324,68 @@ fn whole_tree_without_tip() {
     let out = robodyn(&["import", u, "--tip", "hand"]);
     assert_fails_with(&out, "importing a chain needs --base LINK with --tip LINK");
 }
+
+/// `--floating`: the root link becomes a free base body (here massless, the URDF gives it no
+/// inertial), and `robodyn eval` of the result takes the configuration's entries (7 for the
+/// base) and the velocity's (6), names the velocity coordinates base first, and reports the
+/// weight of the whole robot as the base wrench of the gravity term at the neutral pose.
+#[test]
+fn floating_base_import_and_eval() {
+    let dir = workdir("floating");
+    let urdf = write_urdf("floating", GRIPPER_ARM);
+    let u = urdf.to_str().expect("utf-8 path");
+    let model = dir.join("floating.toml");
+    let m = model.to_str().expect("utf-8 path");
+    let out = robodyn(&["import", u, "--floating", "-o", m]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&model).expect("model written");
+    assert!(
+        text.contains("--floating") && text.contains("type = \"floating\""),
+        "{text}"
+    );
+    let robot = robodyn_codegen::model::parse_str(&text, m, "floating").expect("resolves");
+    assert!(robot.is_floating());
+    let out = robodyn(&["eval", m]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let coords: Vec<&str> = v["coordinates"]
+        .as_array()
+        .expect("coordinates")
+        .iter()
+        .map(|c| c.as_str().expect("name"))
+        .collect();
+    assert_eq!(
+        coords,
+        [
+            "base_vx",
+            "base_vy",
+            "base_vz",
+            "base_wx",
+            "base_wy",
+            "base_wz",
+            "shoulder",
+            "elbow",
+            "finger_joint"
+        ]
+    );
+    let mass = v["mass"].as_f64().expect("mass");
+    assert!((mass - 2.25).abs() < 1e-12, "{mass}");
+    // g's base force: the weight, pointing up in the base frame (neutral: base frame = world)
+    let g: Vec<f64> = v["g"]
+        .as_array()
+        .expect("g")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect();
+    assert!(
+        (g[2] - 2.25 * 9.81).abs() < 1e-9 && g[0].abs() < 1e-12,
+        "{g:?}"
+    );
+    let out = robodyn(&["eval", m, "--q=0,0,0,0,0,0,1,0,0"]);
+    assert_fails_with(
+        &out,
+        "--q has 9 components but the model has 10 coordinates (base_x, base_y, base_z, base_qx",
+    );
+    let out = robodyn(&["eval", m, "--q=0,0,0,0,0,0,0,0,0,0"]);
+    assert_fails_with(&out, "has norm 0");
+}

@@ -143,7 +143,6 @@ impl Derivation {
         let phys = bodies::physical(&mut a, robot, &chain);
         let grouped = grouping::group(&mut a, robot, &chain, &phys);
         let nq = robot.dof();
-        let k = grouped.names.len();
         let qd = vars(&mut a, nq, Var::Qd);
         let qdd = vars(&mut a, nq, Var::Qdd);
         let sym = &grouped.symbolic;
@@ -151,87 +150,9 @@ impl Derivation {
         let tau_sym = rnea::inverse_dynamics(&mut a, &chain, sym, &qd, &qdd, Terms::ALL);
 
         progress(Stage::Coefficients);
-        // regressor columns of the grouped parameters
-        let mut tau_cols: Vec<Vec<Id>> = Vec::with_capacity(k); // [k][row]
-        let mut m_cols: Vec<Vec<Id>> = Vec::with_capacity(k); // [k][upper-triangle entry]
-        for c in 0..k {
-            let mut d = Differentiator::new(Var::Coef(c as u32));
-            tau_cols.push(tau_sym.iter().map(|&t| d.diff(&mut a, t)).collect());
-            let mut upper = Vec::new();
-            for i in 0..nq {
-                for j in i..nq {
-                    upper.push(d.diff(&mut a, m_sym[i][j]));
-                }
-            }
-            m_cols.push(upper);
-        }
-        let model = robot.name.clone();
-        let err = |source| DerivationError::Basis {
-            model: model.clone(),
-            source,
-        };
-        let order: Vec<usize> = (0..k).collect();
-        // random states per stack: 12 + 4 nq; beyond 8 coordinates only as many as give four
-        // rows per grouped parameter (the stack of M has nq(nq+1)/2 rows per state)
-        let n_states = |rows: usize| -> usize {
-            let all = 12 + 4 * nq;
-            if nq <= 8 {
-                all
-            } else {
-                all.min((4 * k).div_ceil(rows).max(12))
-            }
-        };
-        let tau_prog = Program::new(&a, &tau_cols.concat());
-        let m_prog = Program::new(&a, &m_cols.concat());
-        let stacks = |prog: &Program, rows: usize, seed: u64| -> base::Stack {
-            let mut rng = SplitMix(seed);
-            let params: Vec<f64> = robot
-                .symbols
-                .iter()
-                .map(|_| rng.uniform(0.5, 1.5))
-                .collect();
-            let mut out = Vec::new();
-            let mut scratch = Vec::new();
-            for _ in 0..n_states(rows) {
-                let q: Vec<f64> = (0..nq).map(|_| rng.uniform(-3.1, 3.1)).collect();
-                let v: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
-                let w: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
-                let vals = prog.eval_into(
-                    &|var| match var {
-                        Var::Param(i) => params[i as usize],
-                        Var::Q(i) => q[i as usize],
-                        Var::Qd(i) => v[i as usize],
-                        Var::Qdd(i) => w[i as usize],
-                        _ => 0.0,
-                    },
-                    &mut scratch,
-                );
-                for r in 0..rows {
-                    out.push((0..k).map(|c| vals[c * rows + r]).collect());
-                }
-            }
-            out
-        };
-        let upper_len = nq * (nq + 1) / 2;
-        let dyn_basis = base::find_basis(
-            &stacks(&tau_prog, nq, 1),
-            &stacks(&tau_prog, nq, 2),
-            &order,
-            &grouped.names,
-        )
-        .map_err(err)?;
-        let m_basis = base::find_basis(
-            &stacks(&m_prog, upper_len, 3),
-            &stacks(&m_prog, upper_len, 4),
-            &order,
-            &grouped.names,
-        )
-        .map_err(err)?;
-        let dynamic = coefficient_set(&mut a, &grouped, dyn_basis);
-        let inertial = coefficient_set(&mut a, &grouped, m_basis);
-        let forms = values::linear_forms(&mut a, &chain, &phys, &grouped);
-        let dynamic = merge_values(&mut a, robot, &forms, dynamic).map_err(err)?;
-        let inertial = merge_values(&mut a, robot, &forms, inertial).map_err(err)?;
+        let (inertial, dynamic) = coefficient_sets(
+            &mut a, robot, &chain, &phys, &grouped, &tau_sym, &m_sym, false,
+        )?;
 
         progress(Stage::Dynamics);
         let sets = Sets {
@@ -405,6 +326,116 @@ impl Derivation {
             _ => f64::NAN,
         })
     }
+}
+
+/// The two minimal coefficient sets (of `M` and of the full model) from `τ` and `M` written
+/// with the grouped parameters: their regressor columns (derivatives with respect to each
+/// grouped parameter), numerical rank on random states, then the value merges. `floating`:
+/// the expressions also read a floating base's state (`Var::Base`), drawn at random too, and
+/// have `6 + nq` rows.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn coefficient_sets(
+    a: &mut Arena,
+    robot: &Robot,
+    chain: &Chain,
+    phys: &bodies::Dynamics,
+    grouped: &Grouped,
+    tau_sym: &[Id],
+    m_sym: &[Vec<Id>],
+    floating: bool,
+) -> Result<(CoefficientSet, CoefficientSet), DerivationError> {
+    let nq = robot.dof();
+    let nv = tau_sym.len();
+    let k = grouped.names.len();
+    // regressor columns of the grouped parameters
+    let mut tau_cols: Vec<Vec<Id>> = Vec::with_capacity(k); // [k][row]
+    let mut m_cols: Vec<Vec<Id>> = Vec::with_capacity(k); // [k][upper-triangle entry]
+    for c in 0..k {
+        let mut d = Differentiator::new(Var::Coef(c as u32));
+        tau_cols.push(tau_sym.iter().map(|&t| d.diff(a, t)).collect());
+        let mut upper = Vec::new();
+        for i in 0..nv {
+            for j in i..nv {
+                upper.push(d.diff(a, m_sym[i][j]));
+            }
+        }
+        m_cols.push(upper);
+    }
+    let model = robot.name.clone();
+    let err = |source| DerivationError::Basis {
+        model: model.clone(),
+        source,
+    };
+    let order: Vec<usize> = (0..k).collect();
+    // random states per stack: 12 + 4 nv; beyond 8 coordinates (and with a floating base) only
+    // as many as give four rows per grouped parameter (the stack of M has nv(nv+1)/2 rows per
+    // state)
+    let n_states = |rows: usize| -> usize {
+        let all = 12 + 4 * nv;
+        if nv <= 8 && !floating {
+            all
+        } else {
+            all.min((4 * k).div_ceil(rows).max(12))
+        }
+    };
+    let tau_prog = Program::new(a, &tau_cols.concat());
+    let m_prog = Program::new(a, &m_cols.concat());
+    let stacks = |prog: &Program, rows: usize, seed: u64| -> base::Stack {
+        let mut rng = SplitMix(seed);
+        let params: Vec<f64> = robot
+            .symbols
+            .iter()
+            .map(|_| rng.uniform(0.5, 1.5))
+            .collect();
+        let mut out = Vec::new();
+        let mut scratch = Vec::new();
+        for _ in 0..n_states(rows) {
+            let q: Vec<f64> = (0..nq).map(|_| rng.uniform(-3.1, 3.1)).collect();
+            let v: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
+            let w: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
+            let b: Vec<f64> = if floating {
+                (0..19).map(|_| rng.uniform(-1.0, 1.0)).collect()
+            } else {
+                Vec::new()
+            };
+            let vals = prog.eval_into(
+                &|var| match var {
+                    Var::Param(i) => params[i as usize],
+                    Var::Q(i) => q[i as usize],
+                    Var::Qd(i) => v[i as usize],
+                    Var::Qdd(i) => w[i as usize],
+                    Var::Base(i) => b[i as usize],
+                    _ => 0.0,
+                },
+                &mut scratch,
+            );
+            for r in 0..rows {
+                out.push((0..k).map(|c| vals[c * rows + r]).collect());
+            }
+        }
+        out
+    };
+    let upper_len = nv * (nv + 1) / 2;
+    let dyn_basis = base::find_basis(
+        &stacks(&tau_prog, nv, 1),
+        &stacks(&tau_prog, nv, 2),
+        &order,
+        &grouped.names,
+    )
+    .map_err(err)?;
+    let m_basis = base::find_basis(
+        &stacks(&m_prog, upper_len, 3),
+        &stacks(&m_prog, upper_len, 4),
+        &order,
+        &grouped.names,
+    )
+    .map_err(err)?;
+    let dynamic = coefficient_set(a, grouped, dyn_basis);
+    let inertial = coefficient_set(a, grouped, m_basis);
+    let forms = values::linear_forms(a, chain, phys, grouped);
+    let dynamic = merge_values(a, robot, &forms, dynamic).map_err(err)?;
+    let inertial = merge_values(a, robot, &forms, inertial).map_err(err)?;
+    Ok((inertial, dynamic))
 }
 
 /// Which coefficient set an expression is written with.

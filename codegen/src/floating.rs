@@ -29,11 +29,7 @@
 //! (entries `7 + i` of `q`, `6 + i` of `v` and `a`), `Var::Input(k)` the forces of
 //! [`FloatingDerivation::forward_dynamics`].
 
-use crate::derivation::{
-    self, CoefficientSet, Coefs, DerivationError, Sets, cheaper, coefficient_set, merge_values,
-    rows, vars,
-};
-use crate::expr::transform::Differentiator;
+use crate::derivation::{self, CoefficientSet, Coefs, DerivationError, Sets, cheaper, rows, vars};
 use crate::expr::{Arena, Id, Var, eval::Program};
 use crate::factor;
 use crate::mechanics::chain::Chain;
@@ -43,9 +39,7 @@ use crate::mechanics::spatial::{self, Mat3, Vec3};
 use crate::mechanics::{bodies, crba};
 use crate::model::Robot;
 use crate::progress::Stage;
-use crate::regressor::base::{self, SplitMix};
 use crate::regressor::grouping::{self, Grouped};
-use crate::regressor::values;
 
 /// Kinematics of one named frame of a floating-base model, in world coordinates.
 #[derive(Debug, Clone)]
@@ -264,7 +258,6 @@ impl FloatingDerivation {
         let grouped = grouping::group(&mut a, robot, &chain, &phys);
         let nq = robot.dof();
         let nv = nq + 6;
-        let k = grouped.names.len();
         let qd = vars(&mut a, nq, Var::Qd);
         let qdd = vars(&mut a, nq, Var::Qdd);
         let zeros = vec![a.zero(); nq];
@@ -277,79 +270,9 @@ impl FloatingDerivation {
         let m_sym = crba::mass_matrix_floating(&mut a, &chain, sym);
 
         progress(Stage::Coefficients);
-        let mut tau_cols: Vec<Vec<Id>> = Vec::with_capacity(k);
-        let mut m_cols: Vec<Vec<Id>> = Vec::with_capacity(k);
-        for c in 0..k {
-            let mut d = Differentiator::new(Var::Coef(c as u32));
-            tau_cols.push(tau_sym.iter().map(|&t| d.diff(&mut a, t)).collect());
-            let mut upper = Vec::new();
-            for i in 0..nv {
-                for j in i..nv {
-                    upper.push(d.diff(&mut a, m_sym[i][j]));
-                }
-            }
-            m_cols.push(upper);
-        }
-        let model = robot.name.clone();
-        let err = |source| DerivationError::Basis {
-            model: model.clone(),
-            source,
-        };
-        let order: Vec<usize> = (0..k).collect();
-        let n_states = |rows: usize| -> usize { (12 + 4 * nv).min((4 * k).div_ceil(rows).max(12)) };
-        let tau_prog = Program::new(&a, &tau_cols.concat());
-        let m_prog = Program::new(&a, &m_cols.concat());
-        let stacks = |prog: &Program, rows: usize, seed: u64| -> base::Stack {
-            let mut rng = SplitMix(seed);
-            let params: Vec<f64> = robot
-                .symbols
-                .iter()
-                .map(|_| rng.uniform(0.5, 1.5))
-                .collect();
-            let mut out = Vec::new();
-            let mut scratch = Vec::new();
-            for _ in 0..n_states(rows) {
-                let q: Vec<f64> = (0..nq).map(|_| rng.uniform(-3.1, 3.1)).collect();
-                let v: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
-                let w: Vec<f64> = (0..nq).map(|_| rng.uniform(-2.0, 2.0)).collect();
-                let b: Vec<f64> = (0..19).map(|_| rng.uniform(-1.0, 1.0)).collect();
-                let vals = prog.eval_into(
-                    &|var| match var {
-                        Var::Param(i) => params[i as usize],
-                        Var::Q(i) => q[i as usize],
-                        Var::Qd(i) => v[i as usize],
-                        Var::Qdd(i) => w[i as usize],
-                        Var::Base(i) => b[i as usize],
-                        _ => 0.0,
-                    },
-                    &mut scratch,
-                );
-                for r in 0..rows {
-                    out.push((0..k).map(|c| vals[c * rows + r]).collect());
-                }
-            }
-            out
-        };
-        let upper_len = nv * (nv + 1) / 2;
-        let dyn_basis = base::find_basis(
-            &stacks(&tau_prog, nv, 1),
-            &stacks(&tau_prog, nv, 2),
-            &order,
-            &grouped.names,
-        )
-        .map_err(err)?;
-        let m_basis = base::find_basis(
-            &stacks(&m_prog, upper_len, 3),
-            &stacks(&m_prog, upper_len, 4),
-            &order,
-            &grouped.names,
-        )
-        .map_err(err)?;
-        let dynamic = coefficient_set(&mut a, &grouped, dyn_basis);
-        let inertial = coefficient_set(&mut a, &grouped, m_basis);
-        let forms = values::linear_forms(&mut a, &chain, &phys, &grouped);
-        let dynamic = merge_values(&mut a, robot, &forms, dynamic).map_err(err)?;
-        let inertial = merge_values(&mut a, robot, &forms, inertial).map_err(err)?;
+        let (inertial, dynamic) = derivation::coefficient_sets(
+            &mut a, robot, &chain, &phys, &grouped, &tau_sym, &m_sym, true,
+        )?;
 
         progress(Stage::Dynamics);
         let sets = Sets {

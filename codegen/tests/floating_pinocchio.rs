@@ -1,5 +1,6 @@
 //! The symbolic outputs of floating-base models ([`FloatingDerivation`]), evaluated as compiled
-//! straight-line programs, against Pinocchio 4.1 on the fixtures of
+//! straight-line programs (`robodyn_codegen::numeric::FloatingEvaluator`, what `robodyn eval`
+//! prints), against Pinocchio 4.1 on the fixtures of
 //! `tests/fixtures/pinocchio/make_tree_fixtures.py` (`trees/solo12.json`): M, τ, g, c, the
 //! forward dynamics of a random torque, every frame's pose, LOCAL_WORLD_ALIGNED Jacobian and
 //! classical drift, A_g, Ȧ_g v, the centre of mass and its Jacobian, in Pinocchio's free-flyer
@@ -11,9 +12,9 @@
 //! TALOS (38 velocity coordinates) is checked on its generated code in the tests crate, in
 //! release mode; here it would make a debug test run crawl.
 
-use robodyn_codegen::expr::{Id, Var, eval::Program};
 use robodyn_codegen::floating::FloatingDerivation;
 use robodyn_codegen::model::urdf::{self, ImportOptions, UrdfSource};
+use robodyn_codegen::numeric::FloatingEvaluator;
 use serde_json::Value;
 use std::path::PathBuf;
 
@@ -34,43 +35,6 @@ fn floats(v: &Value) -> Vec<f64> {
     }
 }
 
-/// Evaluates `outs` at a state (Pinocchio's q, v, a) and forces `input`.
-struct Eval<'d> {
-    d: &'d FloatingDerivation,
-    dynamic: Vec<f64>,
-    inertial: Vec<f64>,
-}
-
-impl Eval<'_> {
-    fn run(
-        &self,
-        outs: &[Id],
-        dynamic: bool,
-        q: &[f64],
-        v: &[f64],
-        a: &[f64],
-        input: &[f64],
-    ) -> Vec<f64> {
-        let (set, vals) = if dynamic {
-            (&self.d.dynamic, &self.dynamic)
-        } else {
-            (&self.d.inertial, &self.inertial)
-        };
-        let prog = Program::new(&self.d.arena, outs);
-        prog.eval(&|var| match var {
-            Var::Base(k) if k < 7 => q[k as usize],
-            Var::Base(k) if k < 13 => v[k as usize - 7],
-            Var::Base(k) => a.get(k as usize - 13).copied().unwrap_or(f64::NAN),
-            Var::Q(i) => q[7 + i as usize],
-            Var::Qd(i) => v[6 + i as usize],
-            Var::Qdd(i) => a.get(6 + i as usize).copied().unwrap_or(f64::NAN),
-            Var::Coef(k) => set.position(k as usize).map_or(f64::NAN, |p| vals[p]),
-            Var::Input(k) => input.get(k as usize).copied().unwrap_or(f64::NAN),
-            Var::Param(_) => f64::NAN,
-        })
-    }
-}
-
 /// Worst entry error relative to the reference's largest magnitude (at least 1).
 fn rel(got: &[f64], want: &[f64]) -> f64 {
     assert_eq!(got.len(), want.len(), "sizes");
@@ -88,11 +52,7 @@ fn solo12_matches_pinocchio() {
     let robot = robodyn_codegen::model::load(&root().join("models/solo12.toml")).expect("model");
     let d = FloatingDerivation::new(&robot).expect("derive");
     let nv = robot.dof() + 6;
-    let e = Eval {
-        d: &d,
-        dynamic: d.coefficient_values(&d.dynamic, &[]),
-        inertial: d.coefficient_values(&d.inertial, &[]),
-    };
+    let e = FloatingEvaluator::new(&d, Vec::new());
     let mut worst: Vec<(&str, f64)> = Vec::new();
     let mut note = |what: &'static str, err: f64| match worst.iter_mut().find(|w| w.0 == what) {
         Some(w) => w.1 = w.1.max(err),
@@ -103,73 +63,76 @@ fn solo12_matches_pinocchio() {
     for s in states {
         let (q, v, a) = (floats(&s["q"]), floats(&s["v"]), floats(&s["a"]));
         assert_eq!((q.len(), v.len()), (nv + 1, nv));
-        let m = e.run(&d.mass_matrix.concat(), false, &q, &v, &a, &[]);
+        let m = e.eval(&d.mass_matrix.concat(), false, &q, &v, &a, &[]);
         note("M", rel(&m, &floats(&s["M"])));
         note(
             "tau",
             rel(
-                &e.run(&d.inverse_dynamics, true, &q, &v, &a, &[]),
+                &e.eval(&d.inverse_dynamics, true, &q, &v, &a, &[]),
                 &floats(&s["tau"]),
             ),
         );
         note(
             "g",
-            rel(&e.run(&d.gravity, true, &q, &v, &a, &[]), &floats(&s["g"])),
+            rel(&e.eval(&d.gravity, true, &q, &v, &a, &[]), &floats(&s["g"])),
         );
         note(
             "c",
-            rel(&e.run(&d.coriolis, true, &q, &v, &a, &[]), &floats(&s["c"])),
+            rel(
+                &e.eval(&d.coriolis, true, &q, &v, &a, &[]),
+                &floats(&s["c"]),
+            ),
         );
         let tau_r = floats(&s["tau_random"]);
         note(
             "forward dynamics",
             rel(
-                &e.run(&d.forward_dynamics, true, &q, &v, &[], &tau_r),
+                &e.eval(&d.forward_dynamics, true, &q, &v, &[], &tau_r),
                 &floats(&s["qdd_forward"]),
             ),
         );
         note(
             "A_g",
             rel(
-                &e.run(&d.centroidal_map.concat(), true, &q, &v, &a, &[]),
+                &e.eval(&d.centroidal_map.concat(), true, &q, &v, &a, &[]),
                 &floats(&s["Ag"]),
             ),
         );
         note(
             "A_g drift",
             rel(
-                &e.run(&d.centroidal_drift, true, &q, &v, &[], &[]),
+                &e.eval(&d.centroidal_drift, true, &q, &v, &[], &[]),
                 &floats(&s["Ag_dot_v"]),
             ),
         );
         note(
             "com",
-            rel(&e.run(&d.com, true, &q, &v, &a, &[]), &floats(&s["com"])),
+            rel(&e.eval(&d.com, true, &q, &v, &a, &[]), &floats(&s["com"])),
         );
         note(
             "Jcom",
             rel(
-                &e.run(&d.com_jacobian.concat(), true, &q, &v, &a, &[]),
+                &e.eval(&d.com_jacobian.concat(), true, &q, &v, &a, &[]),
                 &floats(&s["Jcom"]),
             ),
         );
         // regressor times coefficients = τ
-        let y = e.run(&d.regressor.concat(), true, &q, &v, &a, &[]);
+        let y = e.eval(&d.regressor.concat(), true, &q, &v, &a, &[]);
         let p = d.dynamic.len();
         let ya: Vec<f64> = (0..nv)
-            .map(|r| (0..p).map(|c| y[r * p + c] * e.dynamic[c]).sum())
+            .map(|r| (0..p).map(|c| y[r * p + c] * e.coefficients()[c]).sum())
             .collect();
         note("Y a", rel(&ya, &floats(&s["tau"])));
         for f in &d.frames {
             let want = &s["frames"][f.name.to_uppercase()];
             assert!(want.is_object(), "frame {} in the fixture", f.name);
-            let pos = e.run(&f.position, true, &q, &v, &a, &[]);
+            let pos = e.eval(&f.position, true, &q, &v, &a, &[]);
             note("frame position", rel(&pos, &floats(&want["position"])));
-            let rot = e.run(&f.rotation.concat(), true, &q, &v, &a, &[]);
+            let rot = e.eval(&f.rotation.concat(), true, &q, &v, &a, &[]);
             note("frame rotation", rel(&rot, &floats(&want["rotation"])));
-            let jac = e.run(&f.jacobian.concat(), true, &q, &v, &a, &[]);
+            let jac = e.eval(&f.jacobian.concat(), true, &q, &v, &a, &[]);
             note("frame J", rel(&jac, &floats(&want["J"])));
-            let jd = e.run(&f.jdot_v, true, &q, &v, &[], &[]);
+            let jd = e.eval(&f.jdot_v, true, &q, &v, &[], &[]);
             note("frame Jdot v", rel(&jd, &floats(&want["Jdot_v"])));
         }
     }

@@ -10,7 +10,7 @@
 
 use super::code::{self, Lowered};
 use super::derivatives::Inputs;
-use super::module::{Coefs, Ctx, EmitOptions, doc_attrs, ident, idx};
+use super::module::{Coefs, Ctx, EmitOptions, RobotItems, doc_attrs, ident, idx};
 use super::names;
 use crate::floating::FloatingDerivation;
 use crate::progress::Stage;
@@ -79,20 +79,8 @@ pub fn module(
     let vnames = velocity_names(d);
     let cnames = configuration_names(d);
     let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
-    let (p, pm) = (idx(p_n), idx(pm_n));
-    let dyn_names = &d.dynamic.names;
-    let in_names = &d.inertial.names;
     let sym_names: Vec<&str> = robot.symbols.iter().map(|s| s.name.as_str()).collect();
     let nsym = idx(sym_names.len());
-    let (fields, default_impl) = ctx.params_items(
-        &tname,
-        "The nominal values given in the model file.",
-        "The robot with nominal parameters.",
-    );
-    let (in_init, dyn_init) = (
-        ctx.coefficient_init(&d.inertial),
-        ctx.coefficient_init(&d.dynamic),
-    );
 
     let q_t = quote! { &SVector<#t, NQ> };
     let v_t = quote! { &SVector<#t, NV> };
@@ -223,7 +211,7 @@ pub fn module(
     let kin = frames_tokens(&ctx, d, &tname)?;
 
     let mod_doc = doc_attrs(&format!(
-        "Generated dynamics of `{}`{}, on a floating base.\n\nConfiguration `q` = ({}): the base origin in the world, its orientation as a unit quaternion `x y z w` (normalized by every function, so any nonzero multiple gives the same result), then the joints. Velocity `v` = ({}): the linear velocity of the base origin and the angular velocity, both in base coordinates, then the joint rates; `a` = `v̇` likewise. Generalized forces: the wrench on the base in base coordinates (force, then torque about its origin), then the joint forces. Gravity is given in world coordinates. This is Pinocchio's free-flyer convention. {}",
+        "Generated dynamics of `{}`{}.\n\nA floating-base model. Configuration `q` = ({}): the base origin in the world, its orientation as a unit quaternion `x y z w` (normalized by every function, so any nonzero multiple gives the same result), then the joints. Velocity `v` = ({}): the linear velocity of the base origin and the angular velocity, both in base coordinates, then the joint rates; `a` = `v̇` likewise. Generalized forces: the wrench on the base in base coordinates (force, then torque about its origin), then the joint forces. Gravity is given in world coordinates. This is Pinocchio's free-flyer convention. {}",
         robot.name,
         robot
             .description
@@ -242,14 +230,20 @@ pub fn module(
         "The `{}` robot (floating base): its parameters and the coefficient values computed from them.",
         robot.name
     ));
-    let dyn_doc = doc_attrs(&format!(
-        "Names of the {p_n} coefficients `a` of the full model, `τ = Y(q, v, a) a`; closed forms:{}",
-        ctx.coefficient_docs(&d.dynamic)
-    ));
-    let in_doc = doc_attrs(&format!(
-        "Names of the {pm_n} coefficients `a_M` of the inertial term, `M(q) a = Y_M(q, a) a_M`; closed forms:{}",
-        ctx.coefficient_docs(&d.inertial)
-    ));
+    let RobotItems {
+        consts: coefficient_consts,
+        types,
+        accessors,
+    } = ctx.robot_items(
+        &tname,
+        &type_doc,
+        (
+            &format!("Names of the {p_n} coefficients `a` of the full model, `τ = Y(q, v, a) a`"),
+            &format!(
+                "Names of the {pm_n} coefficients `a_M` of the inertial term, `M(q) a = Y_M(q, a) a_M`"
+            ),
+        ),
+    );
     let prelude = &ctx.flavor.prelude;
     let tokens = quote! {
         #mod_doc
@@ -284,45 +278,12 @@ pub fn module(
             pub const COORDINATES: [&str; NV] = [#(#vnames),*];
             /// Names of the symbolic parameters (the fields of [`Params`]).
             pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
-            /// Number of coefficients of the full model.
-            pub const P: usize = #p;
-            /// Number of coefficients of the inertial term.
-            pub const P_INERTIAL: usize = #pm;
-            #dyn_doc
-            pub const COEFFICIENTS: [&str; P] = [#(#dyn_names),*];
-            #in_doc
-            pub const INERTIAL_COEFFICIENTS: [&str; P_INERTIAL] = [#(#in_names),*];
+            #coefficient_consts
 
-            /// Symbolic parameters of the model (SI units).
-            #[derive(Debug, Clone, Copy, PartialEq)]
-            pub struct Params { #(#fields),* }
-
-            #type_doc
-            #[derive(Debug, Clone, PartialEq)]
-            pub struct #tname {
-                params: Params,
-                inertial: [#t; P_INERTIAL],
-                dynamic: [#t; P],
-            }
-
-            #default_impl
+            #types
 
             impl #tname {
-                /// The robot with the given parameters; computes the coefficient values once.
-                pub fn new(params: Params) -> Self {
-                    let inertial = #in_init;
-                    let dynamic = #dyn_init;
-                    #tname { params, inertial, dynamic }
-                }
-
-                /// The parameters.
-                pub fn params(&self) -> &Params { &self.params }
-
-                /// The coefficients `a` of the full model (see [`COEFFICIENTS`]).
-                pub fn coefficients(&self) -> SVector<#t, P> { SVector::<#t, P>::from_column_slice(&self.dynamic) }
-
-                /// The coefficients `a_M` of the inertial term (see [`INERTIAL_COEFFICIENTS`]).
-                pub fn inertial_coefficients(&self) -> SVector<#t, P_INERTIAL> { SVector::<#t, P_INERTIAL>::from_column_slice(&self.inertial) }
+                #accessors
 
                 #(#methods)*
 

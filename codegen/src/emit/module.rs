@@ -327,6 +327,94 @@ pub fn module(d: &Derivation, opts: &EmitOptions) -> Result<String, syn::Error> 
     module_with_progress(d, opts, &mut |_| {})
 }
 
+/// The items every generated robot module shares: the coefficient constants, `Params`, the
+/// robot type with its coefficient arrays (and `Default` when every parameter has a nominal
+/// value), and the constructor and accessors that open its `impl`.
+pub(crate) struct RobotItems {
+    /// `P`, `P_INERTIAL`, `COEFFICIENTS`, `INERTIAL_COEFFICIENTS`.
+    pub(crate) consts: TokenStream,
+    /// `Params`, the robot type, `Default`.
+    pub(crate) types: TokenStream,
+    /// `new`, `params`, `coefficients`, `inertial_coefficients`.
+    pub(crate) accessors: TokenStream,
+}
+
+impl Ctx<'_> {
+    /// The [`RobotItems`] of type `tname` documented by `type_doc`, with the coefficient docs
+    /// `dyn_doc` and `in_doc` (their first line) of the two sets.
+    pub(crate) fn robot_items(
+        &self,
+        tname: &Ident,
+        type_doc: &TokenStream,
+        (dyn_doc, in_doc): (&str, &str),
+    ) -> RobotItems {
+        let t = &self.flavor.t;
+        let (p, pm) = (idx(self.dynamic.len()), idx(self.inertial.len()));
+        let (dyn_names, in_names) = (&self.dynamic.names, &self.inertial.names);
+        let dyn_doc = doc_attrs(&format!(
+            "{dyn_doc}; closed forms:{}",
+            self.coefficient_docs(self.dynamic)
+        ));
+        let in_doc = doc_attrs(&format!(
+            "{in_doc}; closed forms:{}",
+            self.coefficient_docs(self.inertial)
+        ));
+        let (fields, default_impl) = self.params_items(
+            tname,
+            "The nominal values given in the model file.",
+            "The robot with nominal parameters.",
+        );
+        let (in_init, dyn_init) = (
+            self.coefficient_init(self.inertial),
+            self.coefficient_init(self.dynamic),
+        );
+        RobotItems {
+            consts: quote! {
+                /// Number of coefficients of the full model.
+                pub const P: usize = #p;
+                /// Number of coefficients of the inertial term.
+                pub const P_INERTIAL: usize = #pm;
+                #dyn_doc
+                pub const COEFFICIENTS: [&str; P] = [#(#dyn_names),*];
+                #in_doc
+                pub const INERTIAL_COEFFICIENTS: [&str; P_INERTIAL] = [#(#in_names),*];
+            },
+            types: quote! {
+                /// Symbolic parameters of the model (SI units).
+                #[derive(Debug, Clone, Copy, PartialEq)]
+                pub struct Params { #(#fields),* }
+
+                #type_doc
+                #[derive(Debug, Clone, PartialEq)]
+                pub struct #tname {
+                    params: Params,
+                    inertial: [#t; P_INERTIAL],
+                    dynamic: [#t; P],
+                }
+
+                #default_impl
+            },
+            accessors: quote! {
+                /// The robot with the given parameters; computes the coefficient values once.
+                pub fn new(params: Params) -> Self {
+                    let inertial = #in_init;
+                    let dynamic = #dyn_init;
+                    #tname { params, inertial, dynamic }
+                }
+
+                /// The parameters.
+                pub fn params(&self) -> &Params { &self.params }
+
+                /// The coefficients `a` of the full model (see [`COEFFICIENTS`]).
+                pub fn coefficients(&self) -> SVector<#t, P> { SVector::<#t, P>::from_column_slice(&self.dynamic) }
+
+                /// The coefficients `a_M` of the inertial term (see [`INERTIAL_COEFFICIENTS`]).
+                pub fn inertial_coefficients(&self) -> SVector<#t, P_INERTIAL> { SVector::<#t, P_INERTIAL>::from_column_slice(&self.inertial) }
+            },
+        }
+    }
+}
+
 /// [`module`], calling `progress` as each emission [`Stage`] starts.
 pub fn module_with_progress(
     d: &Derivation,
@@ -350,22 +438,8 @@ pub fn module_with_progress(
     let tname = ident(&names::camel_case(&robot.name));
     let coords = robot.coordinate_names();
     let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
-    let (p, pm) = (idx(p_n), idx(pm_n));
-    let dyn_names = &d.dynamic.names;
-    let in_names = &d.inertial.names;
     let sym_names: Vec<&str> = robot.symbols.iter().map(|s| s.name.as_str()).collect();
     let nsym = idx(sym_names.len());
-
-    // Params
-    let (fields, default_impl) = ctx.params_items(
-        &tname,
-        "The nominal values given in the model file.",
-        "The robot with nominal parameters.",
-    );
-    let (in_init, dyn_init) = (
-        ctx.coefficient_init(&d.inertial),
-        ctx.coefficient_init(&d.dynamic),
-    );
 
     let m_body = ctx.matrix_fn(&d.mass_matrix, Coefs::Inertial);
     let ym_body = ctx.matrix_fn(&d.inertial_regressor, Coefs::Inertial);
@@ -505,16 +579,20 @@ pub fn module_with_progress(
         robot.name
     );
     let type_doc = doc_attrs(&type_doc);
-    let dyn_doc = format!(
-        "Names of the {p_n} coefficients `a` of the full model, `τ = Y(q, q̇, q̈) a`; closed forms:{}",
-        ctx.coefficient_docs(&d.dynamic)
+    let RobotItems {
+        consts: coefficient_consts,
+        types,
+        accessors,
+    } = ctx.robot_items(
+        &tname,
+        &type_doc,
+        (
+            &format!("Names of the {p_n} coefficients `a` of the full model, `τ = Y(q, q̇, q̈) a`"),
+            &format!(
+                "Names of the {pm_n} coefficients `a_M` of the inertial term, `M(q) q̈ = Y_M(q, q̈) a_M`"
+            ),
+        ),
     );
-    let dyn_doc = doc_attrs(&dyn_doc);
-    let in_doc = format!(
-        "Names of the {pm_n} coefficients `a_M` of the inertial term, `M(q) q̈ = Y_M(q, q̈) a_M`; closed forms:{}",
-        ctx.coefficient_docs(&d.inertial)
-    );
-    let in_doc = doc_attrs(&in_doc);
 
     let (forward, trait_impls, sign_fn) = if opts.runtime() {
         (
@@ -606,46 +684,13 @@ pub fn module_with_progress(
             pub const COORDINATES: [&str; NQ] = [#(#coords),*];
             /// Names of the symbolic parameters (the fields of [`Params`]).
             pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
-            /// Number of coefficients of the full model.
-            pub const P: usize = #p;
-            /// Number of coefficients of the inertial term.
-            pub const P_INERTIAL: usize = #pm;
-            #dyn_doc
-            pub const COEFFICIENTS: [&str; P] = [#(#dyn_names),*];
-            #in_doc
-            pub const INERTIAL_COEFFICIENTS: [&str; P_INERTIAL] = [#(#in_names),*];
+            #coefficient_consts
             #jet_consts
 
-            /// Symbolic parameters of the model (SI units).
-            #[derive(Debug, Clone, Copy, PartialEq)]
-            pub struct Params { #(#fields),* }
-
-            #type_doc
-            #[derive(Debug, Clone, PartialEq)]
-            pub struct #tname {
-                params: Params,
-                inertial: [#t; P_INERTIAL],
-                dynamic: [#t; P],
-            }
-
-            #default_impl
+            #types
 
             impl #tname {
-                /// The robot with the given parameters; computes the coefficient values once.
-                pub fn new(params: Params) -> Self {
-                    let inertial = #in_init;
-                    let dynamic = #dyn_init;
-                    #tname { params, inertial, dynamic }
-                }
-
-                /// The parameters.
-                pub fn params(&self) -> &Params { &self.params }
-
-                /// The coefficients `a` of the full model (see [`COEFFICIENTS`]).
-                pub fn coefficients(&self) -> SVector<#t, P> { SVector::<#t, P>::from_column_slice(&self.dynamic) }
-
-                /// The coefficients `a_M` of the inertial term (see [`INERTIAL_COEFFICIENTS`]).
-                pub fn inertial_coefficients(&self) -> SVector<#t, P_INERTIAL> { SVector::<#t, P_INERTIAL>::from_column_slice(&self.inertial) }
+                #accessors
 
                 #(#methods)*
 

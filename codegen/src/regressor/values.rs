@@ -30,34 +30,14 @@ pub struct ValueMerge {
 /// (`Var::Input`), structurally zero ones left out.
 pub fn linear_forms(a: &mut Arena, chain: &Chain, phys: &Dynamics, grouped: &Grouped) -> Vec<Id> {
     let n = chain.len();
-    let mut input_bodies = Vec::with_capacity(n);
-    for (j, b) in phys.bodies.iter().enumerate() {
-        let arr = b.to_array();
-        let mut out = [a.zero(); 10];
-        for c in 0..10 {
-            let zero = poly::expand(a, arr[c], 20_000)
-                .map(|p| p.is_zero())
-                .unwrap_or(false);
-            if !zero {
-                out[c] = a.var(Var::Input((10 * j + c) as u32));
-            }
-        }
-        input_bodies.push(Std::from_array(out));
-    }
+    let input_bodies: Vec<Std> = phys
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(j, b)| unknowns(a, b, 10 * j as u32))
+        .collect();
     // the floating base's components after the links' rotors, springs and friction
-    let input_base = phys.base.map(|b| {
-        let arr = b.to_array();
-        let mut out = [a.zero(); 10];
-        for c in 0..10 {
-            let zero = poly::expand(a, arr[c], 20_000)
-                .map(|p| p.is_zero())
-                .unwrap_or(false);
-            if !zero {
-                out[c] = a.var(Var::Input((14 * n + c) as u32));
-            }
-        }
-        Std::from_array(out)
-    });
+    let input_base = phys.base.map(|b| unknowns(a, &b, 14 * n as u32));
     let (transferred, base) = grouping::transfer(a, chain, &input_bodies, input_base);
     grouped
         .kinds
@@ -71,6 +51,22 @@ pub fn linear_forms(a: &mut Arena, chain: &Chain, phys: &Dynamics, grouped: &Gro
             Kind::Coulomb(j) => a.var(Var::Input((13 * n + j) as u32)),
         })
         .collect()
+}
+
+/// Body parameters `b` with each component that is not structurally zero replaced by the
+/// unknown `Var::Input(first + component)`.
+fn unknowns(a: &mut Arena, b: &Std, first: u32) -> Std {
+    let arr = b.to_array();
+    let mut out = [a.zero(); 10];
+    for c in 0..10 {
+        let zero = poly::expand(a, arr[c], 20_000)
+            .map(|p| p.is_zero())
+            .unwrap_or(false);
+        if !zero {
+            out[c] = a.var(Var::Input(first + c as u32));
+        }
+    }
+    Std::from_array(out)
 }
 
 /// Finds the value dependencies among coefficients `coefs` (their linear forms).
