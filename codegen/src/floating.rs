@@ -22,7 +22,8 @@
 //!   at `a = 0` the momentum changes only by the base wrench `c(q, v)` of the velocity terms,
 //!   moved to the centre of mass the same way;
 //! - the centre of mass and its Jacobian (`A_g`'s linear rows over the total mass);
-//! - forward dynamics through `LᵀDL` of `M` (no fill-in: the base block is the tree's root).
+//! - forward dynamics `M⁻¹ (τ − c − g − τ_j)` through `LᵀDL` of `M` (no fill-in: the base
+//!   block is the tree's root), `τ_j` the elastic and friction forces.
 //!
 //! Variables: `Var::Base(0..7)` the base's configuration entries, `Var::Base(7..13)` its
 //! velocity, `Var::Base(13..19)` its acceleration, `Var::Q/Qd/Qdd(i)` the joint coordinates
@@ -82,6 +83,8 @@ pub struct FloatingDerivation {
     pub gravity: Vec<Id>,
     /// `c(q, v)` (nv).
     pub coriolis: Vec<Id>,
+    /// Elastic and friction forces `τ_j(q, v)` (nv; zero on the base rows).
+    pub joint_forces: Vec<Id>,
     /// `Y(q, v, a)`, `nv × p`.
     pub regressor: Vec<Vec<Id>>,
     /// Kinematics of the named frames.
@@ -96,7 +99,7 @@ pub struct FloatingDerivation {
     pub com_jacobian: Vec<Vec<Id>>,
     /// Total mass.
     pub total_mass: Id,
-    /// `a = M⁻¹ (τ − c − g)` with `τ = Var::Input(0..nv)` (nv).
+    /// `a = M⁻¹ (τ − c − g − τ_j)` with `τ = Var::Input(0..nv)` (nv).
     pub forward_dynamics: Vec<Id>,
     /// The pivots of `M`'s `LᵀDL` factorization in the forward dynamics (all positive exactly
     /// when `M` is positive definite).
@@ -321,6 +324,11 @@ impl FloatingDerivation {
             sets.restrict(a, Coefs::Dynamic, &t, true)
         };
         let coriolis = cheaper(&mut a, &chain, &plain, coriolis_of);
+        // elastic and friction forces (on the joint and motor rows)
+        let mut jf = vec![a.zero(); nq];
+        rnea::extra_forces(&mut a, sym, &qd, Terms::ALL, &mut jf);
+        let jf = sets.restrict(&mut a, Coefs::Dynamic, &jf, true);
+        let joint_forces: Vec<Id> = vec![a.zero(); 6].into_iter().chain(jf).collect();
         let regressor = cheaper(&mut a, &chain, &plain, |a, ch| {
             let t = rnea::inverse_dynamics_floating(a, ch, sym, &full, &qd, &qdd, Terms::ALL);
             sets.columns(a, Coefs::Dynamic, &t)
@@ -377,6 +385,11 @@ impl FloatingDerivation {
         let h: Vec<Id> = (0..nv)
             .map(|k| {
                 let t = a.add2(coriolis[k], gravity[k]);
+                let t = if k >= 6 {
+                    a.add2(t, joint_forces[k])
+                } else {
+                    t
+                };
                 a.share(t)
             })
             .collect();
@@ -397,6 +410,7 @@ impl FloatingDerivation {
             inverse_dynamics,
             gravity,
             coriolis,
+            joint_forces,
             regressor,
             frames,
             centroidal_map,

@@ -135,6 +135,15 @@ pub fn module(
         ),
         (
             quote! {
+                /// Elastic and friction forces `τ_j(q, v)`: `k (θ − θm)` on link rows and its
+                /// opposite on motor rows; `fv q̇ + fc sign(q̇)` on actuated coordinates; zero on
+                /// the base rows.
+                pub fn joint_forces(&self, q: #q_t, v: #v_t) -> SVector<#t, NV>
+            },
+            ctx.vector_fn(&d.joint_forces, Coefs::Dynamic),
+        ),
+        (
+            quote! {
                 /// Centroidal momentum matrix `A_g(q)` (6 × NV): `A_g v` is the linear momentum,
                 /// then the angular momentum about the centre of mass, world axes (Pinocchio's
                 /// `computeCentroidalMap`).
