@@ -1,16 +1,18 @@
 #!/usr/bin/env bash
 # robodyn against Pinocchio, one command (see README.md next to this file):
 #
-#   bash benches/pinocchio/run.sh
+#   bash benches/pinocchio/run.sh [--robots panda,solo12,...]
 #
-# Sets up a virtual environment with Pinocchio (PyPI `pin`) and the Eigen headers (PyPI
-# `cmeel-eigen`), compiles driver.cpp with g++ -O3 -march=native -DNDEBUG against the headers in
-# the wheels' cmeel prefix, then runs harness.py: same states on both sides, value checks, one
-# timing table, Panda generation and compile times. Not part of CI.
+# Sets up a virtual environment with Pinocchio (PyPI `pin`), the Eigen headers (PyPI
+# `cmeel-eigen`), pybullet (the iiwa's URDF) and example-robot-data (the TALOS URDF), compiles
+# driver.cpp with g++ -O3 -march=native -DNDEBUG against the headers in the wheels' cmeel prefix,
+# then runs harness.py: same states on both sides, value checks, one timing table, Panda generation
+# and compile times. Not part of CI.
 #
 # Environment: ROBODYN_BENCH_DIR (scratch directory, default target/pinocchio-bench),
 # SAMPLES (timed sweeps per function, default 2000), WARMUP (default 200), ROUNDS (default 3),
-# COMPILE_RUNS (default 2), PORTABLE=0 to skip the default-target Rust build.
+# COMPILE_RUNS (default 2), PORTABLE=0 to skip the default-target Rust build. Arguments are passed
+# to harness.py: --robots KEY,KEY,... runs only those robots (default: all).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -26,7 +28,7 @@ if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
 "$venv/bin/pip" install --quiet --disable-pip-version-check \
-  pin==4.1.0 numpy==2.4.6 cmeel-eigen==3.4.1 pybullet==3.2.7
+  pin==4.1.0 numpy==2.4.6 cmeel-eigen==3.4.1 pybullet==3.2.7 example-robot-data==6.0.0
 
 # Header directories and the library directory inside the wheels' cmeel prefix.
 read -r prefix < <("$venv/bin/python" - <<'EOF'
@@ -73,4 +75,4 @@ args=(--root "$root" --work "$work" --driver "$driver"
   --samples "${SAMPLES:-2000}" --warmup "${WARMUP:-200}" --rounds "${ROUNDS:-3}"
   --compile-runs "${COMPILE_RUNS:-2}")
 if [ "${PORTABLE:-1}" = 0 ]; then args+=(--no-portable); fi
-exec "$venv/bin/python" "$here/harness.py" "${args[@]}"
+exec "$venv/bin/python" "$here/harness.py" "${args[@]}" "$@"

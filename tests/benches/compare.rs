@@ -1,19 +1,24 @@
 //! robodyn side of the robodyn/Pinocchio comparison (benches/pinocchio/README.md): times the
-//! generated functions of the chains Panda, UR5, xArm7 and iiwa and of the kinematic trees
-//! Allegro hand and Panda with free fingers with the same plain `Instant` loop as
-//! `benches/pinocchio/driver.cpp` (not criterion, so both sides are measured identically), and
-//! times the generation of the complete Panda model. The frame Jacobian and drift timed are the
-//! `tool` frame's on a chain and one fingertip's on a tree (`link_3_0_tip`, `panda_leftfinger`);
-//! the JSON keys stay `tool_jacobian` and `tool_jacobian_dot_qdot` for both.
+//! generated functions of the chains Panda, UR5, xArm7 and iiwa, of the kinematic trees Allegro
+//! hand and Panda with free fingers and of the floating bases solo12 and TALOS reduced with the
+//! same plain `Instant` loop as `benches/pinocchio/driver.cpp` (not criterion, so both sides are
+//! measured identically), and times the generation of the complete Panda model. The frame
+//! Jacobian and drift timed are the `tool` frame's on a chain, one fingertip's on a tree
+//! (`link_3_0_tip`, `panda_leftfinger`) and one foot's on a floating base (`fl_foot`,
+//! `left_sole_link`; the drift is `<frame>_jacobian_dot_v` there); the JSON keys stay
+//! `tool_jacobian` and `tool_jacobian_dot_qdot` for all. Every robot: M, τ, g, J, J̇v, Y and the
+//! forward dynamics; a fixed base also the derivatives and M⁻¹, a floating base `A_g` (robodyn
+//! generates no derivatives for a floating base yet).
 //!
 //! One timing sample is one sweep over all states (one call per state) between two `Instant`
 //! readings; ns/call = sweep time / number of states; the minimum and the median over the samples
 //! are reported. Inputs and outputs pass through `std::hint::black_box`.
 //!
 //! Environment (all optional; `cargo bench -p robodyn-tests --bench compare` runs standalone):
-//! - `ROBODYN_COMPARE_STATES`: directory with `panda.txt`, `ur5.txt`, `xarm7.txt`, `iiwa.txt`,
-//!   `allegro_hand.txt` and `panda_fingers.txt` written by `benches/pinocchio/harness.py`;
-//!   without it, 64 random states per robot (fixed seed).
+//! - `ROBODYN_COMPARE_STATES`: directory with `<robot>.txt` for each robot (`panda`, `ur5`,
+//!   `xarm7`, `iiwa`, `allegro_hand`, `panda_fingers`, `solo12`, `talos_reduced`) written by
+//!   `benches/pinocchio/harness.py`; without it, 64 random states per robot (fixed seed).
+//! - `ROBODYN_COMPARE_ROBOTS`: comma-separated robots to run (default: all).
 //! - `ROBODYN_COMPARE_JSON`: write timings and the values at every state to this file.
 //! - `ROBODYN_COMPARE_PANDA_RS`: write the generated Panda module source to this file.
 //! - `ROBODYN_COMPARE_SAMPLES` (default 2000), `ROBODYN_COMPARE_WARMUP` (default 200): sweeps.
@@ -22,9 +27,10 @@
 use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use robodyn::model::DynamicsError;
 use robodyn_codegen::model::urdf::names::identifier;
-use robodyn_tests::{allegro_hand, iiwa, panda, panda_fingers, ur5, xarm7};
-use serde_json::{Value, json};
+use robodyn_tests::{allegro_hand, iiwa, panda, panda_fingers, solo12, talos_reduced, ur5, xarm7};
+use serde_json::{Map, Value, json};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -32,27 +38,43 @@ use std::time::Instant;
 /// Number of random states per robot when no states file is given.
 const DEFAULT_STATES: usize = 64;
 
-/// The generated functions under test, forwarded to the inherent methods of a generated type
-/// (`tool_jacobian` and `tool_jacobian_dot_qdot` forward to the compared frame's functions).
-trait Timed<const N: usize, const P: usize> {
-    const COORDINATES: [&'static str; N];
+/// The generated functions timed on every robot, forwarded to the inherent methods of a generated
+/// type (`tool_jacobian` and `tool_jacobian_dot_qdot` forward to the compared frame's functions).
+/// `q` has `NQ` entries, velocities, accelerations and forces `NV` (`NQ = NV` on a fixed base;
+/// a floating base's `q` starts with its position and quaternion x y z w, `NQ = NV + 1`).
+trait Timed<const NQ: usize, const NV: usize, const P: usize> {
+    /// Whether the base floats (Pinocchio's free-flyer convention).
+    const FLOATING: bool;
+    /// The velocity coordinates (a floating base's six first, then the joints).
+    const COORDINATES: [&'static str; NV];
     fn coefficients(&self) -> SVector<f64, P>;
-    fn mass_matrix(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    fn mass_matrix(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NV, NV>;
     fn inverse_dynamics(
         &self,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        qdd: &SVector<f64, N>,
-    ) -> SVector<f64, N>;
-    fn gravity(&self, q: &SVector<f64, N>) -> SVector<f64, N>;
-    fn tool_jacobian(&self, q: &SVector<f64, N>) -> SMatrix<f64, 6, N>;
-    fn tool_jacobian_dot_qdot(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, 6>;
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        a: &SVector<f64, NV>,
+    ) -> SVector<f64, NV>;
+    fn gravity(&self, q: &SVector<f64, NQ>) -> SVector<f64, NV>;
+    fn tool_jacobian(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NV>;
+    fn tool_jacobian_dot_qdot(&self, q: &SVector<f64, NQ>, v: &SVector<f64, NV>)
+    -> SVector<f64, 6>;
     fn regressor(
         &self,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        qdd: &SVector<f64, N>,
-    ) -> SMatrix<f64, N, P>;
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        a: &SVector<f64, NV>,
+    ) -> SMatrix<f64, NV, P>;
+    fn forward_dynamics(
+        &self,
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        tau: &SVector<f64, NV>,
+    ) -> Result<SVector<f64, NV>, DynamicsError>;
+}
+
+/// A fixed base's further functions: the derivatives and `M⁻¹`.
+trait TimedFixed<const N: usize, const P: usize>: Timed<N, N, P> {
     fn inverse_dynamics_derivatives(
         &self,
         q: &SVector<f64, N>,
@@ -61,79 +83,27 @@ trait Timed<const N: usize, const P: usize> {
     ) -> (SMatrix<f64, N, N>, SMatrix<f64, N, N>);
     fn gravity_derivative(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N>;
     fn mass_matrix_inverse(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N>;
-    fn forward_dynamics(
-        &self,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        tau: &SVector<f64, N>,
-    ) -> Result<SVector<f64, N>, robodyn::model::DynamicsError>;
     #[allow(clippy::type_complexity)]
     fn forward_dynamics_derivatives(
         &self,
         q: &SVector<f64, N>,
         qd: &SVector<f64, N>,
         tau: &SVector<f64, N>,
-    ) -> Result<
-        (SMatrix<f64, N, N>, SMatrix<f64, N, N>, SMatrix<f64, N, N>),
-        robodyn::model::DynamicsError,
-    >;
+    ) -> Result<(SMatrix<f64, N, N>, SMatrix<f64, N, N>, SMatrix<f64, N, N>), DynamicsError>;
+}
+
+/// A floating base's further function: the centroidal momentum matrix `A_g`.
+trait TimedFloating<const NQ: usize, const NV: usize, const P: usize>: Timed<NQ, NV, P> {
+    fn centroidal_map(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NV>;
 }
 
 macro_rules! forward_timed {
-    ($module:ident :: $ty:ident) => {
-        forward_timed!($module::$ty, tool_jacobian, tool_jacobian_dot_qdot);
+    (fixed $module:ident :: $ty:ident) => {
+        forward_timed!(fixed $module::$ty, tool_jacobian, tool_jacobian_dot_qdot);
     };
-    ($module:ident :: $ty:ident, $jacobian:ident, $drift:ident) => {
-        impl Timed<{ $module::NQ }, { $module::P }> for $module::$ty {
-            const COORDINATES: [&'static str; $module::NQ] = $module::COORDINATES;
-            #[inline(always)]
-            fn coefficients(&self) -> SVector<f64, { $module::P }> {
-                $module::$ty::coefficients(self)
-            }
-            #[inline(always)]
-            fn mass_matrix(
-                &self,
-                q: &SVector<f64, { $module::NQ }>,
-            ) -> SMatrix<f64, { $module::NQ }, { $module::NQ }> {
-                $module::$ty::mass_matrix(self, q)
-            }
-            #[inline(always)]
-            fn inverse_dynamics(
-                &self,
-                q: &SVector<f64, { $module::NQ }>,
-                qd: &SVector<f64, { $module::NQ }>,
-                qdd: &SVector<f64, { $module::NQ }>,
-            ) -> SVector<f64, { $module::NQ }> {
-                $module::$ty::inverse_dynamics(self, q, qd, qdd)
-            }
-            #[inline(always)]
-            fn gravity(&self, q: &SVector<f64, { $module::NQ }>) -> SVector<f64, { $module::NQ }> {
-                $module::$ty::gravity(self, q)
-            }
-            #[inline(always)]
-            fn tool_jacobian(
-                &self,
-                q: &SVector<f64, { $module::NQ }>,
-            ) -> SMatrix<f64, 6, { $module::NQ }> {
-                $module::$ty::$jacobian(self, q)
-            }
-            #[inline(always)]
-            fn tool_jacobian_dot_qdot(
-                &self,
-                q: &SVector<f64, { $module::NQ }>,
-                qd: &SVector<f64, { $module::NQ }>,
-            ) -> SVector<f64, 6> {
-                $module::$ty::$drift(self, q, qd)
-            }
-            #[inline(always)]
-            fn regressor(
-                &self,
-                q: &SVector<f64, { $module::NQ }>,
-                qd: &SVector<f64, { $module::NQ }>,
-                qdd: &SVector<f64, { $module::NQ }>,
-            ) -> SMatrix<f64, { $module::NQ }, { $module::P }> {
-                $module::$ty::regressor(self, q, qd, qdd)
-            }
+    (fixed $module:ident :: $ty:ident, $jacobian:ident, $drift:ident) => {
+        forward_timed!(@core $module::$ty, NQ, false, $jacobian, $drift);
+        impl TimedFixed<{ $module::NQ }, { $module::P }> for $module::$ty {
             #[inline(always)]
             fn inverse_dynamics_derivatives(
                 &self,
@@ -161,15 +131,6 @@ macro_rules! forward_timed {
                 $module::$ty::mass_matrix_inverse(self, q)
             }
             #[inline(always)]
-            fn forward_dynamics(
-                &self,
-                q: &SVector<f64, { $module::NQ }>,
-                qd: &SVector<f64, { $module::NQ }>,
-                tau: &SVector<f64, { $module::NQ }>,
-            ) -> Result<SVector<f64, { $module::NQ }>, robodyn::model::DynamicsError> {
-                $module::$ty::forward_dynamics(self, q, qd, tau)
-            }
-            #[inline(always)]
             fn forward_dynamics_derivatives(
                 &self,
                 q: &SVector<f64, { $module::NQ }>,
@@ -181,28 +142,111 @@ macro_rules! forward_timed {
                     SMatrix<f64, { $module::NQ }, { $module::NQ }>,
                     SMatrix<f64, { $module::NQ }, { $module::NQ }>,
                 ),
-                robodyn::model::DynamicsError,
+                DynamicsError,
             > {
                 $module::$ty::forward_dynamics_derivatives(self, q, qd, tau)
             }
         }
     };
+    (floating $module:ident :: $ty:ident, $jacobian:ident, $drift:ident) => {
+        forward_timed!(@core $module::$ty, NV, true, $jacobian, $drift);
+        impl TimedFloating<{ $module::NQ }, { $module::NV }, { $module::P }> for $module::$ty {
+            #[inline(always)]
+            fn centroidal_map(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+            ) -> SMatrix<f64, 6, { $module::NV }> {
+                $module::$ty::centroidal_map(self, q)
+            }
+        }
+    };
+    // `$nv`: the module's constant for the number of velocities (`NQ` on a fixed base).
+    (@core $module:ident :: $ty:ident, $nv:ident, $floating:literal, $jacobian:ident, $drift:ident) => {
+        impl Timed<{ $module::NQ }, { $module::$nv }, { $module::P }> for $module::$ty {
+            const FLOATING: bool = $floating;
+            const COORDINATES: [&'static str; $module::$nv] = $module::COORDINATES;
+            #[inline(always)]
+            fn coefficients(&self) -> SVector<f64, { $module::P }> {
+                $module::$ty::coefficients(self)
+            }
+            #[inline(always)]
+            fn mass_matrix(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+            ) -> SMatrix<f64, { $module::$nv }, { $module::$nv }> {
+                $module::$ty::mass_matrix(self, q)
+            }
+            #[inline(always)]
+            fn inverse_dynamics(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+                v: &SVector<f64, { $module::$nv }>,
+                a: &SVector<f64, { $module::$nv }>,
+            ) -> SVector<f64, { $module::$nv }> {
+                $module::$ty::inverse_dynamics(self, q, v, a)
+            }
+            #[inline(always)]
+            fn gravity(&self, q: &SVector<f64, { $module::NQ }>) -> SVector<f64, { $module::$nv }> {
+                $module::$ty::gravity(self, q)
+            }
+            #[inline(always)]
+            fn tool_jacobian(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+            ) -> SMatrix<f64, 6, { $module::$nv }> {
+                $module::$ty::$jacobian(self, q)
+            }
+            #[inline(always)]
+            fn tool_jacobian_dot_qdot(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+                v: &SVector<f64, { $module::$nv }>,
+            ) -> SVector<f64, 6> {
+                $module::$ty::$drift(self, q, v)
+            }
+            #[inline(always)]
+            fn regressor(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+                v: &SVector<f64, { $module::$nv }>,
+                a: &SVector<f64, { $module::$nv }>,
+            ) -> SMatrix<f64, { $module::$nv }, { $module::P }> {
+                $module::$ty::regressor(self, q, v, a)
+            }
+            #[inline(always)]
+            fn forward_dynamics(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+                v: &SVector<f64, { $module::$nv }>,
+                tau: &SVector<f64, { $module::$nv }>,
+            ) -> Result<SVector<f64, { $module::$nv }>, DynamicsError> {
+                $module::$ty::forward_dynamics(self, q, v, tau)
+            }
+        }
+    };
 }
 
-forward_timed!(panda::Panda);
-forward_timed!(ur5::Ur5);
-forward_timed!(xarm7::Xarm7);
-forward_timed!(iiwa::Iiwa);
+forward_timed!(fixed panda::Panda);
+forward_timed!(fixed ur5::Ur5);
+forward_timed!(fixed xarm7::Xarm7);
+forward_timed!(fixed iiwa::Iiwa);
 // Trees: one fingertip frame each (URDF links `link_3.0_tip` and `panda_leftfinger`).
 forward_timed!(
-    allegro_hand::AllegroHand,
+    fixed allegro_hand::AllegroHand,
     link_3_0_tip_jacobian,
     link_3_0_tip_jacobian_dot_qdot
 );
 forward_timed!(
-    panda_fingers::PandaFingers,
+    fixed panda_fingers::PandaFingers,
     panda_leftfinger_jacobian,
     panda_leftfinger_jacobian_dot_qdot
+);
+// Floating bases: one foot each (URDF links `FL_FOOT` and `left_sole_link`).
+forward_timed!(floating solo12::Solo12, fl_foot_jacobian, fl_foot_jacobian_dot_v);
+forward_timed!(
+    floating talos_reduced::TalosReduced,
+    left_sole_link_jacobian,
+    left_sole_link_jacobian_dot_v
 );
 
 /// Run settings read from the environment.
@@ -211,6 +255,8 @@ struct Settings {
     warmup: usize,
     generations: usize,
     states_dir: Option<PathBuf>,
+    /// The robots to run (`None`: all).
+    robots: Option<Vec<String>>,
     json_out: Option<PathBuf>,
     panda_rs_out: Option<PathBuf>,
 }
@@ -228,108 +274,185 @@ fn env_count(name: &str, default: usize, min: usize) -> Result<usize, String> {
 impl Settings {
     fn from_env() -> Result<Self, String> {
         let path = |name: &str| std::env::var_os(name).map(PathBuf::from);
+        let robots = std::env::var("ROBODYN_COMPARE_ROBOTS").ok().map(|text| {
+            text.split(',')
+                .map(str::trim)
+                .filter(|s| !s.is_empty())
+                .map(String::from)
+                .collect()
+        });
         Ok(Settings {
             samples: env_count("ROBODYN_COMPARE_SAMPLES", 2000, 1)?,
             warmup: env_count("ROBODYN_COMPARE_WARMUP", 200, 0)?,
             generations: env_count("ROBODYN_COMPARE_GENERATIONS", 3, 1)?,
             states_dir: path("ROBODYN_COMPARE_STATES"),
+            robots,
             json_out: path("ROBODYN_COMPARE_JSON"),
             panda_rs_out: path("ROBODYN_COMPARE_PANDA_RS"),
         })
     }
+
+    fn wants(&self, robot: &str) -> bool {
+        self.robots
+            .as_ref()
+            .is_none_or(|r| r.iter().any(|x| x == robot))
+    }
 }
 
-/// One state: joint angles, velocities and accelerations.
-struct State<const N: usize> {
-    q: SVector<f64, N>,
-    qd: SVector<f64, N>,
-    qdd: SVector<f64, N>,
+/// One state: configuration, velocities and accelerations.
+struct State<const NQ: usize, const NV: usize> {
+    q: SVector<f64, NQ>,
+    qd: SVector<f64, NV>,
+    qdd: SVector<f64, NV>,
 }
 
-/// Reads a states file of harness.py: `robot NAME`, `joints N NAME...`, `states K`, then K lines
-/// of 3N numbers (q, q̇, q̈). The joint names are Pinocchio's (the URDF's); each turned into an
-/// identifier as `robodyn import` does (`joint_0.0` → `joint_0_0`) must be the model's
-/// coordinate, in order.
-fn read_states<const N: usize>(
+/// The tokens of a states file, with errors naming the file.
+struct Tokens<'a> {
+    path: &'a Path,
+    inner: std::str::SplitWhitespace<'a>,
+}
+
+impl<'a> Tokens<'a> {
+    fn err(&self, what: impl std::fmt::Display) -> String {
+        format!("{}: {what}", self.path.display())
+    }
+
+    fn next(&mut self, what: &str) -> Result<&'a str, String> {
+        let path = self.path;
+        self.inner
+            .next()
+            .ok_or_else(|| format!("{}: missing {what}", path.display()))
+    }
+
+    fn keyword(&mut self, word: &str) -> Result<(), String> {
+        match self.next(word)? {
+            w if w == word => Ok(()),
+            w => Err(self.err(format!("expected `{word}`, found `{w}`"))),
+        }
+    }
+
+    fn count(&mut self, what: &str) -> Result<usize, String> {
+        let t = self.next(what)?;
+        t.parse().map_err(|_| self.err(format!("bad {what} `{t}`")))
+    }
+
+    fn number(&mut self, state: usize) -> Result<f64, String> {
+        let t = self.next(&format!("numbers of state {state}"))?;
+        t.parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| self.err(format!("state {state}: `{t}` is not a finite number")))
+    }
+}
+
+/// Reads a states file of harness.py: `robot NAME`, `base fixed|floating`, `joints N NAME...`,
+/// `states K NQ NV`, then K lines of NQ + 2 NV numbers (q, v, a). The joint names are
+/// Pinocchio's (the URDF's, a floating base's root joint not listed); each turned into an
+/// identifier as `robodyn import` does (`joint_0.0` → `joint_0_0`) must be the model's joint
+/// coordinate (`COORDINATES`, after the six base velocities on a floating base), in order.
+fn read_states<const NQ: usize, const NV: usize>(
     path: &Path,
     robot: &str,
-    coordinates: &[&str; N],
-) -> Result<Vec<State<N>>, String> {
+    floating: bool,
+    joints: &[&str],
+) -> Result<Vec<State<NQ, NV>>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let err = |what: String| format!("{}: {what}", path.display());
-    let mut tokens = text.split_whitespace();
-    if tokens.next() != Some("robot") {
-        return Err(err("expected `robot`".into()));
-    }
-    let name = tokens
-        .next()
-        .ok_or_else(|| err("missing robot name".into()))?;
+    let mut t = Tokens {
+        path,
+        inner: text.split_whitespace(),
+    };
+    t.keyword("robot")?;
+    let name = t.next("robot name")?;
     if name != robot {
-        return Err(err(format!("robot is `{name}`, expected `{robot}`")));
+        return Err(t.err(format!("robot is `{name}`, expected `{robot}`")));
     }
-    if tokens.next() != Some("joints") {
-        return Err(err("expected `joints`".into()));
+    t.keyword("base")?;
+    let base = t.next("base kind")?;
+    let want = if floating { "floating" } else { "fixed" };
+    if base != want {
+        return Err(t.err(format!("base `{base}`, the model's is {want}")));
     }
-    let n: usize = tokens
-        .next()
-        .and_then(|t| t.parse().ok())
-        .ok_or_else(|| err("bad joint count".into()))?;
-    if n != N {
-        return Err(err(format!("{n} joints, the model has {N}")));
+    t.keyword("joints")?;
+    let n = t.count("joint count")?;
+    if n != joints.len() {
+        return Err(t.err(format!("{n} joints, the model has {}", joints.len())));
     }
-    for (k, expected) in coordinates.iter().enumerate() {
-        let got = tokens.next().unwrap_or("");
+    for (k, expected) in joints.iter().enumerate() {
+        let got = t.next("joint name")?;
         if identifier(got) != *expected {
-            return Err(err(format!(
+            return Err(t.err(format!(
                 "joint {k} is `{got}` (identifier `{}`), the model's coordinate is `{expected}`",
                 identifier(got)
             )));
         }
     }
-    if tokens.next() != Some("states") {
-        return Err(err("expected `states`".into()));
+    t.keyword("states")?;
+    let count = t.count("state count")?;
+    let (nq, nv) = (t.count("nq")?, t.count("nv")?);
+    if (nq, nv) != (NQ, NV) {
+        return Err(t.err(format!("nq = {nq}, nv = {nv}; the model's are {NQ}, {NV}")));
     }
-    let count: usize = tokens
-        .next()
-        .and_then(|t| t.parse().ok())
-        .ok_or_else(|| err("bad state count".into()))?;
-    let mut number = |s: usize| -> Result<f64, String> {
-        let t = tokens
-            .next()
-            .ok_or_else(|| err(format!("truncated at state {s}")))?;
-        t.parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| err(format!("state {s}: `{t}` is not a finite number")))
-    };
     let mut states = Vec::with_capacity(count);
     for s in 0..count {
-        let mut v = [SVector::<f64, N>::zeros(); 3];
-        for vec in &mut v {
-            for x in vec.iter_mut() {
-                *x = number(s)?;
-            }
+        let mut q = SVector::<f64, NQ>::zeros();
+        let mut va = [SVector::<f64, NV>::zeros(); 2];
+        for x in q.iter_mut().chain(va.iter_mut().flat_map(|v| v.iter_mut())) {
+            *x = t.number(s)?;
         }
-        let [q, qd, qdd] = v;
+        let [qd, qdd] = va;
         states.push(State { q, qd, qdd });
     }
     if states.is_empty() {
-        return Err(err("no states".into()));
+        return Err(t.err("no states"));
     }
     Ok(states)
 }
 
-/// Random states for a standalone run: q in [−π, π], q̇ in [−2, 2], q̈ in [−3, 3].
-fn random_states<const N: usize>(seed: u64) -> Vec<State<N>> {
+/// Random states for a standalone run: joints in [−π, π], a floating base's position in
+/// [−1, 1]³ and a unit quaternion (x y z w); v in [−2, 2], a in [−3, 3].
+fn random_states<const NQ: usize, const NV: usize>(
+    seed: u64,
+    floating: bool,
+) -> Vec<State<NQ, NV>> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let pi = std::f64::consts::PI;
     (0..DEFAULT_STATES)
-        .map(|_| State {
-            q: SVector::from_fn(|_, _| rng.gen_range(-pi..pi)),
-            qd: SVector::from_fn(|_, _| rng.gen_range(-2.0..2.0)),
-            qdd: SVector::from_fn(|_, _| rng.gen_range(-3.0..3.0)),
+        .map(|_| {
+            let mut q = SVector::<f64, NQ>::from_fn(|_, _| rng.gen_range(-pi..pi));
+            if floating {
+                for x in q.fixed_rows_mut::<3>(0).iter_mut() {
+                    *x = rng.gen_range(-1.0..1.0);
+                }
+                // Uniform in the unit ball (rejection), then normalized: uniform on S³.
+                let quat = loop {
+                    let c = SVector::<f64, 4>::from_fn(|_, _| rng.gen_range(-1.0..1.0));
+                    if (0.01..1.0).contains(&c.norm_squared()) {
+                        break c.normalize();
+                    }
+                };
+                q.fixed_rows_mut::<4>(3).copy_from(&quat);
+            }
+            State {
+                q,
+                qd: SVector::from_fn(|_, _| rng.gen_range(-2.0..2.0)),
+                qdd: SVector::from_fn(|_, _| rng.gen_range(-3.0..3.0)),
+            }
         })
         .collect()
+}
+
+/// The states of a robot: its states file when `ROBODYN_COMPARE_STATES` is set, else random.
+fn states_of<const NQ: usize, const NV: usize, const P: usize, R: Timed<NQ, NV, P>>(
+    name: &str,
+    seed: u64,
+    settings: &Settings,
+) -> Result<Vec<State<NQ, NV>>, String> {
+    // A floating base's first six coordinates are the base's, not joints of the states file.
+    let joints = &R::COORDINATES[if R::FLOATING { 6 } else { 0 }..];
+    match &settings.states_dir {
+        Some(dir) => read_states(&dir.join(format!("{name}.txt")), name, R::FLOATING, joints),
+        None => Ok(random_states(seed, R::FLOATING)),
+    }
 }
 
 /// Minimum and median ns per call.
@@ -378,23 +501,20 @@ fn entries<const R: usize>(v: &SVector<f64, R>) -> Value {
 struct RobotReport {
     name: &'static str,
     timings: Vec<(&'static str, Timing)>,
-    values: Vec<Value>,
+    /// The values at every state, keyed as the driver's.
+    values: Vec<Map<String, Value>>,
     /// max over states of |Y a − τ| / |τ| (robodyn's regressor against its own inverse dynamics).
     regressor_residual: f64,
 }
 
-fn bench_robot<const N: usize, const P: usize, R: Timed<N, P>>(
+/// Times and evaluates the functions every robot has.
+fn bench_common<const NQ: usize, const NV: usize, const P: usize, R: Timed<NQ, NV, P>>(
     name: &'static str,
     robot: &R,
-    seed: u64,
+    s: &[State<NQ, NV>],
     settings: &Settings,
-) -> Result<RobotReport, String> {
-    let states = match &settings.states_dir {
-        Some(dir) => read_states(&dir.join(format!("{name}.txt")), name, &R::COORDINATES)?,
-        None => random_states::<N>(seed),
-    };
-    let n = states.len();
-    let s = &states;
+) -> RobotReport {
+    let n = s.len();
     let timings = vec![
         (
             "mass_matrix",
@@ -435,6 +555,61 @@ fn bench_robot<const N: usize, const P: usize, R: Timed<N, P>>(
                 black_box(robot.regressor(&st.q, &st.qd, &st.qdd));
             }),
         ),
+        // the forward dynamics' torque is the state's a vector read as torques (as the driver)
+        (
+            "forward_dynamics",
+            time_sweeps(n, settings, |k| {
+                let st = black_box(&s[k]);
+                let _ = black_box(robot.forward_dynamics(&st.q, &st.qd, &st.qdd));
+            }),
+        ),
+    ];
+    let a = robot.coefficients();
+    let mut regressor_residual: f64 = 0.0;
+    let values = s
+        .iter()
+        .map(|st| {
+            let tau = robot.inverse_dynamics(&st.q, &st.qd, &st.qdd);
+            let y_a = robot.regressor(&st.q, &st.qd, &st.qdd) * a;
+            regressor_residual =
+                regressor_residual.max((y_a - tau).norm() / tau.norm().max(f64::MIN_POSITIVE));
+            let v = json!({
+                "M": rows(&robot.mass_matrix(&st.q)),
+                "tau": entries(&tau),
+                "g": entries(&robot.gravity(&st.q)),
+                "J": rows(&robot.tool_jacobian(&st.q)),
+                "Jdot_qd": entries(&robot.tool_jacobian_dot_qdot(&st.q, &st.qd)),
+                "regressor_tau": entries(&y_a),
+                "qdd_forward": robot
+                    .forward_dynamics(&st.q, &st.qd, &st.qdd)
+                    .map(|v| entries(&v))
+                    .unwrap_or(Value::Null),
+            });
+            match v {
+                Value::Object(m) => m,
+                _ => unreachable!("json! of an object literal"),
+            }
+        })
+        .collect();
+    RobotReport {
+        name,
+        timings,
+        values,
+        regressor_residual,
+    }
+}
+
+/// A fixed-base robot: the common functions, the derivatives and `M⁻¹`.
+fn bench_fixed<const N: usize, const P: usize, R: TimedFixed<N, P>>(
+    name: &'static str,
+    robot: &R,
+    seed: u64,
+    settings: &Settings,
+) -> Result<RobotReport, String> {
+    let s = &states_of::<N, N, P, R>(name, seed, settings)?;
+    let n = s.len();
+    let mut report = bench_common(name, robot, s, settings);
+    report.timings.extend([
         (
             "inverse_dynamics_derivatives",
             time_sweeps(n, settings, |k| {
@@ -454,14 +629,6 @@ fn bench_robot<const N: usize, const P: usize, R: Timed<N, P>>(
                 black_box(robot.mass_matrix_inverse(black_box(&s[k].q)));
             }),
         ),
-        // the forward dynamics' torque is the state's q̈ vector read as torques (as the driver)
-        (
-            "forward_dynamics",
-            time_sweeps(n, settings, |k| {
-                let st = black_box(&s[k]);
-                let _ = black_box(robot.forward_dynamics(&st.q, &st.qd, &st.qdd));
-            }),
-        ),
         (
             "forward_dynamics_derivatives",
             time_sweeps(n, settings, |k| {
@@ -469,42 +636,81 @@ fn bench_robot<const N: usize, const P: usize, R: Timed<N, P>>(
                 let _ = black_box(robot.forward_dynamics_derivatives(&st.q, &st.qd, &st.qdd));
             }),
         ),
-    ];
-    let a = robot.coefficients();
-    let mut regressor_residual: f64 = 0.0;
-    let values = states
-        .iter()
-        .map(|st| {
-            let tau = robot.inverse_dynamics(&st.q, &st.qd, &st.qdd);
-            let y_a = robot.regressor(&st.q, &st.qd, &st.qdd) * a;
-            regressor_residual =
-                regressor_residual.max((y_a - tau).norm() / tau.norm().max(f64::MIN_POSITIVE));
-            json!({
-                "M": rows(&robot.mass_matrix(&st.q)),
-                "tau": entries(&tau),
-                "g": entries(&robot.gravity(&st.q)),
-                "J": rows(&robot.tool_jacobian(&st.q)),
-                "Jdot_qd": entries(&robot.tool_jacobian_dot_qdot(&st.q, &st.qd)),
-                "regressor_tau": entries(&y_a),
-                "dtau_dq": rows(&robot.inverse_dynamics_derivatives(&st.q, &st.qd, &st.qdd).0),
-                "qdd_forward": robot
-                    .forward_dynamics(&st.q, &st.qd, &st.qdd)
-                    .map(|v| entries(&v))
-                    .unwrap_or(Value::Null),
-                "dqdd_dq": robot
-                    .forward_dynamics_derivatives(&st.q, &st.qd, &st.qdd)
-                    .map(|d| rows(&d.0))
-                    .unwrap_or(Value::Null),
-            })
-        })
-        .collect();
-    Ok(RobotReport {
-        name,
-        timings,
-        values,
-        regressor_residual,
-    })
+    ]);
+    for (v, st) in report.values.iter_mut().zip(s) {
+        let dtau = robot.inverse_dynamics_derivatives(&st.q, &st.qd, &st.qdd);
+        v.insert("dtau_dq".into(), rows(&dtau.0));
+        let dqdd = robot.forward_dynamics_derivatives(&st.q, &st.qd, &st.qdd);
+        v.insert(
+            "dqdd_dq".into(),
+            dqdd.map(|d| rows(&d.0)).unwrap_or(Value::Null),
+        );
+    }
+    Ok(report)
 }
+
+/// A floating-base robot: the common functions and `A_g`.
+fn bench_floating<const NQ: usize, const NV: usize, const P: usize, R>(
+    name: &'static str,
+    robot: &R,
+    seed: u64,
+    settings: &Settings,
+) -> Result<RobotReport, String>
+where
+    R: TimedFloating<NQ, NV, P>,
+{
+    let s = &states_of::<NQ, NV, P, R>(name, seed, settings)?;
+    let mut report = bench_common(name, robot, s, settings);
+    report.timings.push((
+        "centroidal_map",
+        time_sweeps(s.len(), settings, |k| {
+            black_box(robot.centroidal_map(black_box(&s[k].q)));
+        }),
+    ));
+    for (v, st) in report.values.iter_mut().zip(s) {
+        v.insert("Ag".into(), rows(&robot.centroidal_map(&st.q)));
+    }
+    Ok(report)
+}
+
+/// One robot's bench: its name and how to run it.
+type RobotBench = (&'static str, fn(&Settings) -> Result<RobotReport, String>);
+
+/// Every robot, in the harness's order (the seeds are for standalone runs' random states).
+const ROBOTS: [RobotBench; 8] = [
+    ("panda", |s| {
+        bench_fixed("panda", &panda::Panda::default(), 11, s)
+    }),
+    ("ur5", |s| bench_fixed("ur5", &ur5::Ur5::default(), 12, s)),
+    ("xarm7", |s| {
+        bench_fixed("xarm7", &xarm7::Xarm7::default(), 13, s)
+    }),
+    ("iiwa", |s| {
+        bench_fixed("iiwa", &iiwa::Iiwa::default(), 14, s)
+    }),
+    ("allegro_hand", |s| {
+        bench_fixed("allegro_hand", &allegro_hand::AllegroHand::default(), 15, s)
+    }),
+    ("panda_fingers", |s| {
+        bench_fixed(
+            "panda_fingers",
+            &panda_fingers::PandaFingers::default(),
+            16,
+            s,
+        )
+    }),
+    ("solo12", |s| {
+        bench_floating("solo12", &solo12::Solo12::default(), 17, s)
+    }),
+    ("talos_reduced", |s| {
+        bench_floating(
+            "talos_reduced",
+            &talos_reduced::TalosReduced::default(),
+            18,
+            s,
+        )
+    }),
+];
 
 /// Generation time of the complete Panda model (parse, derive M, c, g, τ, Y, a, J, J̇q̇, emit).
 struct Generation {
@@ -561,24 +767,20 @@ fn target_features() -> Vec<&'static str> {
 
 fn run() -> Result<(), String> {
     let settings = Settings::from_env()?;
-    let reports = [
-        bench_robot("panda", &panda::Panda::default(), 11, &settings)?,
-        bench_robot("ur5", &ur5::Ur5::default(), 12, &settings)?,
-        bench_robot("xarm7", &xarm7::Xarm7::default(), 13, &settings)?,
-        bench_robot("iiwa", &iiwa::Iiwa::default(), 14, &settings)?,
-        bench_robot(
-            "allegro_hand",
-            &allegro_hand::AllegroHand::default(),
-            15,
-            &settings,
-        )?,
-        bench_robot(
-            "panda_fingers",
-            &panda_fingers::PandaFingers::default(),
-            16,
-            &settings,
-        )?,
-    ];
+    if let Some(wanted) = &settings.robots {
+        if let Some(bad) = wanted.iter().find(|w| !ROBOTS.iter().any(|(n, _)| n == w)) {
+            let known: Vec<&str> = ROBOTS.iter().map(|(n, _)| *n).collect();
+            return Err(format!(
+                "ROBODYN_COMPARE_ROBOTS: unknown robot `{bad}` (known: {})",
+                known.join(", ")
+            ));
+        }
+    }
+    let reports = ROBOTS
+        .iter()
+        .filter(|(name, _)| settings.wants(name))
+        .map(|(_, bench)| bench(&settings))
+        .collect::<Result<Vec<_>, String>>()?;
     let generation = time_generation(&settings)?;
     if let Some(path) = &settings.panda_rs_out {
         std::fs::write(path, &generation.source).map_err(|e| format!("{}: {e}", path.display()))?;
