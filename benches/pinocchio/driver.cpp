@@ -448,7 +448,8 @@ int main(int argc, char** argv) {
   const auto tip_id = model.getFrameId(o.frame, pinocchio::BODY);
   // A fixed base link hangs on the world, a floating one on the free flyer.
   if (model.frames[base_id].parentJoint != (floating ? 1u : 0u))
-    fail(floating ? "base link is not the free flyer's body" : "base link is not fixed to the world");
+    fail(floating ? "base link is not the free flyer's body"
+                  : "base link is not fixed to the world");
   Eigen::Matrix3d r_base = Eigen::Matrix3d::Identity();
   if (!floating) {
     pinocchio::framesForwardKinematics(model, data, pinocchio::neutral(model));

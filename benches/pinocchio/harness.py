@@ -696,9 +696,8 @@ def note_lines(robots, models, mimics, pin_runs, rd_runs):
         "Python bindings (buildModelFromUrdf; buildReducedModel for a chain's locked joints, a "
         "tree whole, a floating base on JointModelFreeFlyer) and Pinocchio's text archive."
     )
-    lines.append(
-        f"- robodyn[native] was compiled with target features {rd_runs['native'][0]['target_features']}."
-    )
+    features = rd_runs["native"][0]["target_features"]
+    lines.append(f"- robodyn[native] was compiled with target features {features}.")
     return lines
 
 
