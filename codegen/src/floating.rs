@@ -366,8 +366,7 @@ impl FloatingDerivation {
         let m_dyn = rows(&m_dyn, nv);
         let (c_l, total_mass) = com_local(&mut a, &m_dyn);
         let centroidal_map = centroidal(&mut a, &r, &c_l, &m_dyn[..6]);
-        let c_velocity = coriolis.clone();
-        let drift_rows: Vec<Vec<Id>> = c_velocity[..6].iter().map(|&x| vec![x]).collect();
+        let drift_rows: Vec<Vec<Id>> = coriolis[..6].iter().map(|&x| vec![x]).collect();
         let centroidal_drift: Vec<Id> = centroidal(&mut a, &r, &c_l, &drift_rows)
             .into_iter()
             .map(|row| row[0])

@@ -16,23 +16,12 @@ use robodyn_codegen::floating::FloatingDerivation;
 use robodyn_codegen::model::urdf::{self, ImportOptions, UrdfSource};
 use robodyn_codegen::numeric::FloatingEvaluator;
 use serde_json::Value;
-use std::path::PathBuf;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
+use common::{floats, root};
 
 fn fixture(name: &str) -> Value {
     let path = root().join(format!("tests/fixtures/pinocchio/trees/{name}.json"));
     serde_json::from_str(&std::fs::read_to_string(&path).expect("fixture")).expect("json")
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    match v {
-        Value::Array(a) => a.iter().flat_map(floats).collect(),
-        Value::Number(n) => vec![n.as_f64().expect("number")],
-        other => panic!("not a number array: {other}"),
-    }
 }
 
 /// Worst entry error relative to the reference's largest magnitude (at least 1).

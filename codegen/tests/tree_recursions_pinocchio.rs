@@ -18,19 +18,8 @@ use robodyn_codegen::mechanics::rnea::{self, Terms};
 use robodyn_codegen::mechanics::{bodies, chain::Chain, crba, kinematics};
 use robodyn_codegen::model::urdf::names::identifier;
 use serde_json::Value;
-use std::path::PathBuf;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    match v {
-        Value::Array(a) => a.iter().flat_map(floats).collect(),
-        Value::Number(n) => vec![n.as_f64().expect("number")],
-        other => panic!("not a number array: {other}"),
-    }
-}
+mod common;
+use common::{floats, root};
 
 fn rel(got: &[f64], want: &[f64]) -> f64 {
     assert_eq!(got.len(), want.len(), "sizes");

@@ -365,7 +365,6 @@ fn frames_tokens(
         .map(|f| ident(&names::camel_case(&f.name)))
         .collect();
     let fnames: Vec<&str> = d.frames.iter().map(|f| f.name.as_str()).collect();
-    let nf = idx(d.frames.len());
     let vdocs: Vec<String> = d
         .robot
         .frames
@@ -414,23 +413,9 @@ fn frames_tokens(
         jac_arms.push(quote! { Frame::#v => self.#jac_fn(q) });
         jd_arms.push(quote! { Frame::#v => self.#jd_fn(q, v) });
     }
+    let frame_enum = super::module::frame_enum(&variants, &fnames, &vdocs);
     Ok(quote! {
-        /// The named frames of the model.
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-        pub enum Frame { #(#[doc = #vdocs] #variants),* }
-
-        impl Frame {
-            /// Every frame, in model order.
-            pub const ALL: [Frame; #nf] = [#(Frame::#variants),*];
-            /// The frame's name in the model file.
-            pub fn name(self) -> &'static str {
-                match self { #(Frame::#variants => #fnames),* }
-            }
-            /// The frame with this name.
-            pub fn from_name(name: &str) -> Option<Frame> {
-                Frame::ALL.into_iter().find(|f| f.name() == name)
-            }
-        }
+        #frame_enum
 
         impl #tname {
             #(#methods)*

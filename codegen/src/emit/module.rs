@@ -718,6 +718,30 @@ pub fn module_with_progress(
     Ok(header + &body)
 }
 
+/// The `Frame` enum of a generated module (one documented variant per named frame) with `ALL`,
+/// `name` and `from_name`.
+pub(crate) fn frame_enum(variants: &[Ident], names: &[&str], docs: &[String]) -> TokenStream {
+    let nf = idx(variants.len());
+    quote! {
+        /// The named frames of the model.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Frame { #(#[doc = #docs] #variants),* }
+
+        impl Frame {
+            /// Every frame, in model order.
+            pub const ALL: [Frame; #nf] = [#(Frame::#variants),*];
+            /// The frame's name in the model file.
+            pub fn name(self) -> &'static str {
+                match self { #(Frame::#variants => #names),* }
+            }
+            /// The frame with this name.
+            pub fn from_name(name: &str) -> Option<Frame> {
+                Frame::ALL.into_iter().find(|f| f.name() == name)
+            }
+        }
+    }
+}
+
 /// The `Frame` enum, per-frame kinematics methods and the `Kinematics` impl.
 fn frames_tokens(
     ctx: &Ctx<'_>,
@@ -755,7 +779,6 @@ fn frames_tokens(
         .map(|f| ident(&names::camel_case(&f.name)))
         .collect();
     let fnames: Vec<&str> = d.frames.iter().map(|f| f.name.as_str()).collect();
-    let nf = idx(d.frames.len());
     let vdocs: Vec<String> = d
         .frames
         .iter()
@@ -837,23 +860,9 @@ fn frames_tokens(
         jac_arms.push(quote! { Frame::#v => self.#jac_fn(q) });
         jd_arms.push(quote! { Frame::#v => self.#jd_fn(q, qd) });
     }
+    let frame_enum = frame_enum(&variants, &fnames, &vdocs);
     Ok(quote! {
-        /// The named frames of the model.
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-        pub enum Frame { #(#[doc = #vdocs] #variants),* }
-
-        impl Frame {
-            /// Every frame, in model order.
-            pub const ALL: [Frame; #nf] = [#(Frame::#variants),*];
-            /// The frame's name in the model file.
-            pub fn name(self) -> &'static str {
-                match self { #(Frame::#variants => #fnames),* }
-            }
-            /// The frame with this name.
-            pub fn from_name(name: &str) -> Option<Frame> {
-                Frame::ALL.into_iter().find(|f| f.name() == name)
-            }
-        }
+        #frame_enum
 
         impl #tname {
             #(#methods)*
