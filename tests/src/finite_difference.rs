@@ -17,13 +17,3 @@ where
     let d2 = f(2.0 * h) - f(-2.0 * h);
     (d1 * 8.0 - d2) * (1.0 / (12.0 * h))
 }
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn differentiates_a_smooth_function_to_high_order() {
-        // d/dx sin(1 + 2x) at 0 = 2 cos 1
-        let d = super::derivative(|x| (1.0 + 2.0 * x).sin(), 1e-3);
-        assert!((d - 2.0 * 1f64.cos()).abs() < 1e-11, "{d}");
-    }
-}

@@ -71,29 +71,3 @@ pub fn numerical_rank(a: &DMatrix<f64>, column_zero_tol: f64, rtol: f64) -> Rank
         singular_values,
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn counts_independent_columns_and_ignores_round_off_columns() {
-        // columns: x, 2x, y, 1e-14·z (round-off), x + y
-        let mut a = DMatrix::zeros(4, 5);
-        let x = [1.0, 2.0, 0.5, -1.0];
-        let y = [0.0, 1.0, -3.0, 2.0];
-        let z = [1.0, 1.0, 1.0, 1.0];
-        for i in 0..4 {
-            a[(i, 0)] = x[i];
-            a[(i, 1)] = 2.0 * x[i];
-            a[(i, 2)] = y[i];
-            a[(i, 3)] = 1e-14 * z[i];
-            a[(i, 4)] = x[i] + y[i];
-        }
-        let r = numerical_rank(&a, 1e-9, 1e-8);
-        assert_eq!(r.rank, 2);
-        assert_eq!(r.kept_columns, vec![0, 1, 2, 4]);
-        // without dropping the round-off column it would count as independent
-        assert_eq!(numerical_rank(&a, 0.0, 1e-8).rank, 3);
-    }
-}

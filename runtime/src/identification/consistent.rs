@@ -258,13 +258,24 @@ fn levenberg_marquardt(
             let mut c = jac.column_mut(k);
             c /= scale[k];
         }
-        let svd = jac.svd(true, true);
+        // With more residuals than unknowns, J D⁻¹ = Q R first (Householder, backward
+        // stable), then the SVD of the square R = U S Vᵀ: the same S and V, and Uᵀ(Qᵀr) for
+        // Uᵀr, at well under the cost of the tall SVD.
+        let (square, qtr) = if m > n {
+            let qr = jac.qr();
+            let mut qtr = r.clone();
+            qr.q_tr_mul(&mut qtr);
+            (qr.r(), qtr.rows(0, n).into_owned())
+        } else {
+            (jac, r.clone())
+        };
+        let svd = square.svd(true, true);
         let (Some(u), Some(vt)) = (&svd.u, &svd.v_t) else {
             break;
         };
         let sv = &svd.singular_values;
         let tol = 1e-13 * sv.max();
-        let utr = u.transpose() * &r;
+        let utr = u.transpose() * &qtr;
         let mut improved = false;
         while mu < 1e16 {
             let coef = DVector::from_fn(sv.len(), |i, _| {

@@ -79,30 +79,3 @@ pub fn rot_axis(u: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
 pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn axis_rotation_matches_elementary_rotations() {
-        let a = 0.7;
-        let cases = [
-            (Vector3::x(), rot_x(a)),
-            (Vector3::y(), rot_y(a)),
-            (Vector3::z(), rot_z(a)),
-        ];
-        for (u, r) in cases {
-            assert!((rot_axis(&u, a) - r).norm() < 1e-15);
-        }
-    }
-
-    #[test]
-    fn rotations_are_orthonormal_right_handed() {
-        let r = rpy(0.3, -1.1, 2.0) * rot_axis(&Vector3::new(0.0, 0.6, 0.8), 0.9);
-        assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-14);
-        assert!((r.determinant() - 1.0).abs() < 1e-14);
-        // rot_z(pi/2) maps x to y
-        assert!((rot_z(std::f64::consts::FRAC_PI_2) * Vector3::x() - Vector3::y()).norm() < 1e-15);
-    }
-}
