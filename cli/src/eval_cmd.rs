@@ -144,6 +144,7 @@ fn run_floating(robot: &robodyn_codegen::model::Robot, args: &EvalArgs) -> Resul
         "M": matrix(&E::rows(ev.eval(&d.mass_matrix.concat(), false, &q, &v, &a, &[]), nv)),
         "tau": tau,
         "c": dy(&d.coriolis),
+        "C": matrix(&E::rows(ev.eval(&d.coriolis_matrix.concat(), false, &q, &v, &a, &[]), nv)),
         "g": dy(&d.gravity),
         "qdd_forward": ev.eval(&d.forward_dynamics, true, &q, &v, &a, &tau),
         "Ag": matrix(&E::rows(dy(&d.centroidal_map.concat()), nv)),

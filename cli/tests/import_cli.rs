@@ -388,4 +388,46 @@ fn floating_base_import_and_eval() {
     );
     let out = robodyn(&["eval", m, "--q=0,0,0,0,0,0,0,0,0,0"]);
     assert_fails_with(&out, "has norm 0");
+    // the Coriolis matrix: NV × NV, and C v = c
+    let qd = [0.3, -0.2, 0.5, 1.1, -0.7, 0.4, 0.9, -1.3, 0.6];
+    let arg = format!(
+        "--qd={}",
+        qd.iter().map(f64::to_string).collect::<Vec<_>>().join(",")
+    );
+    let out = robodyn(&[
+        "eval",
+        m,
+        "--q=0.1,0,0.2,0.1,0.2,0.3,0.9,0.4,-0.6,0.8",
+        &arg,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let c: Vec<f64> = v["c"]
+        .as_array()
+        .expect("c")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect();
+    let cm = v["C"].as_array().expect("C");
+    assert_eq!(cm.len(), qd.len());
+    let scale = c.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+    assert!(scale > 1e-3, "{c:?}");
+    for (i, row) in cm.iter().enumerate() {
+        let row = row.as_array().expect("row");
+        assert_eq!(row.len(), qd.len());
+        let cv: f64 = row
+            .iter()
+            .zip(&qd)
+            .map(|(x, q)| x.as_f64().expect("number") * q)
+            .sum();
+        assert!(
+            (cv - c[i]).abs() <= 1e-12 * scale,
+            "row {i}: {cv} vs {}",
+            c[i]
+        );
+    }
 }

@@ -475,7 +475,7 @@ impl Sets<'_> {
 
     /// [`restrict`](Self::restrict) of `exprs` linear in the coefficients, each coefficient
     /// scaled by `scale` (free for folded constants: `½ c` without a multiplication).
-    fn restrict_scaled(
+    pub(crate) fn restrict_scaled(
         &self,
         a: &mut Arena,
         which: Coefs,

@@ -31,7 +31,8 @@
 //! [`FloatingDerivation::forward_dynamics`].
 
 use crate::derivation::{self, CoefficientSet, Coefs, DerivationError, Sets, cheaper, rows, vars};
-use crate::expr::{Arena, Id, Var, eval::Program};
+use crate::expr::transform::Differentiator;
+use crate::expr::{Arena, Id, Number, Var, eval::Program};
 use crate::factor;
 use crate::mechanics::chain::Chain;
 use crate::mechanics::kinematics::FrameKinematics;
@@ -83,6 +84,9 @@ pub struct FloatingDerivation {
     pub gravity: Vec<Id>,
     /// `c(q, v)` (nv).
     pub coriolis: Vec<Id>,
+    /// `C(q, v)`, `nv × nv`, inertial coefficients: `C v = c`, `Ṁ = C + Cᵀ`, Pinocchio's
+    /// `computeCoriolisMatrix` (see [`coriolis_matrix`]).
+    pub coriolis_matrix: Vec<Vec<Id>>,
     /// Elastic and friction forces `τ_j(q, v)` (nv; zero on the base rows).
     pub joint_forces: Vec<Id>,
     /// `Y(q, v, a)`, `nv × p`.
@@ -243,6 +247,119 @@ pub(crate) fn centroidal(a: &mut Arena, r: &Mat3, c: &Vec3, base_rows: &[Vec<Id>
     top.into_iter().chain(bottom).collect()
 }
 
+/// `ν ×* f`: the spatial force cross product with the base twist `ν = (v, ω)` (Pinocchio's
+/// `cross` of a motion and a force), `f = (f_lin, f_ang)`: `(ω × f_lin, v × f_lin + ω × f_ang)`.
+fn cross_force(a: &mut Arena, v: &Vec3, w: &Vec3, f: &[Id]) -> [Id; 6] {
+    let (fl, fa) = ([f[0], f[1], f[2]], [f[3], f[4], f[5]]);
+    let top = spatial::cross(a, w, &fl);
+    let vf = spatial::cross(a, v, &fl);
+    let wf = spatial::cross(a, w, &fa);
+    let bottom = spatial::add(a, &vf, &wf);
+    [top[0], top[1], top[2], bottom[0], bottom[1], bottom[2]]
+}
+
+/// `ν × m`: the spatial motion cross product, `m = (m_v, m_ω)`: `(ω × m_v + v × m_ω, ω × m_ω)`.
+fn cross_motion(a: &mut Arena, v: &Vec3, w: &Vec3, m: &[Id]) -> [Id; 6] {
+    let (mv, mw) = ([m[0], m[1], m[2]], [m[3], m[4], m[5]]);
+    let wv = spatial::cross(a, w, &mv);
+    let vw = spatial::cross(a, v, &mw);
+    let top = spatial::add(a, &wv, &vw);
+    let bottom = spatial::cross(a, w, &mw);
+    [top[0], top[1], top[2], bottom[0], bottom[1], bottom[2]]
+}
+
+/// The Coriolis matrix `C(q, v)` of a floating-base model, equal to Pinocchio's
+/// `computeCoriolisMatrix` (`Σ_i J_iᵀ (Y_i J̇_i + B_i J_i)` over the bodies, with
+/// `B_i = ½ (v_i ×* Y_i − Y_i v_i× + (Y_i v_i) ×̄*)`), in closed form from `M`'s base rows
+/// `M_b` (6 × nv) and `c`:
+///
+/// - joint rows and columns: `½ ∂c/∂q̇` (the Christoffel symbols of `M`, as for a fixed base;
+///   `c_half` is `½ c`);
+/// - base rows, joint column `k`: `½ (Ṁ_b,k + ν ×* M_b,k + W_k)`, and the joint row `k`, base
+///   columns: `½ (Ṁ_b,k − ν ×* M_b,k − W_k)ᵀ`, where `W_k = ∂(M_b v)/∂q_k` (the change of the
+///   momentum `h = M_b v` when joint `k` moves: `Y_sub (v_λ × S_k) + S_k ×* h_sub` of the
+///   subtree it carries);
+/// - base block: `½ (Ṁ_bb + ν ×* M_bb + M_bb ν× + h ×̄*)`, with `(h ×̄*) m = m ×* h`.
+///
+/// `ν` is the base twist (base coordinates) and `Ṁ = Σ_k ∂M/∂q_k q̇_k` (M depends on the
+/// joints only). Then `C v = c` and `C + Cᵀ = Ṁ` (checked in the tests, with the body sum
+/// against Pinocchio).
+pub(crate) fn coriolis_matrix(
+    a: &mut Arena,
+    m: &[Vec<Id>],
+    c_half: &[Id],
+    nq: usize,
+) -> Vec<Vec<Id>> {
+    let nv = nq + 6;
+    let z = a.zero();
+    let half = Number::ratio(1, 2);
+    let mut vel: Vec<Id> = (0..6u32).map(|k| a.var(Var::Base(7 + k))).collect();
+    vel.extend((0..nq as u32).map(|k| a.var(Var::Qd(k))));
+    let (nu_v, nu_w): (Vec3, Vec3) = ([vel[0], vel[1], vel[2]], [vel[3], vel[4], vel[5]]);
+    let mut c = vec![vec![z; nv]; nv];
+    for j in 0..nq {
+        let mut d = Differentiator::new(Var::Qd(j as u32));
+        for i in 0..nq {
+            c[6 + i][6 + j] = d.diff(a, c_half[6 + i]);
+        }
+    }
+    // Ṁ_b (6 × nv) and W (6 × nq)
+    let mut mdot = vec![vec![z; nv]; 6];
+    let mut w = vec![vec![z; nq]; 6];
+    for k in 0..nq {
+        let mut d = Differentiator::new(Var::Q(k as u32));
+        for r in 0..6 {
+            let dm: Vec<Id> = m[r].iter().map(|&x| d.diff(a, x)).collect();
+            for col in 0..nv {
+                let t = a.mul2(dm[col], vel[6 + k]);
+                mdot[r][col] = a.add2(mdot[r][col], t);
+            }
+            let terms: Vec<Id> = (0..nv).map(|col| a.mul2(dm[col], vel[col])).collect();
+            w[r][k] = a.add(terms);
+        }
+    }
+    let mdot: Vec<Vec<Id>> = mdot
+        .into_iter()
+        .map(|row| row.into_iter().map(|x| a.share(x)).collect())
+        .collect();
+    let column = |m: &[Vec<Id>], col: usize| -> Vec<Id> { (0..6).map(|r| m[r][col]).collect() };
+    for k in 0..nq {
+        let col = 6 + k;
+        let nf = cross_force(a, &nu_v, &nu_w, &column(m, col));
+        for r in 0..6 {
+            let plus = a.add([mdot[r][col], nf[r], w[r][k]]);
+            c[r][col] = a.scale(half, plus);
+            let wn = a.add2(nf[r], w[r][k]);
+            let minus = a.sub(mdot[r][col], wn);
+            c[col][r] = a.scale(half, minus);
+        }
+    }
+    // base block
+    let h: Vec<Id> = (0..6)
+        .map(|r| {
+            let terms: Vec<Id> = (0..nv).map(|col| a.mul2(m[r][col], vel[col])).collect();
+            let s = a.add(terms);
+            a.share(s)
+        })
+        .collect();
+    for mcol in 0..6 {
+        let mut e = vec![z; 6];
+        e[mcol] = a.one();
+        // ν ×* M_bb e_m, M_bb (ν × e_m), e_m ×* h
+        let nf = cross_force(a, &nu_v, &nu_w, &column(m, mcol));
+        let nm = cross_motion(a, &nu_v, &nu_w, &e);
+        let (ev, ew): (Vec3, Vec3) = ([e[0], e[1], e[2]], [e[3], e[4], e[5]]);
+        let eh = cross_force(a, &ev, &ew, &h);
+        for r in 0..6 {
+            let mn: Vec<Id> = (0..6).map(|l| a.mul2(m[r][l], nm[l])).collect();
+            let mn = a.add(mn);
+            let s = a.add([mdot[r][mcol], nf[r], mn, eh[r]]);
+            c[r][mcol] = a.scale(half, s);
+        }
+    }
+    c
+}
+
 impl FloatingDerivation {
     /// Derives everything for the floating-base `robot`.
     pub fn new(robot: &Robot) -> Result<Self, DerivationError> {
@@ -324,6 +441,21 @@ impl FloatingDerivation {
             sets.restrict(a, Coefs::Dynamic, &t, true)
         };
         let coriolis = cheaper(&mut a, &chain, &plain, coriolis_of);
+        let coriolis_matrix = {
+            let c_half = cheaper(&mut a, &chain, &plain, |a, ch| {
+                let t = rnea::inverse_dynamics_floating(
+                    a,
+                    ch,
+                    sym,
+                    &velocity_only,
+                    &qd,
+                    &zeros,
+                    Terms::INERTIAL,
+                );
+                sets.restrict_scaled(a, Coefs::Inertial, &t, true, Number::ratio(1, 2))
+            });
+            coriolis_matrix(&mut a, &mass_matrix, &c_half, nq)
+        };
         // elastic and friction forces (on the joint and motor rows)
         let mut jf = vec![a.zero(); nq];
         rnea::extra_forces(&mut a, sym, &qd, Terms::ALL, &mut jf);
@@ -409,6 +541,7 @@ impl FloatingDerivation {
             inverse_dynamics,
             gravity,
             coriolis,
+            coriolis_matrix,
             joint_forces,
             regressor,
             frames,

@@ -250,6 +250,8 @@ pub trait FloatingBase<const NQ: usize, const NV: usize> {
     fn gravity(&self, q: &SVector<f64, NQ>) -> SVector<f64, NV>;
     /// `c(q, v)`.
     fn coriolis(&self, q: &SVector<f64, NQ>, v: &SVector<f64, NV>) -> SVector<f64, NV>;
+    /// `C(q, v)`: `C v = c` and `Ṁ = C + Cᵀ` (Pinocchio's `computeCoriolisMatrix`).
+    fn coriolis_matrix(&self, q: &SVector<f64, NQ>, v: &SVector<f64, NV>) -> SMatrix<f64, NV, NV>;
     /// `a = M⁻¹ (τ − c − g − τ_j)`, checked.
     fn forward_dynamics(
         &self,

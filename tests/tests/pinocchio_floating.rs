@@ -4,7 +4,7 @@
 //! with `robodyn import --floating`, in Pinocchio's free-flyer convention (q = position,
 //! quaternion x y z w, joints; v = base linear and angular velocity in the base frame, joints).
 //!
-//! At every recorded state: `M` (crba), `τ` (rnea), `g`, `c`, the forward dynamics of a random
+//! At every recorded state: `M` (crba), `τ` (rnea), `g`, `c`, `C` (computeCoriolisMatrix), the forward dynamics of a random
 //! torque (aba), `A_g` (computeCentroidalMap), `Ȧ_g v` (dccrba), the centre of mass and its
 //! Jacobian, and per frame of the fixture its world pose, LOCAL_WORLD_ALIGNED Jacobian and
 //! classical drift; also `Y a = τ` and `integrate`/`difference`; each to 1e-9 relative to the
@@ -87,6 +87,7 @@ fn check<R, const NQ: usize, const NV: usize>(
         note("Y a", rel(&regressor(&q, &v, &a), &tau));
         note("g", rel(&model.gravity(&q), &col(vector(&st["g"]))));
         note("c", rel(&model.coriolis(&q, &v), &col(vector(&st["c"]))));
+        note("C", rel(&model.coriolis_matrix(&q, &v), &matrix(&st["C"])));
         let fd = model
             .forward_dynamics(&q, &v, &tau_r)
             .expect("forward dynamics");
@@ -145,7 +146,7 @@ fn check<R, const NQ: usize, const NV: usize>(
         "{key} against Pinocchio, worst relative errors: {:?}",
         worst.0
     );
-    assert_eq!(worst.0.len(), 15, "{key}: every quantity checked");
+    assert_eq!(worst.0.len(), 16, "{key}: every quantity checked");
     // a zero quaternion is an error naming it
     let mut q0 = SVector::<f64, NQ>::zeros();
     q0[2] = 0.3;

@@ -3,7 +3,7 @@
 //! fingers on a fixed palm) and the Panda with both fingers free (a chain ending in a branch),
 //! both imported from the same URDFs with `robodyn import` (whole tree, no `--tip`).
 //!
-//! At every recorded state: `M` (crba), `τ` (rnea), `g`, `c` (non-linear effects minus gravity),
+//! At every recorded state: `M` (crba), `τ` (rnea), `g`, `c` (non-linear effects minus gravity), `C` (computeCoriolisMatrix),
 //! the forward dynamics of a random torque (aba), and for every frame of the fixture (the moving
 //! leaf links) its pose, Jacobian (LOCAL_WORLD_ALIGNED) and classical drift `J̇ q̇`, each to 1e-9
 //! relative to the norm of Pinocchio's value. Coordinates and frames are matched by name (URDF
@@ -94,6 +94,11 @@ fn check<R, const N: usize>(
         note(
             "c".into(),
             rel(&col(dvec(&model.coriolis(&q, &v))), &col(vector(&st["c"]))),
+            &ctx,
+        );
+        note(
+            "C".into(),
+            rel(&dmat(&model.coriolis_matrix(&q, &v)), &matrix(&st["C"])),
             &ctx,
         );
         let qdd = model

@@ -135,6 +135,16 @@ pub fn module(
         ),
         (
             quote! {
+                /// Coriolis matrix `C(q, v)` (NV × NV): `C v = c(q, v)` and `Ṁ = C + Cᵀ`
+                /// (`Ṁ − 2C` skew-symmetric), Pinocchio's `computeCoriolisMatrix` with a free
+                /// flyer (the sum over the bodies of `J_iᵀ (Y_i J̇_i + B_i J_i)`; on the joint
+                /// rows and columns the Christoffel symbols of `M`).
+                pub fn coriolis_matrix(&self, q: #q_t, v: #v_t) -> SMatrix<#t, NV, NV>
+            },
+            ctx.matrix_fn(&d.coriolis_matrix, Coefs::Inertial),
+        ),
+        (
+            quote! {
                 /// Elastic and friction forces `τ_j(q, v)`: `k (θ − θm)` on link rows and its
                 /// opposite on motor rows; `fv q̇ + fc sign(q̇)` on actuated coordinates; zero on
                 /// the base rows.
@@ -328,6 +338,7 @@ pub fn module(
                 fn inverse_dynamics(&self, q: #q_t, v: #v_t, a: #v_t) -> SVector<#t, NV> { #tname::inverse_dynamics(self, q, v, a) }
                 fn gravity(&self, q: #q_t) -> SVector<#t, NV> { #tname::gravity(self, q) }
                 fn coriolis(&self, q: #q_t, v: #v_t) -> SVector<#t, NV> { #tname::coriolis(self, q, v) }
+                fn coriolis_matrix(&self, q: #q_t, v: #v_t) -> SMatrix<#t, NV, NV> { #tname::coriolis_matrix(self, q, v) }
                 fn forward_dynamics(&self, q: #q_t, v: #v_t, tau: #v_t) -> Result<SVector<#t, NV>, ::robodyn::model::DynamicsError> { #tname::forward_dynamics(self, q, v, tau) }
                 fn pose(&self, frame: Frame, q: #q_t) -> ::robodyn::model::Pose { #tname::pose(self, frame, q) }
                 fn jacobian(&self, frame: Frame, q: #q_t) -> SMatrix<#t, 6, NV> { #tname::jacobian(self, frame, q) }
