@@ -371,12 +371,7 @@ fn floating_base_import_and_eval() {
     let mass = v["mass"].as_f64().expect("mass");
     assert!((mass - 2.25).abs() < 1e-12, "{mass}");
     // g's base force: the weight, pointing up in the base frame (neutral: base frame = world)
-    let g: Vec<f64> = v["g"]
-        .as_array()
-        .expect("g")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect();
+    let g = numbers(&v["g"]);
     assert!(
         (g[2] - 2.25 * 9.81).abs() < 1e-9 && g[0].abs() < 1e-12,
         "{g:?}"
@@ -406,28 +401,28 @@ fn floating_base_import_and_eval() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
-    let c: Vec<f64> = v["c"]
-        .as_array()
-        .expect("c")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect();
+    let c = numbers(&v["c"]);
     let cm = v["C"].as_array().expect("C");
     assert_eq!(cm.len(), qd.len());
     let scale = c.iter().fold(0.0f64, |s, x| s.max(x.abs()));
     assert!(scale > 1e-3, "{c:?}");
     for (i, row) in cm.iter().enumerate() {
-        let row = row.as_array().expect("row");
+        let row = numbers(row);
         assert_eq!(row.len(), qd.len());
-        let cv: f64 = row
-            .iter()
-            .zip(&qd)
-            .map(|(x, q)| x.as_f64().expect("number") * q)
-            .sum();
+        let cv: f64 = row.iter().zip(&qd).map(|(x, q)| x * q).sum();
         assert!(
             (cv - c[i]).abs() <= 1e-12 * scale,
             "row {i}: {cv} vs {}",
             c[i]
         );
     }
+}
+
+/// The numbers of a JSON array.
+fn numbers(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
 }

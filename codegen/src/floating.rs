@@ -428,8 +428,9 @@ impl FloatingDerivation {
             );
             sets.restrict(a, Coefs::Dynamic, &t, true)
         });
-        let coriolis_of = |a: &mut Arena, ch: &Chain| {
-            let t = rnea::inverse_dynamics_floating(
+        // the velocity terms before restriction to a coefficient set
+        let velocity_terms = |a: &mut Arena, ch: &Chain| {
+            rnea::inverse_dynamics_floating(
                 a,
                 ch,
                 sym,
@@ -437,21 +438,15 @@ impl FloatingDerivation {
                 &qd,
                 &zeros,
                 Terms::INERTIAL,
-            );
-            sets.restrict(a, Coefs::Dynamic, &t, true)
+            )
         };
-        let coriolis = cheaper(&mut a, &chain, &plain, coriolis_of);
+        let coriolis = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let t = velocity_terms(a, ch);
+            sets.restrict(a, Coefs::Dynamic, &t, true)
+        });
         let coriolis_matrix = {
             let c_half = cheaper(&mut a, &chain, &plain, |a, ch| {
-                let t = rnea::inverse_dynamics_floating(
-                    a,
-                    ch,
-                    sym,
-                    &velocity_only,
-                    &qd,
-                    &zeros,
-                    Terms::INERTIAL,
-                );
+                let t = velocity_terms(a, ch);
                 sets.restrict_scaled(a, Coefs::Inertial, &t, true, Number::ratio(1, 2))
             });
             coriolis_matrix(&mut a, &mass_matrix, &c_half, nq)
