@@ -10,8 +10,9 @@
 // (LOCAL_WORLD_ALIGNED), that frame's classical drift (forwardKinematics at a = 0 +
 // getFrameClassicalAcceleration, LOCAL_WORLD_ALIGNED), computeJointTorqueRegressor and aba. A
 // fixed base also: the RNEA, gravity and ABA derivatives and computeMinverse. A floating base
-// also: computeCentroidalMap (robodyn generates no derivatives for a floating base yet). The frame
-// is a chain's tip link (robodyn's `tool` frame), a tree's fingertip link or a foot / sole link.
+// also: computeCentroidalMap and computeCoriolisMatrix (robodyn generates no derivatives for a
+// floating base yet). The frame is a chain's tip link (robodyn's `tool` frame), a tree's
+// fingertip link or a foot / sole link.
 //
 // Timing: one sample is one sweep over all states (one call per state) between two
 // steady_clock readings; ns/call = sweep time / number of states. The minimum and the median over
@@ -376,13 +377,20 @@ void time_fixed(Bench& b, Timings& timings) {
                        }));
 }
 
-// A floating base only: the centroidal map.
+// A floating base only: the centroidal map and the Coriolis matrix.
 void time_floating(Bench& b, Timings& timings) {
   const auto& states = b.states;
   timings.emplace_back("centroidal_map", b.time([&](std::size_t k) {
                          escape(states[k].q.data());
                          pinocchio::computeCentroidalMap(b.model, b.data, states[k].q);
                          escape(b.data.Ag.data());
+                       }));
+  timings.emplace_back("coriolis_matrix", b.time([&](std::size_t k) {
+                         escape(states[k].q.data());
+                         escape(states[k].qd.data());
+                         pinocchio::computeCoriolisMatrix(b.model, b.data, states[k].q,
+                                                          states[k].qd);
+                         escape(b.data.C.data());
                        }));
 }
 
@@ -426,10 +434,12 @@ std::string fixed_values(Bench& b, const State& s) {
   return ",\"dtau_dq\":" + mat(dtau_dq) + ",\"dqdd_dq\":" + mat(ddq_dq);
 }
 
-// A floating base: A_g (linear, then angular momentum about the centre of mass, world axes).
+// A floating base: A_g (linear, then angular momentum about the centre of mass, world axes) and
+// the Coriolis matrix C(q, v).
 std::string floating_values(Bench& b, const State& s) {
   const Eigen::MatrixXd ag = pinocchio::computeCentroidalMap(b.model, b.data, s.q);
-  return ",\"Ag\":" + mat(ag);
+  const Eigen::MatrixXd cm = pinocchio::computeCoriolisMatrix(b.model, b.data, s.q, s.qd);
+  return ",\"Ag\":" + mat(ag) + ",\"C\":" + mat(cm);
 }
 
 }  // namespace

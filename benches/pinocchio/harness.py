@@ -266,12 +266,13 @@ FUNCTIONS = [
     ("aba_derivatives", "forward_dynamics_derivatives",
      "computeABADerivatives / forward_dynamics_derivatives", 3.0),
     ("centroidal_map", "centroidal_map", "computeCentroidalMap / centroidal_map", 3.0),
+    ("coriolis_matrix", "coriolis_matrix", "computeCoriolisMatrix / coriolis_matrix", 3.0),
 ]
 
 # Values compared between the two sides (JSON keys of both), per kind of base.
 COMMON_VALUES = ["M", "tau", "g", "J", "Jdot_qd", "qdd_forward"]
 FIXED_VALUES = ["dtau_dq", "dqdd_dq"]
-FLOATING_VALUES = ["Ag"]
+FLOATING_VALUES = ["Ag", "C"]
 
 
 def reduced_model(urdf, locks):

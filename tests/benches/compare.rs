@@ -7,8 +7,8 @@
 //! (`link_3_0_tip`, `panda_leftfinger`) and one foot's on a floating base (`fl_foot`,
 //! `left_sole_link`; the drift is `<frame>_jacobian_dot_v` there); the JSON keys stay
 //! `tool_jacobian` and `tool_jacobian_dot_qdot` for all. Every robot: M, τ, g, J, J̇v, Y and the
-//! forward dynamics; a fixed base also the derivatives and M⁻¹, a floating base `A_g` (robodyn
-//! generates no derivatives for a floating base yet).
+//! forward dynamics; a fixed base also the derivatives and M⁻¹, a floating base `A_g` and
+//! `C(q, v)` (robodyn generates no derivatives for a floating base yet).
 //!
 //! One timing sample is one sweep over all states (one call per state) between two `Instant`
 //! readings; ns/call = sweep time / number of states; the minimum and the median over the samples
@@ -92,9 +92,10 @@ trait TimedFixed<const N: usize, const P: usize>: Timed<N, N, P> {
     ) -> Result<(SMatrix<f64, N, N>, SMatrix<f64, N, N>, SMatrix<f64, N, N>), DynamicsError>;
 }
 
-/// A floating base's further function: the centroidal momentum matrix `A_g`.
+/// A floating base's further functions: the centroidal momentum matrix `A_g` and `C(q, v)`.
 trait TimedFloating<const NQ: usize, const NV: usize, const P: usize>: Timed<NQ, NV, P> {
     fn centroidal_map(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NV>;
+    fn coriolis_matrix(&self, q: &SVector<f64, NQ>, v: &SVector<f64, NV>) -> SMatrix<f64, NV, NV>;
 }
 
 macro_rules! forward_timed {
@@ -157,6 +158,14 @@ macro_rules! forward_timed {
                 q: &SVector<f64, { $module::NQ }>,
             ) -> SMatrix<f64, 6, { $module::NV }> {
                 $module::$ty::centroidal_map(self, q)
+            }
+            #[inline(always)]
+            fn coriolis_matrix(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+                v: &SVector<f64, { $module::NV }>,
+            ) -> SMatrix<f64, { $module::NV }, { $module::NV }> {
+                $module::$ty::coriolis_matrix(self, q, v)
             }
         }
     };
@@ -649,7 +658,7 @@ fn bench_fixed<const N: usize, const P: usize, R: TimedFixed<N, P>>(
     Ok(report)
 }
 
-/// A floating-base robot: the common functions and `A_g`.
+/// A floating-base robot: the common functions, `A_g` and `C(q, v)`.
 fn bench_floating<const NQ: usize, const NV: usize, const P: usize, R>(
     name: &'static str,
     robot: &R,
@@ -667,8 +676,15 @@ where
             black_box(robot.centroidal_map(black_box(&s[k].q)));
         }),
     ));
+    report.timings.push((
+        "coriolis_matrix",
+        time_sweeps(s.len(), settings, |k| {
+            black_box(robot.coriolis_matrix(black_box(&s[k].q), black_box(&s[k].qd)));
+        }),
+    ));
     for (v, st) in report.values.iter_mut().zip(s) {
         v.insert("Ag".into(), rows(&robot.centroidal_map(&st.q)));
+        v.insert("C".into(), rows(&robot.coriolis_matrix(&st.q, &st.qd)));
     }
     Ok(report)
 }
