@@ -15,11 +15,10 @@
 
 use nalgebra::{DMatrix, SMatrix, SVector};
 use robodyn::model::{DynamicsError, FloatingBase};
-use robodyn_codegen::model::urdf::names::identifier;
 use robodyn_tests::{solo12, talos_reduced};
 
 mod common;
-use common::{matrix, pinocchio_fixture, vector};
+use common::{joint_identifiers, matrix, pinocchio_fixture, vector};
 
 const TOL: f64 = 1e-9;
 
@@ -57,12 +56,7 @@ fn check<R, const NQ: usize, const NV: usize>(
     R: FloatingBase<NQ, NV>,
 {
     let fx = pinocchio_fixture(&format!("trees/{key}"));
-    let names: Vec<String> = fx["joint_names"]
-        .as_array()
-        .expect("joint_names")
-        .iter()
-        .map(|n| identifier(n.as_str().expect("name")))
-        .collect();
+    let names = joint_identifiers(&fx);
     assert_eq!(R::COORDINATES[6..].to_vec(), names, "{key}: joint order");
     let states = fx["states"].as_array().expect("states");
     assert!(states.len() >= 10);

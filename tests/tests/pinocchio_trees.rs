@@ -20,7 +20,7 @@ use robodyn_tests::rank::{numerical_rank, stack};
 use robodyn_tests::sampling::{draw_state, rng};
 
 mod common;
-use common::{matrix, pinocchio_fixture, vector};
+use common::{joint_identifiers, matrix, pinocchio_fixture, vector};
 
 const TOL: f64 = 1e-9;
 
@@ -43,12 +43,7 @@ fn check<R, const N: usize>(
     R: Dynamics<N> + Kinematics<N>,
 {
     let fx = pinocchio_fixture(&format!("trees/{key}"));
-    let names: Vec<String> = fx["joint_names"]
-        .as_array()
-        .expect("joint_names")
-        .iter()
-        .map(|n| identifier(n.as_str().expect("name")))
-        .collect();
+    let names = joint_identifiers(&fx);
     assert_eq!(
         <R as MassMatrix<N>>::COORDINATES.to_vec(),
         names,

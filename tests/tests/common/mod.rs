@@ -26,3 +26,15 @@ pub fn matrix(v: &Value) -> DMatrix<f64> {
     let m = rows[0].as_array().expect("row").len();
     DMatrix::from_fn(rows.len(), m, |i, j| rows[i][j].as_f64().expect("number"))
 }
+
+/// A tree fixture's coordinate names (`joint_names`) as the URDF importer turns them into
+/// identifiers, to match the generated `COORDINATES` by name.
+#[allow(dead_code)] // used by the tree and floating-base fixture tests only
+pub fn joint_identifiers(fx: &Value) -> Vec<String> {
+    fx["joint_names"]
+        .as_array()
+        .expect("joint_names")
+        .iter()
+        .map(|n| robodyn_codegen::model::urdf::names::identifier(n.as_str().expect("name")))
+        .collect()
+}
