@@ -4,7 +4,8 @@
 //! `robodyn_tests::GeneratedModel` (the model file's path and a constructor from the symbolic
 //! parameter values in file order) and the `for_each_model!` macro listing them all. It also
 //! generates the reduced model of the seed's 4R with its last two joints held fixed, and of the
-//! Panda with free fingers (a tree) with its left finger held fixed.
+//! Panda with free fingers (a tree) with its left finger held fixed, and of solo12 (a floating
+//! base) with its front-left leg held fixed.
 //!
 //! The registry reads only the model files (`robodyn_codegen::model::load`: names and parameter
 //! order), never the derivation.
@@ -45,6 +46,11 @@ fn main() {
             "panda_fingers",
             "panda_left_finger_locked",
             &["panda_finger_joint1"],
+        )
+        .reduced_of(
+            "solo12",
+            "solo12_leg_locked",
+            &["fl_haa", "fl_hfe", "fl_kfe"],
         )
         .index("models.rs")
         .compile_or_exit();

@@ -8,10 +8,9 @@
 //
 // Every robot: crba, rnea, computeGeneralizedGravity, computeFrameJacobian of one body frame
 // (LOCAL_WORLD_ALIGNED), that frame's classical drift (forwardKinematics at a = 0 +
-// getFrameClassicalAcceleration, LOCAL_WORLD_ALIGNED), computeJointTorqueRegressor and aba. A
-// fixed base also: the RNEA, gravity and ABA derivatives and computeMinverse. A floating base
-// also: computeCentroidalMap and computeCoriolisMatrix (robodyn generates no derivatives for a
-// floating base yet). The frame is a chain's tip link (robodyn's `tool` frame), a tree's
+// getFrameClassicalAcceleration, LOCAL_WORLD_ALIGNED), computeJointTorqueRegressor, aba, the
+// RNEA, gravity and ABA derivatives and computeMinverse. A floating base also:
+// computeCentroidalMap and computeCoriolisMatrix. The frame is a chain's tip link (robodyn's `tool` frame), a tree's
 // fingertip link or a foot / sole link.
 //
 // Timing: one sample is one sweep over all states (one call per state) between two
@@ -339,8 +338,8 @@ void time_common(Bench& b, Timings& timings) {
                        }));
 }
 
-// A fixed base only: the derivatives and M^-1.
-void time_fixed(Bench& b, Timings& timings) {
+// Every base: the derivatives and M^-1.
+void time_derivatives(Bench& b, Timings& timings) {
   const Model& model = b.model;
   Data& data = b.data;
   const auto& states = b.states;
@@ -425,8 +424,8 @@ std::string common_values(Bench& b, const State& s, const Eigen::VectorXd& pi) {
   return out.str();
 }
 
-// A fixed base: dtau/dq and dqdd/dq.
-std::string fixed_values(Bench& b, const State& s) {
+// Every base: dtau/dq and dqdd/dq (a floating base's q columns on the tangent space).
+std::string derivative_values(Bench& b, const State& s) {
   pinocchio::computeRNEADerivatives(b.model, b.data, s.q, s.qd, s.qdd);
   const Eigen::MatrixXd dtau_dq = b.data.dtau_dq;
   pinocchio::computeABADerivatives(b.model, b.data, s.q, s.qd, s.qdd);
@@ -471,8 +470,8 @@ int main(int argc, char** argv) {
   // --- timings ---
   Timings timings;
   time_common(b, timings);
+  time_derivatives(b, timings);
   if (floating) time_floating(b, timings);
-  else time_fixed(b, timings);
 
   // --- values at every state (untimed) ---
   // Standard parameters pi (10 per body, Pinocchio's order; a floating base's body first) for
@@ -485,7 +484,7 @@ int main(int argc, char** argv) {
   for (std::size_t k = 0; k < b.count(); ++k) {
     const State& s = sf.states[k];
     values << (k ? ",\n" : "\n") << "{" << common_values(b, s, pi)
-           << (floating ? floating_values(b, s) : fixed_values(b, s)) << "}";
+           << derivative_values(b, s) << (floating ? floating_values(b, s) : "") << "}";
   }
 
   std::ofstream out(o.out);

@@ -20,8 +20,8 @@ next to this file. Steps:
 3. For each round: run the C++ driver for each robot, then both Rust builds, all on the same
    states files; each writes a JSON file with its timings and the values at every state.
 4. Check the values (relative Frobenius error per state, max over states, against 1e-9):
-   M, tau, g, the frame's J and classical J̇v, aba between the two sides, for a fixed base also
-   dtau/dq and dqdd/dq, for a floating base A_g; robodyn's Y a and Pinocchio's Y_std pi against
+   M, tau, g, the frame's J and classical J̇v, aba, dtau/dq and dqdd/dq between the two sides,
+   for a floating base also A_g and C; robodyn's Y a and Pinocchio's Y_std pi against
    Pinocchio's rnea tau (robodyn's regressor is minimal, so Y itself is not compared entry-wise).
 5. Time the release build of the generated Panda module alone in a scratch crate under WORK.
 6. Print one table: min ns/call over all samples of all rounds, the median of the per-round
@@ -245,7 +245,7 @@ def urdf_path(robot, root):
 
 
 # (Pinocchio timing key, robodyn timing key, label, target ratio). A robot has the rows whose
-# keys both sides timed: the derivatives and M^-1 on a fixed base, A_g on a floating base.
+# keys both sides timed: the derivatives and M^-1 on every base, A_g and C on a floating base.
 FUNCTIONS = [
     ("crba", "mass_matrix", "crba / mass_matrix", 4.0),
     ("rnea", "inverse_dynamics", "rnea / inverse_dynamics", 4.0),
@@ -270,8 +270,8 @@ FUNCTIONS = [
 ]
 
 # Values compared between the two sides (JSON keys of both), per kind of base.
-COMMON_VALUES = ["M", "tau", "g", "J", "Jdot_qd", "qdd_forward"]
-FIXED_VALUES = ["dtau_dq", "dqdd_dq"]
+COMMON_VALUES = ["M", "tau", "g", "J", "Jdot_qd", "qdd_forward", "dtau_dq", "dqdd_dq"]
+FIXED_VALUES = []
 FLOATING_VALUES = ["Ag", "C"]
 
 
@@ -640,8 +640,8 @@ def model_note(robot, model, pin_run):
         return (
             f"- {robot['key']}: floating base, nq = {model.nq} (position, quaternion x y z w, "
             f"{model.nv - 6} joints), nv = {model.nv}; joint types {', '.join(kinds)}; "
-            f"{regressor}, the base body's 10 first); no derivatives timed (robodyn generates "
-            f"none for a floating base yet)."
+            f"{regressor}, the base body's 10 first); derivatives in q on the tangent space "
+            f"(Pinocchio's convention, both sides)."
         )
     return (
         f"- {robot['key']}: nq = nv = {model.nv}, joint types {', '.join(kinds)}: no continuous "

@@ -5,8 +5,9 @@
 //! and `Jdot`. For a floating-base model `--q` has the configuration's entries (the base's
 //! position and quaternion `x y z w`, then the joints), `--qd` and `--qdd` the velocity's (the
 //! base's linear and angular velocity in the base frame, then the joints), and the object has
-//! `configuration`, `coordinates` (the velocity coordinates), `M`, `tau`, `c`, `g`,
-//! `qdd_forward` (the forward dynamics at `tau`), `Ag`, `Ag_dot_v`, `com`, `Jcom`, `mass`, the
+//! `configuration`, `coordinates` (the velocity coordinates), `M`, `tau`, `c`, `C`, `g`,
+//! `qdd_forward` (the forward dynamics at `tau`), the same derivative keys as for a fixed base
+//! (derivatives in `q` on the configuration's tangent space, Pinocchio's convention), `Ag`, `Ag_dot_v`, `com`, `Jcom`, `mass`, the
 //! regressors and per frame `position`, `rotation`, `J`, `Jdot_v`.
 
 use crate::model_arg;
@@ -134,6 +135,21 @@ fn run_floating(robot: &robodyn_codegen::model::Robot, args: &EvalArgs) -> Resul
         );
     }
     let tau = dy(&d.inverse_dynamics);
+    let mat = |m: &[Vec<robodyn_codegen::expr::Id>], dynamic: bool| {
+        E::rows(ev.eval(&m.concat(), dynamic, &q, &v, &a, &[]), nv)
+    };
+    let (dtau_dq, dtau_dv) = (mat(&d.dtau_dq, true), mat(&d.dtau_dv, true));
+    let minv = mat(&d.mass_matrix_inverse, false);
+    // the forward dynamics' derivatives at τ = τ(q, v, a), where FD(q, v, τ) = a
+    let neg_minv_times = |m: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        (0..nv)
+            .map(|i| {
+                (0..nv)
+                    .map(|j| -(0..nv).map(|k| minv[i][k] * m[k][j]).sum::<f64>())
+                    .collect()
+            })
+            .collect()
+    };
     let out = json!({
         "model": robot.name,
         "floating_base": true,
@@ -147,6 +163,12 @@ fn run_floating(robot: &robodyn_codegen::model::Robot, args: &EvalArgs) -> Resul
         "C": matrix(&E::rows(ev.eval(&d.coriolis_matrix.concat(), false, &q, &v, &a, &[]), nv)),
         "g": dy(&d.gravity),
         "qdd_forward": ev.eval(&d.forward_dynamics, true, &q, &v, &a, &tau),
+        "dtau_dq": matrix(&dtau_dq),
+        "dtau_dqd": matrix(&dtau_dv),
+        "dg_dq": matrix(&mat(&d.dg_dq, true)),
+        "Minv": matrix(&minv),
+        "dqdd_dq": matrix(&neg_minv_times(&dtau_dq)),
+        "dqdd_dqd": matrix(&neg_minv_times(&dtau_dv)),
         "Ag": matrix(&E::rows(dy(&d.centroidal_map.concat()), nv)),
         "Ag_dot_v": dy(&d.centroidal_drift),
         "com": dy(&d.com),

@@ -416,6 +416,47 @@ fn floating_base_import_and_eval() {
             c[i]
         );
     }
+    // the derivatives: τ is quadratic in v at a = 0 (no friction here), so ∂τ/∂v v = 2 c; the
+    // base position does not enter g. (This arm's M is singular, a planar arm on a massless
+    // base: M⁻¹ and the forward-dynamics derivatives are checked on solo12 and TALOS against
+    // Pinocchio in tests/pinocchio_floating.rs.)
+    let mat = |key: &str| -> Vec<Vec<f64>> {
+        let rows = v[key].as_array().unwrap_or_else(|| panic!("{key}"));
+        assert_eq!(rows.len(), qd.len(), "{key}");
+        rows.iter()
+            .map(|r| r.as_array().map_or(0, Vec::len))
+            .for_each(|len| assert_eq!(len, qd.len(), "{key}"));
+        rows.iter()
+            .map(|r| {
+                r.as_array()
+                    .expect("row")
+                    .iter()
+                    .map(|x| x.as_f64().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect()
+    };
+    for key in ["dqdd_dq", "dqdd_dqd", "Minv"] {
+        mat(key);
+    }
+    let (dtau_dqd, dg) = (mat("dtau_dqd"), mat("dg_dq"));
+    for i in 0..qd.len() {
+        let dv: f64 = dtau_dqd[i].iter().zip(&qd).map(|(x, q)| x * q).sum();
+        assert!(
+            (dv - 2.0 * c[i]).abs() <= 1e-12 * scale,
+            "row {i}: ∂τ/∂v v = {dv}, 2c = {}",
+            2.0 * c[i]
+        );
+        assert!(
+            dg[i][..3].iter().all(|x| *x == 0.0),
+            "∂g/∂q row {i}: {:?}",
+            dg[i]
+        );
+    }
+    assert!(
+        dg.iter().flatten().any(|x| x.abs() > 1e-3),
+        "the orientation enters g"
+    );
 }
 
 /// The numbers of a JSON array.

@@ -68,16 +68,6 @@ pub enum Error {
     /// Two models share a name.
     #[error("two models are named `{0}`: model names must be unique within one build")]
     DuplicateModel(String),
-    /// A reduced model (locked joints) of a floating-base model.
-    #[error(
-        "reduced model `{reduced}`: model `{model}` has a floating base; holding joints of a floating-base model fixed is not supported yet (lock them in the model instead: `robodyn import --lock JOINT=VALUE`)"
-    )]
-    FloatingReduction {
-        /// The reduced model.
-        reduced: String,
-        /// The floating-base model.
-        model: String,
-    },
     /// An option the floating-base generator does not support.
     #[error(
         "model `{model}` has a floating base: its generated code needs the runtime crate (std, f64); `float32` and `no_std` are not supported for floating bases yet"
@@ -245,7 +235,7 @@ impl Builder {
         let mut derived: Vec<(Option<usize>, Derivation)> = Vec::new();
         let explicit = self.models.len();
         let mut robots: Vec<(Option<usize>, Robot)> = Vec::new();
-        let mut floating: Vec<(Option<usize>, String)> = Vec::new();
+        let mut floating: Vec<(Option<usize>, crate::floating::FloatingDerivation)> = Vec::new();
         for (k, p) in self.model_paths()?.iter().enumerate() {
             robots.push(((k < explicit).then_some(k), model::load(p)?));
         }
@@ -257,8 +247,9 @@ impl Builder {
                 return Err(Error::DuplicateModel(robot.name));
             }
             if robot.is_floating() {
-                out.push(generate_floating(&robot, &self.emit)?);
-                floating.push((k, robot.name.clone()));
+                let (generated, d) = generate_floating(&robot, &self.emit)?;
+                out.push(generated);
+                floating.push((k, d));
                 continue;
             }
             let d = Derivation::new(&robot)?;
@@ -282,41 +273,48 @@ impl Builder {
                     .and_then(|k| derived.iter().position(|(i, _)| *i == Some(k))),
             };
             let on_floating = match (&r.model, r.after) {
-                (Some(name), _) => floating.iter().find(|(_, f)| f == name),
+                (Some(name), _) => floating.iter().position(|(_, f)| &f.robot.name == name),
                 (None, after) => after
                     .checked_sub(1)
-                    .and_then(|k| floating.iter().find(|(i, _)| *i == Some(k))),
-            };
-            if let (None, Some((_, model))) = (pos, on_floating) {
-                return Err(Error::FloatingReduction {
-                    reduced: r.name.clone(),
-                    model: model.clone(),
-                });
-            }
-            let Some(pos) = pos else {
-                return Err(Error::UnknownModel {
-                    reduced: r.name.clone(),
-                    model: r
-                        .model
-                        .clone()
-                        .unwrap_or_else(|| "(none added before `reduced`)".into()),
-                });
+                    .and_then(|k| floating.iter().position(|(i, _)| *i == Some(k))),
             };
             if out.iter().any(|g| g.name == r.name) {
                 return Err(Error::DuplicateModel(r.name.clone()));
             }
-            let d = &mut derived[pos].1;
             let fixed: Vec<&str> = r.fixed.iter().map(|s| s.as_str()).collect();
-            let red = crate::reduction::reduce(d, &r.name, &fixed)?;
-            let source =
-                crate::emit::reduced::module(d, &red, &self.emit).map_err(|e| Error::Emit {
-                    model: r.name.clone(),
-                    message: e.to_string(),
-                })?;
+            let emitted = match (pos, on_floating) {
+                (Some(pos), _) => {
+                    let d = &mut derived[pos].1;
+                    let red = crate::reduction::reduce(d, &r.name, &fixed)?;
+                    (
+                        crate::emit::reduced::module(d, &red, &self.emit),
+                        &d.robot.path,
+                    )
+                }
+                (None, Some(at)) => {
+                    let d = &mut floating[at].1;
+                    let red = crate::reduction::reduce_floating(d, &r.name, &fixed)?;
+                    let source = crate::emit::reduced::module_floating(d, &red, &self.emit);
+                    (source, &d.robot.path)
+                }
+                (None, None) => {
+                    return Err(Error::UnknownModel {
+                        reduced: r.name.clone(),
+                        model: r
+                            .model
+                            .clone()
+                            .unwrap_or_else(|| "(none added before `reduced`)".into()),
+                    });
+                }
+            };
+            let (source, path) = emitted;
             out.push(Generated {
                 name: r.name.clone(),
-                path: d.robot.path.clone(),
-                source,
+                path: path.clone(),
+                source: source.map_err(|e| Error::Emit {
+                    model: r.name.clone(),
+                    message: e.to_string(),
+                })?,
                 warnings: Vec::new(),
             });
         }
@@ -430,7 +428,7 @@ fn load_urdf(u: &UrdfSpec) -> Result<Robot, Error> {
 /// Generates the module source for a resolved robot (pure).
 pub fn generate_robot(robot: &Robot, opts: &EmitOptions) -> Result<String, Error> {
     if robot.is_floating() {
-        return generate_floating(robot, opts).map(|g| g.source);
+        return generate_floating(robot, opts).map(|(g, _)| g.source);
     }
     let d = Derivation::new(robot)?;
     module::module(&d, opts).map_err(|e| Error::Emit {
@@ -450,7 +448,10 @@ pub fn floating_warnings(d: &crate::floating::FloatingDerivation) -> Vec<String>
 }
 
 /// The module of floating-base `robot` ([`crate::floating`], [`crate::emit::floating`]).
-fn generate_floating(robot: &Robot, opts: &EmitOptions) -> Result<Generated, Error> {
+fn generate_floating(
+    robot: &Robot,
+    opts: &EmitOptions,
+) -> Result<(Generated, crate::floating::FloatingDerivation), Error> {
     if !opts.runtime() {
         return Err(Error::FloatingOptions {
             model: robot.name.clone(),
@@ -461,12 +462,13 @@ fn generate_floating(robot: &Robot, opts: &EmitOptions) -> Result<Generated, Err
         model: robot.name.clone(),
         message: e.to_string(),
     })?;
-    Ok(Generated {
+    let generated = Generated {
         name: robot.name.clone(),
         path: robot.path.clone(),
         source,
         warnings: floating_warnings(&d),
-    })
+    };
+    Ok((generated, d))
 }
 
 fn warnings_of(

@@ -23,7 +23,16 @@
 //!   moved to the centre of mass the same way;
 //! - the centre of mass and its Jacobian (`A_g`'s linear rows over the total mass);
 //! - forward dynamics `M⁻¹ (τ − c − g − τ_j)` through `LᵀDL` of `M` (no fill-in: the base
-//!   block is the tree's root), `τ_j` the elastic and friction forces.
+//!   block is the tree's root), `τ_j` the elastic and friction forces;
+//! - partial derivatives on the configuration's tangent space (Pinocchio's
+//!   `computeRNEADerivatives`): `∂τ/∂q`, `∂τ/∂v`, `∂g/∂q` and the directional derivative of
+//!   `τ`, each by forward-mode differentiation of the shared program along `q ⊕ δ`
+//!   ([`tangent_seeds`]), and `M⁻¹` from the factorization. The generated forward-dynamics
+//!   derivatives combine them at run time (`−M⁻¹ ∂τ/∂(q, v)` at `a = FD(q, v, τ)`, as
+//!   Pinocchio's `computeABADerivatives` does): differentiating the solve symbolically made
+//!   TALOS's module 7.6 MB larger;
+//! - time derivatives along a motion ([`total_derivative`]): `Ṁ`, `M̈`, `ġ`, `g̈` and the jet of
+//!   the rigid-body `τ`.
 //!
 //! Variables: `Var::Base(0..7)` the base's configuration entries, `Var::Base(7..13)` its
 //! velocity, `Var::Base(13..19)` its acceleration, `Var::Q/Qd/Qdd(i)` the joint coordinates
@@ -108,6 +117,179 @@ pub struct FloatingDerivation {
     /// The pivots of `M`'s `LᵀDL` factorization in the forward dynamics (all positive exactly
     /// when `M` is positive definite).
     pub forward_pivots: Vec<Id>,
+    /// `∂τ/∂q` on the configuration's tangent space (`nv × nv`, see [`tangent_jacobian`]),
+    /// Pinocchio's `computeRNEADerivatives` convention; dynamic coefficients.
+    pub dtau_dq: Vec<Vec<Id>>,
+    /// `∂τ/∂v` (`nv × nv`).
+    pub dtau_dv: Vec<Vec<Id>>,
+    /// `∂g/∂q` on the tangent space (`nv × nv`).
+    pub dg_dq: Vec<Vec<Id>>,
+    /// `M(q)⁻¹` (inertial coefficients).
+    pub mass_matrix_inverse: Vec<Vec<Id>>,
+    /// `∂τ/∂q dq + ∂τ/∂v dv + M da` with the tangent direction `dq = Input(0..nv)`,
+    /// `dv = Input(nv..2nv)`, `da = Input(2nv..3nv)`.
+    pub inverse_dynamics_jvp: Vec<Id>,
+    /// Time derivatives along a motion (see [`total_derivative`]): `Ṁ(q, v)`, `M̈(q, v, a)`
+    /// (inertial coefficients), `ġ`, `g̈`, and the rigid-body `τ_r` (links and rotors, no springs
+    /// or friction) with `τ̇_r`, `τ̈_r` (`ȧ = Input(0..nv)`, `ä = Input(nv..2nv)`).
+    pub jets: crate::jets::Jets,
+}
+
+/// Velocity coordinate `k` as a variable: the base's six (`Var::Base(7..13)`), then the joint
+/// rates.
+fn velocity_var(k: usize) -> Var {
+    if k < 6 {
+        Var::Base(7 + k as u32)
+    } else {
+        Var::Qd((k - 6) as u32)
+    }
+}
+
+/// Acceleration coordinate `k` as a variable: the base's six (`Var::Base(13..19)`), then the
+/// joints' `q̈`.
+fn acceleration_var(k: usize) -> Var {
+    if k < 6 {
+        Var::Base(13 + k as u32)
+    } else {
+        Var::Qdd((k - 6) as u32)
+    }
+}
+
+/// The directional derivative of `outs` along the tangent direction `dq` of the configuration
+/// and `dv`, `da` of the velocity and acceleration (each `nv` expressions).
+pub(crate) fn jvp(
+    a: &mut Arena,
+    r: &Mat3,
+    outs: &[Id],
+    (dq, dv, da): (&[Id], &[Id], &[Id]),
+) -> Vec<Id> {
+    let mut seeds = tangent_seeds(a, r, dq);
+    for k in 0..dq.len() {
+        seeds.push((velocity_var(k), dv[k]));
+        seeds.push((acceleration_var(k), da[k]));
+    }
+    let mut d = Differentiator::along(seeds);
+    outs.iter().map(|&t| d.diff(a, t)).collect()
+}
+
+/// `Ṁ`, `M̈`, `ġ`, `g̈` and the jet of `τ_r` along a motion ([`total_derivative`]).
+pub(crate) fn jets(
+    a: &mut Arena,
+    r: &Mat3,
+    nj: usize,
+    mass_matrix: &[Vec<Id>],
+    gravity: &[Id],
+    tau_rigid: Vec<Id>,
+) -> crate::jets::Jets {
+    let nv = nj + 6;
+    let mut dt = total_derivative(a, r, nj);
+    let (md, mdd) = crate::jets::first_two(a, &mut dt, &mass_matrix.concat());
+    let (gd, gdd) = crate::jets::first_two(a, &mut dt, gravity);
+    let (td, tdd) = crate::jets::first_two(a, &mut dt, &tau_rigid);
+    crate::jets::Jets {
+        mass_matrix_dot: rows(&md, nv),
+        mass_matrix_ddot: rows(&mdd, nv),
+        gravity_dot: gd,
+        gravity_ddot: gdd,
+        tau: tau_rigid,
+        tau_dot: td,
+        tau_ddot: tdd,
+        elastic: None,
+    }
+}
+
+/// The total time derivative along a motion of a floating-base model with velocity `v`,
+/// acceleration `a = v̇`, `ȧ = Input(0..nv)` and `ä = Input(nv..2nv)`: the configuration moves
+/// along its tangent direction `v` ([`tangent_seeds`]: `ṗ = R v_lin`, `quat' = ½ quat ⊗ (ω, 0)`,
+/// `q̇_j`), `v → a → ȧ → ä`. One differentiator applied twice gives the second derivative (the
+/// seeds are themselves differentiated: `quat'' = ½ quat' ⊗ ω + ½ quat ⊗ ω̇`).
+pub(crate) fn total_derivative(a: &mut Arena, r: &Mat3, nj: usize) -> Differentiator {
+    let nv = nj + 6;
+    let vel: Vec<Id> = (0..nv).map(|k| a.var(velocity_var(k))).collect();
+    let mut seeds = tangent_seeds(a, r, &vel);
+    for k in 0..nv {
+        let acc = acceleration_var(k);
+        seeds.push((velocity_var(k), a.var(acc)));
+        seeds.push((acc, a.var(Var::Input(k as u32))));
+        seeds.push((Var::Input(k as u32), a.var(Var::Input((nv + k) as u32))));
+    }
+    Differentiator::along(seeds)
+}
+
+/// The seeds of the configuration variables for a tangent direction `δ = (δp, δω, δq)` of
+/// `q` (each entry an expression): Pinocchio's `integrate` to first order, `p ⊕ δ = p + R δp`
+/// (the linear part in base coordinates), `quat ⊕ δ = quat ⊗ exp(δω / 2)`, so
+/// `d quat = ½ quat ⊗ (δω, 0)`, and `q_j + δq_j` for the joints.
+pub(crate) fn tangent_seeds(a: &mut Arena, r: &Mat3, delta: &[Id]) -> Vec<(Var, Id)> {
+    let mut seeds = Vec::with_capacity(delta.len() + 1);
+    for (i, row) in r.iter().enumerate() {
+        let terms: Vec<Id> = (0..3).map(|k| a.mul2(row[k], delta[k])).collect();
+        seeds.push((Var::Base(i as u32), a.add(terms)));
+    }
+    let [x, y, z, w] = [3u32, 4, 5, 6].map(|k| a.var(Var::Base(k)));
+    let (u0, u1, u2) = (delta[3], delta[4], delta[5]);
+    // quat ⊗ (u, 0) = (w u + v × u, −v·u) with v = (x, y, z)
+    let half = a.num(Number::ratio(1, 2));
+    let lin = |a: &mut Arena, t: &[(Id, Id, i64)]| {
+        let terms: Vec<Id> = t
+            .iter()
+            .map(|&(c, u, s)| {
+                let p = a.mul2(c, u);
+                if s < 0 { a.neg(p) } else { p }
+            })
+            .collect();
+        let sum = a.add(terms);
+        a.mul2(half, sum)
+    };
+    let dx = lin(a, &[(w, u0, 1), (y, u2, 1), (z, u1, -1)]);
+    let dy = lin(a, &[(w, u1, 1), (z, u0, 1), (x, u2, -1)]);
+    let dz = lin(a, &[(w, u2, 1), (x, u1, 1), (y, u0, -1)]);
+    let dw = lin(a, &[(x, u0, -1), (y, u1, -1), (z, u2, -1)]);
+    for (k, d) in [dx, dy, dz, dw].into_iter().enumerate() {
+        seeds.push((Var::Base(3 + k as u32), d));
+    }
+    for (j, &d) in delta[6..].iter().enumerate() {
+        seeds.push((Var::Q(j as u32), d));
+    }
+    seeds
+}
+
+/// `∂outs/∂q` on the configuration's tangent space, `outs.len() × nv`: column `k` is the
+/// derivative of `outs(q ⊕ t e_k)` at `t = 0` ([`tangent_seeds`]; base columns: the linear
+/// displacement in base coordinates, then the rotation about the base axes; then the joints),
+/// which is what Pinocchio's derivative functions return for a free flyer.
+pub(crate) fn tangent_jacobian(a: &mut Arena, outs: &[Id], r: &Mat3, nj: usize) -> Vec<Vec<Id>> {
+    let nv = nj + 6;
+    let (zero, one) = (a.zero(), a.one());
+    let mut m = vec![vec![zero; nv]; outs.len()];
+    for c in 0..nv {
+        let mut d = if c < 6 {
+            let mut delta = vec![zero; nv];
+            delta[c] = one;
+            let seeds = tangent_seeds(a, r, &delta);
+            Differentiator::along(seeds)
+        } else {
+            Differentiator::new(Var::Q((c - 6) as u32))
+        };
+        for (row, &o) in outs.iter().enumerate() {
+            m[row][c] = d.diff(a, o);
+        }
+    }
+    m
+}
+
+/// `∂outs/∂v`, `outs.len() × nv` (the base's velocity entries, then the joint rates).
+pub(crate) fn velocity_jacobian(a: &mut Arena, outs: &[Id], nj: usize) -> Vec<Vec<Id>> {
+    let nv = nj + 6;
+    let zero = a.zero();
+    let mut m = vec![vec![zero; nv]; outs.len()];
+    for c in 0..nv {
+        let mut d = Differentiator::new(velocity_var(c));
+        for (row, &o) in outs.iter().enumerate() {
+            m[row][c] = d.diff(a, o);
+        }
+    }
+    m
 }
 
 /// `1/x` as a shared temporary (`1/0`, infinite, for a constant zero: a massless robot's centre
@@ -524,6 +706,34 @@ impl FloatingDerivation {
         let forward_dynamics = factors.solve(&mut a, &rhs);
         let forward_pivots = factors.pivots.clone();
 
+        // partial derivatives on the tangent space, value and derivative in one program
+        let tau_jacobians = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let t = rnea::inverse_dynamics_floating(a, ch, sym, &full, &qd, &qdd, Terms::ALL);
+            let t = sets.restrict(a, Coefs::Dynamic, &t, true);
+            let dq = tangent_jacobian(a, &t, &r, nq);
+            let dv = velocity_jacobian(a, &t, nq);
+            [dq.concat(), dv.concat()].concat()
+        });
+        let (dq, dv) = tau_jacobians.split_at(nv * nv);
+        let (dtau_dq, dtau_dv) = (rows(dq, nv), rows(dv, nv));
+        let dg_dq = tangent_jacobian(&mut a, &gravity, &r, nq);
+        let mass_matrix_inverse = factor::ltdl(&mut a, &mass_matrix).inverse(&mut a);
+        let inverse_dynamics_jvp = {
+            let dir: Vec<Id> = (0..3 * nv).map(|k| a.var(Var::Input(k as u32))).collect();
+            let (dq, rest) = dir.split_at(nv);
+            jvp(
+                &mut a,
+                &r,
+                &inverse_dynamics,
+                (dq, &rest[..nv], &rest[nv..]),
+            )
+        };
+        let tau_rigid = cheaper(&mut a, &chain, &plain, |a, ch| {
+            let t = rnea::inverse_dynamics_floating(a, ch, sym, &full, &qd, &qdd, Terms::RIGID);
+            sets.restrict(a, Coefs::Dynamic, &t, true)
+        });
+        let jets = jets(&mut a, &r, nq, &mass_matrix, &gravity, tau_rigid);
+
         Ok(FloatingDerivation {
             robot: robot.clone(),
             arena: a,
@@ -547,6 +757,12 @@ impl FloatingDerivation {
             total_mass,
             forward_dynamics,
             forward_pivots,
+            dtau_dq,
+            dtau_dv,
+            dg_dq,
+            mass_matrix_inverse,
+            inverse_dynamics_jvp,
+            jets,
         })
     }
 

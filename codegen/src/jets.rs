@@ -120,7 +120,11 @@ pub fn total_derivative(a: &mut Arena, n: usize, chunk: usize, order: usize) -> 
 
 /// `(d/dt x, d²/dt² x)` of each expression with the time derivative `dt` (see
 /// [`total_derivative`]).
-fn first_two(a: &mut Arena, dt: &mut Differentiator, exprs: &[Id]) -> (Vec<Id>, Vec<Id>) {
+pub(crate) fn first_two(
+    a: &mut Arena,
+    dt: &mut Differentiator,
+    exprs: &[Id],
+) -> (Vec<Id>, Vec<Id>) {
     let dot: Vec<Id> = exprs.iter().map(|&x| dt.diff(a, x)).collect();
     let ddot = dot.iter().map(|&x| dt.diff(a, x)).collect();
     (dot, ddot)

@@ -88,15 +88,15 @@ fn missing_out_dir_is_an_error_not_a_panic() {
 
 #[test]
 fn floating_base_limits_are_errors_naming_the_model() {
-    // holding joints of a floating-base model fixed
+    // a reduction of a floating-base model naming a coordinate it does not have
     let err = robodyn_codegen::Builder::new()
         .model(models().join("solo12.toml"))
-        .reduced_of("solo12", "solo12_locked", &["fl_haa"])
+        .reduced_of("solo12", "solo12_locked", &["fl_hip"])
         .generate()
-        .expect_err("not supported");
+        .expect_err("unknown coordinate");
     let msg = err.to_string();
     assert!(
-        msg.contains("solo12_locked") && msg.contains("floating base"),
+        msg.contains("solo12_locked") && msg.contains("`fl_hip`") && msg.contains("fl_haa"),
         "{msg}"
     );
     // no_std code of a floating-base model

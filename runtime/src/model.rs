@@ -283,6 +283,86 @@ pub trait FloatingBase<const NQ: usize, const NV: usize> {
     fn total_mass(&self) -> f64;
 }
 
+/// First-order derivatives of a floating-base model's dynamics (conventions of
+/// [`FloatingBase`]), Pinocchio's `computeRNEADerivatives` / `computeABADerivatives` with a free
+/// flyer. Derivatives with respect to `q` are taken on the configuration's tangent space: column
+/// `j` is the derivative of `f(integrate(q, δ e_j, 1))` at `δ = 0` (the base's linear
+/// displacement in base coordinates, its rotation about the base axes, then the joints), with
+/// `v`, `a` held in base coordinates; every matrix is `NV × NV`.
+pub trait FloatingDerivatives<const NQ: usize, const NV: usize>: FloatingBase<NQ, NV> {
+    /// `(∂τ/∂q, ∂τ/∂v)` at `(q, v, a)`; `∂τ/∂a` is [`FloatingBase::mass_matrix`].
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        a: &SVector<f64, NV>,
+    ) -> (SMatrix<f64, NV, NV>, SMatrix<f64, NV, NV>);
+    /// `∂g/∂q`.
+    fn gravity_derivative(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NV, NV>;
+    /// `M(q)⁻¹`.
+    fn mass_matrix_inverse(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NV, NV>;
+    /// `(∂a/∂q, ∂a/∂v, ∂a/∂τ)` of the forward dynamics at `(q, v, τ)`.
+    #[allow(clippy::type_complexity)]
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        tau: &SVector<f64, NV>,
+    ) -> Result<
+        (
+            SMatrix<f64, NV, NV>,
+            SMatrix<f64, NV, NV>,
+            SMatrix<f64, NV, NV>,
+        ),
+        DynamicsError,
+    >;
+    /// `∂τ/∂q dq + ∂τ/∂v dv + M da` at `(q, v, a)`, `dq` a tangent direction.
+    #[allow(clippy::too_many_arguments)]
+    fn inverse_dynamics_jvp(
+        &self,
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        a: &SVector<f64, NV>,
+        dq: &SVector<f64, NV>,
+        dv: &SVector<f64, NV>,
+        da: &SVector<f64, NV>,
+    ) -> SVector<f64, NV>;
+}
+
+/// Time derivatives of a floating-base model's dynamics along a motion (conventions of
+/// [`FloatingBase`]): velocity `v`, acceleration `a = v̇`, `ȧ`, `ä`, the configuration moving as
+/// `integrate` does (`ṗ = R v_lin`, `Ṙ = R [ω]×`, the joints by their rates).
+pub trait FloatingTimeDerivatives<const NQ: usize, const NV: usize>: FloatingBase<NQ, NV> {
+    /// `Ṁ(q, v)`.
+    fn mass_matrix_dot(&self, q: &SVector<f64, NQ>, v: &SVector<f64, NV>) -> SMatrix<f64, NV, NV>;
+    /// `M̈(q, v, a)`.
+    fn mass_matrix_ddot(
+        &self,
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        a: &SVector<f64, NV>,
+    ) -> SMatrix<f64, NV, NV>;
+    /// `ġ(q, v)`.
+    fn gravity_dot(&self, q: &SVector<f64, NQ>, v: &SVector<f64, NV>) -> SVector<f64, NV>;
+    /// `g̈(q, v, a)`.
+    fn gravity_ddot(
+        &self,
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        a: &SVector<f64, NV>,
+    ) -> SVector<f64, NV>;
+    /// `(τ_r, τ̇_r, τ̈_r)` of the rigid-body inverse dynamics `M a + c + g` (springs and friction
+    /// left out) along the motion `(q, v, a, ȧ, ä)`.
+    fn inverse_dynamics_jet(
+        &self,
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        a: &SVector<f64, NV>,
+        a_dot: &SVector<f64, NV>,
+        a_ddot: &SVector<f64, NV>,
+    ) -> (SVector<f64, NV>, SVector<f64, NV>, SVector<f64, NV>);
+}
+
 /// First-order derivatives of the dynamics: what model-predictive control, DDP/iLQR, trajectory
 /// optimization and implicit integrators linearize. Matrices are `N × N` with row `i`, column
 /// `j` holding `∂(output)_i/∂(input)_j`.

@@ -73,27 +73,36 @@ trait Timed<const NQ: usize, const NV: usize, const P: usize> {
     ) -> Result<SVector<f64, NV>, DynamicsError>;
 }
 
-/// A fixed base's further functions: the derivatives and `M⁻¹`.
-trait TimedFixed<const N: usize, const P: usize>: Timed<N, N, P> {
+/// The derivatives and `M⁻¹` (every base; a floating base's `q` columns on the tangent space).
+trait TimedDerivatives<const NQ: usize, const NV: usize, const P: usize>: Timed<NQ, NV, P> {
     fn inverse_dynamics_derivatives(
         &self,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        qdd: &SVector<f64, N>,
-    ) -> (SMatrix<f64, N, N>, SMatrix<f64, N, N>);
-    fn gravity_derivative(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N>;
-    fn mass_matrix_inverse(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        a: &SVector<f64, NV>,
+    ) -> (SMatrix<f64, NV, NV>, SMatrix<f64, NV, NV>);
+    fn gravity_derivative(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NV, NV>;
+    fn mass_matrix_inverse(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, NV, NV>;
     #[allow(clippy::type_complexity)]
     fn forward_dynamics_derivatives(
         &self,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        tau: &SVector<f64, N>,
-    ) -> Result<(SMatrix<f64, N, N>, SMatrix<f64, N, N>, SMatrix<f64, N, N>), DynamicsError>;
+        q: &SVector<f64, NQ>,
+        v: &SVector<f64, NV>,
+        tau: &SVector<f64, NV>,
+    ) -> Result<
+        (
+            SMatrix<f64, NV, NV>,
+            SMatrix<f64, NV, NV>,
+            SMatrix<f64, NV, NV>,
+        ),
+        DynamicsError,
+    >;
 }
 
 /// A floating base's further functions: the centroidal momentum matrix `A_g` and `C(q, v)`.
-trait TimedFloating<const NQ: usize, const NV: usize, const P: usize>: Timed<NQ, NV, P> {
+trait TimedFloating<const NQ: usize, const NV: usize, const P: usize>:
+    TimedDerivatives<NQ, NV, P>
+{
     fn centroidal_map(&self, q: &SVector<f64, NQ>) -> SMatrix<f64, 6, NV>;
     fn coriolis_matrix(&self, q: &SVector<f64, NQ>, v: &SVector<f64, NV>) -> SMatrix<f64, NV, NV>;
 }
@@ -104,53 +113,11 @@ macro_rules! forward_timed {
     };
     (fixed $module:ident :: $ty:ident, $jacobian:ident, $drift:ident) => {
         forward_timed!(@core $module::$ty, NQ, false, $jacobian, $drift);
-        impl TimedFixed<{ $module::NQ }, { $module::P }> for $module::$ty {
-            #[inline(always)]
-            fn inverse_dynamics_derivatives(
-                &self,
-                q: &SVector<f64, { $module::NQ }>,
-                qd: &SVector<f64, { $module::NQ }>,
-                qdd: &SVector<f64, { $module::NQ }>,
-            ) -> (
-                SMatrix<f64, { $module::NQ }, { $module::NQ }>,
-                SMatrix<f64, { $module::NQ }, { $module::NQ }>,
-            ) {
-                $module::$ty::inverse_dynamics_derivatives(self, q, qd, qdd)
-            }
-            #[inline(always)]
-            fn gravity_derivative(
-                &self,
-                q: &SVector<f64, { $module::NQ }>,
-            ) -> SMatrix<f64, { $module::NQ }, { $module::NQ }> {
-                $module::$ty::gravity_derivative(self, q)
-            }
-            #[inline(always)]
-            fn mass_matrix_inverse(
-                &self,
-                q: &SVector<f64, { $module::NQ }>,
-            ) -> SMatrix<f64, { $module::NQ }, { $module::NQ }> {
-                $module::$ty::mass_matrix_inverse(self, q)
-            }
-            #[inline(always)]
-            fn forward_dynamics_derivatives(
-                &self,
-                q: &SVector<f64, { $module::NQ }>,
-                qd: &SVector<f64, { $module::NQ }>,
-                tau: &SVector<f64, { $module::NQ }>,
-            ) -> Result<
-                (
-                    SMatrix<f64, { $module::NQ }, { $module::NQ }>,
-                    SMatrix<f64, { $module::NQ }, { $module::NQ }>,
-                    SMatrix<f64, { $module::NQ }, { $module::NQ }>,
-                ),
-                DynamicsError,
-            > {
-                $module::$ty::forward_dynamics_derivatives(self, q, qd, tau)
-            }
-        }
+        forward_timed!(@derivatives $module::$ty, NQ);
     };
     (floating $module:ident :: $ty:ident, $jacobian:ident, $drift:ident) => {
         forward_timed!(@core $module::$ty, NV, true, $jacobian, $drift);
+        forward_timed!(@derivatives $module::$ty, NV);
         impl TimedFloating<{ $module::NQ }, { $module::NV }, { $module::P }> for $module::$ty {
             #[inline(always)]
             fn centroidal_map(
@@ -170,6 +137,52 @@ macro_rules! forward_timed {
         }
     };
     // `$nv`: the module's constant for the number of velocities (`NQ` on a fixed base).
+    (@derivatives $module:ident :: $ty:ident, $nv:ident) => {
+        impl TimedDerivatives<{ $module::NQ }, { $module::$nv }, { $module::P }> for $module::$ty {
+            #[inline(always)]
+            fn inverse_dynamics_derivatives(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+                v: &SVector<f64, { $module::$nv }>,
+                a: &SVector<f64, { $module::$nv }>,
+            ) -> (
+                SMatrix<f64, { $module::$nv }, { $module::$nv }>,
+                SMatrix<f64, { $module::$nv }, { $module::$nv }>,
+            ) {
+                $module::$ty::inverse_dynamics_derivatives(self, q, v, a)
+            }
+            #[inline(always)]
+            fn gravity_derivative(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+            ) -> SMatrix<f64, { $module::$nv }, { $module::$nv }> {
+                $module::$ty::gravity_derivative(self, q)
+            }
+            #[inline(always)]
+            fn mass_matrix_inverse(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+            ) -> SMatrix<f64, { $module::$nv }, { $module::$nv }> {
+                $module::$ty::mass_matrix_inverse(self, q)
+            }
+            #[inline(always)]
+            fn forward_dynamics_derivatives(
+                &self,
+                q: &SVector<f64, { $module::NQ }>,
+                v: &SVector<f64, { $module::$nv }>,
+                tau: &SVector<f64, { $module::$nv }>,
+            ) -> Result<
+                (
+                    SMatrix<f64, { $module::$nv }, { $module::$nv }>,
+                    SMatrix<f64, { $module::$nv }, { $module::$nv }>,
+                    SMatrix<f64, { $module::$nv }, { $module::$nv }>,
+                ),
+                DynamicsError,
+            > {
+                $module::$ty::forward_dynamics_derivatives(self, q, v, tau)
+            }
+        }
+    };
     (@core $module:ident :: $ty:ident, $nv:ident, $floating:literal, $jacobian:ident, $drift:ident) => {
         impl Timed<{ $module::NQ }, { $module::$nv }, { $module::P }> for $module::$ty {
             const FLOATING: bool = $floating;
@@ -608,16 +621,16 @@ fn bench_common<const NQ: usize, const NV: usize, const P: usize, R: Timed<NQ, N
     }
 }
 
-/// A fixed-base robot: the common functions, the derivatives and `M⁻¹`.
-fn bench_fixed<const N: usize, const P: usize, R: TimedFixed<N, P>>(
-    name: &'static str,
+/// The derivatives and `M⁻¹`: timings, and `dtau_dq`, `dqdd_dq` among the values.
+fn bench_derivatives<const NQ: usize, const NV: usize, const P: usize, R>(
+    report: &mut RobotReport,
     robot: &R,
-    seed: u64,
+    s: &[State<NQ, NV>],
     settings: &Settings,
-) -> Result<RobotReport, String> {
-    let s = &states_of::<N, N, P, R>(name, seed, settings)?;
+) where
+    R: TimedDerivatives<NQ, NV, P>,
+{
     let n = s.len();
-    let mut report = bench_common(name, robot, s, settings);
     report.timings.extend([
         (
             "inverse_dynamics_derivatives",
@@ -655,10 +668,22 @@ fn bench_fixed<const N: usize, const P: usize, R: TimedFixed<N, P>>(
             dqdd.map(|d| rows(&d.0)).unwrap_or(Value::Null),
         );
     }
+}
+
+/// A fixed-base robot: the common functions, the derivatives and `M⁻¹`.
+fn bench_fixed<const N: usize, const P: usize, R: TimedDerivatives<N, N, P>>(
+    name: &'static str,
+    robot: &R,
+    seed: u64,
+    settings: &Settings,
+) -> Result<RobotReport, String> {
+    let s = &states_of::<N, N, P, R>(name, seed, settings)?;
+    let mut report = bench_common(name, robot, s, settings);
+    bench_derivatives(&mut report, robot, s, settings);
     Ok(report)
 }
 
-/// A floating-base robot: the common functions, `A_g` and `C(q, v)`.
+/// A floating-base robot: the common functions, the derivatives and `M⁻¹`, `A_g` and `C(q, v)`.
 fn bench_floating<const NQ: usize, const NV: usize, const P: usize, R>(
     name: &'static str,
     robot: &R,
@@ -670,6 +695,7 @@ where
 {
     let s = &states_of::<NQ, NV, P, R>(name, seed, settings)?;
     let mut report = bench_common(name, robot, s, settings);
+    bench_derivatives(&mut report, robot, s, settings);
     report.timings.push((
         "centroidal_map",
         time_sweeps(s.len(), settings, |k| {

@@ -24,3 +24,18 @@ pub use registry::GeneratedModel;
 /// The README's quickstart, compiled and run as a doctest against this crate's generated code.
 #[doc = include_str!("../../README.md")]
 pub mod readme {}
+
+/// One `#[test]` per generated floating-base model, each calling the test file's own
+/// `check::<Type, NQ, NV>(name)`: `robodyn_tests::for_each_floating_model!(floating_model_tests);`
+/// after `use robodyn_tests::floating_model_tests;`.
+#[macro_export]
+macro_rules! floating_model_tests {
+    ($($name:ident => $ty:ty [$nq:expr, $nv:expr]),* $(,)?) => {
+        $(
+            #[test]
+            fn $name() {
+                check::<$ty, $nq, $nv>(stringify!($name));
+            }
+        )*
+    };
+}

@@ -11,6 +11,7 @@ use rand::Rng;
 use robodyn::floating::integrate;
 use robodyn::model::FloatingBase;
 use robodyn_tests::finite_difference::derivative;
+use robodyn_tests::floating_model_tests;
 use robodyn_tests::sampling::rng;
 
 fn check<R: FloatingBase<NQ, NV> + Default, const NQ: usize, const NV: usize>(name: &str) {
@@ -44,15 +45,4 @@ fn check<R: FloatingBase<NQ, NV> + Default, const NQ: usize, const NV: usize>(na
     eprintln!("{name}: C v vs c {worst_cv:.1e}, C + Cᵀ vs Ṁ {worst_skew:.1e}");
 }
 
-macro_rules! instantiate {
-    ($($name:ident => $ty:ty [$nq:expr, $nv:expr]),* $(,)?) => {
-        $(
-            #[test]
-            fn $name() {
-                check::<$ty, $nq, $nv>(stringify!($name));
-            }
-        )*
-    };
-}
-
-robodyn_tests::for_each_floating_model!(instantiate);
+robodyn_tests::for_each_floating_model!(floating_model_tests);

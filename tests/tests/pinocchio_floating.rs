@@ -7,14 +7,16 @@
 //! At every recorded state: `M` (crba), `τ` (rnea), `g`, `c`, `C` (computeCoriolisMatrix), the forward dynamics of a random
 //! torque (aba), `A_g` (computeCentroidalMap), `Ȧ_g v` (dccrba), the centre of mass and its
 //! Jacobian, and per frame of the fixture its world pose, LOCAL_WORLD_ALIGNED Jacobian and
-//! classical drift; also `Y a = τ` and `integrate`/`difference`; each to 1e-9 relative to the
+//! classical drift; at the first five states the partial derivatives (computeRNEADerivatives,
+//! computeABADerivatives with its `M⁻¹`, derivatives in `q` on the tangent space); also
+//! `Y a = τ` and `integrate`/`difference`; each to 1e-9 relative to the
 //! norm of Pinocchio's value. Coordinates and frames are matched by name.
 //!
 //! Also: a quaternion of zero norm is an error of the forward dynamics that shows the value, and
 //! every function normalizes the quaternion (a scaled quaternion gives the same results).
 
 use nalgebra::{DMatrix, SMatrix, SVector};
-use robodyn::model::{DynamicsError, FloatingBase};
+use robodyn::model::{DynamicsError, FloatingDerivatives};
 use robodyn_tests::{solo12, talos_reduced};
 
 mod common;
@@ -53,7 +55,7 @@ fn check<R, const NQ: usize, const NV: usize>(
     frame: impl Fn(&str) -> Option<R::Frame>,
     regressor: impl Fn(&SVector<f64, NQ>, &SVector<f64, NV>, &SVector<f64, NV>) -> SVector<f64, NV>,
 ) where
-    R: FloatingBase<NQ, NV>,
+    R: FloatingDerivatives<NQ, NV>,
 {
     let fx = pinocchio_fixture(&format!("trees/{key}"));
     let names = joint_identifiers(&fx);
@@ -126,6 +128,21 @@ fn check<R, const NQ: usize, const NV: usize>(
                 ),
             );
         }
+        if let Some(dx) = st.get("derivatives") {
+            let (dq, dv) = model.inverse_dynamics_derivatives(&q, &v, &a);
+            note("dtau_dq", rel(&dq, &matrix(&dx["dtau_dq"])));
+            note("dtau_dv", rel(&dv, &matrix(&dx["dtau_dv"])));
+            let (aq, av, minv) = model
+                .forward_dynamics_derivatives(&q, &v, &tau_r)
+                .expect("forward dynamics derivatives");
+            note("ddq_dq", rel(&aq, &matrix(&dx["ddq_dq"])));
+            note("ddq_dv", rel(&av, &matrix(&dx["ddq_dv"])));
+            note("Minv (ABA derivatives)", rel(&minv, &matrix(&dx["Minv"])));
+            note(
+                "Minv",
+                rel(&model.mass_matrix_inverse(&q), &matrix(&dx["Minv"])),
+            );
+        }
         // a scaled quaternion: the same results
         let mut q2 = q;
         for i in 3..7 {
@@ -140,7 +157,7 @@ fn check<R, const NQ: usize, const NV: usize>(
         "{key} against Pinocchio, worst relative errors: {:?}",
         worst.0
     );
-    assert_eq!(worst.0.len(), 16, "{key}: every quantity checked");
+    assert_eq!(worst.0.len(), 22, "{key}: every quantity checked");
     // a zero quaternion is an error naming it
     let mut q0 = SVector::<f64, NQ>::zeros();
     q0[2] = 0.3;

@@ -4,7 +4,8 @@
 //! both imported from the same URDFs with `robodyn import` (whole tree, no `--tip`).
 //!
 //! At every recorded state: `M` (crba), `τ` (rnea), `g`, `c` (non-linear effects minus gravity), `C` (computeCoriolisMatrix),
-//! the forward dynamics of a random torque (aba), and for every frame of the fixture (the moving
+//! the forward dynamics of a random torque (aba), at the first five states the partial
+//! derivatives (computeRNEADerivatives, computeABADerivatives with its `M⁻¹`), and for every frame of the fixture (the moving
 //! leaf links) its pose, Jacobian (LOCAL_WORLD_ALIGNED) and classical drift `J̇ q̇`, each to 1e-9
 //! relative to the norm of Pinocchio's value. Coordinates and frames are matched by name (URDF
 //! names turned into identifiers as the importer does), never by position, and the coordinate
@@ -12,7 +13,7 @@
 //! Also: `M_ij` is exactly zero whenever neither joint is an ancestor of the other.
 
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
-use robodyn::model::{Dynamics, Kinematics, MassMatrix};
+use robodyn::model::{DynamicsDerivatives, Kinematics, MassMatrix};
 use robodyn_codegen::model::urdf::names::identifier;
 use robodyn_tests::compare::{dmat, dvec};
 use robodyn_tests::oracle::{Oracle, load_robot};
@@ -40,7 +41,7 @@ fn check<R, const N: usize>(
     key: &str,
     frame: impl Fn(&str) -> Option<R::Frame>,
 ) where
-    R: Dynamics<N> + Kinematics<N>,
+    R: DynamicsDerivatives<N> + Kinematics<N>,
 {
     let fx = pinocchio_fixture(&format!("trees/{key}"));
     let names = joint_identifiers(&fx);
@@ -104,6 +105,42 @@ fn check<R, const N: usize>(
             rel(&col(dvec(&qdd)), &col(vector(&st["qdd_forward"]))),
             &ctx,
         );
+        if let Some(dx) = st.get("derivatives") {
+            let (dq, dv) = model.inverse_dynamics_derivatives(&q, &v, &a);
+            note(
+                "dtau_dq".into(),
+                rel(&dmat(&dq), &matrix(&dx["dtau_dq"])),
+                &ctx,
+            );
+            note(
+                "dtau_dv".into(),
+                rel(&dmat(&dv), &matrix(&dx["dtau_dv"])),
+                &ctx,
+            );
+            let (aq, av, minv) = model
+                .forward_dynamics_derivatives(&q, &v, &tau_r)
+                .expect("M positive definite");
+            note(
+                "ddq_dq".into(),
+                rel(&dmat(&aq), &matrix(&dx["ddq_dq"])),
+                &ctx,
+            );
+            note(
+                "ddq_dv".into(),
+                rel(&dmat(&av), &matrix(&dx["ddq_dv"])),
+                &ctx,
+            );
+            note(
+                "ddq_dtau".into(),
+                rel(&dmat(&minv), &matrix(&dx["Minv"])),
+                &ctx,
+            );
+            note(
+                "Minv".into(),
+                rel(&dmat(&model.mass_matrix_inverse(&q)), &matrix(&dx["Minv"])),
+                &ctx,
+            );
+        }
         // structural zeros: neither joint an ancestor of the other
         for i in 0..N {
             for j in 0..N {
@@ -143,6 +180,9 @@ fn check<R, const N: usize>(
         }
     }
     eprintln!("{key}: worst relative errors against Pinocchio: {worst:?}");
+    for what in ["dtau_dq", "dtau_dv", "ddq_dq", "ddq_dv", "ddq_dtau", "Minv"] {
+        assert!(worst.contains_key(what), "{key}: {what} checked");
+    }
 
     // the oracle's standard-regressor rank (10 columns per body) equals Pinocchio's
     let oracle = Oracle::new(&robot, &[]);

@@ -384,7 +384,7 @@ impl Lowerer<'_> {
             Op::Mul(c, f) => {
                 let (neg, ts) = self.product(*c, f);
                 if neg {
-                    (quote! { -#ts }, Prec::Unary)
+                    (negated(ts), Prec::Unary)
                 } else {
                     (ts, Prec::Product)
                 }
@@ -469,7 +469,8 @@ impl Lowerer<'_> {
                 let x = self.pieces(&x, Prec::Product);
                 let y = self.expr(y, Prec::Product);
                 if neg {
-                    quote! { -#x * #y }
+                    let x = negated(x);
+                    quote! { #x * #y }
                 } else {
                     quote! { #x * #y }
                 }
@@ -488,8 +489,8 @@ impl Lowerer<'_> {
                 let x = self.pieces(&x, Prec::Sum);
                 quote! { #fma(#x, #y, #acc) }
             } else if neg {
-                let x = self.pieces(&x, Prec::Unary);
-                quote! { #fma(-#x, #y, #acc) }
+                let x = negated(self.pieces(&x, Prec::Unary));
+                quote! { #fma(#x, #y, #acc) }
             } else {
                 let x = self.pieces(&x, Prec::Sum);
                 quote! { #fma(#x, #y, #acc) }
@@ -631,13 +632,34 @@ fn signed_sum(mut items: Vec<(bool, TokenStream)>) -> TokenStream {
     let mut out = TokenStream::new();
     for (k, (neg, ts)) in items.into_iter().enumerate() {
         match (k, neg) {
-            (0, true) => out.extend(quote! { -#ts }),
+            (0, true) => out.extend(negated(ts)),
             (0, false) => out.extend(ts),
-            (_, true) => out.extend(quote! { - #ts }),
+            (_, true) => match strip_minus(&ts) {
+                Some(rest) => out.extend(quote! { + #rest }),
+                None => out.extend(quote! { - #ts }),
+            },
             (_, false) => out.extend(quote! { + #ts }),
         }
     }
     out
+}
+
+/// `ts` without its leading unary minus, if it has one (`-a * b` → `a * b`: the minus binds to
+/// the first factor only, so dropping it negates the whole product or power).
+fn strip_minus(ts: &TokenStream) -> Option<TokenStream> {
+    let mut it = ts.clone().into_iter();
+    match it.next() {
+        Some(proc_macro2::TokenTree::Punct(p)) if p.as_char() == '-' => Some(it.collect()),
+        _ => None,
+    }
+}
+
+/// `-ts`, written without a double minus when `ts` already starts with one.
+fn negated(ts: TokenStream) -> TokenStream {
+    match strip_minus(&ts) {
+        Some(rest) => rest,
+        None => quote! { -#ts },
+    }
 }
 
 /// An `f64` literal (always with a decimal point or exponent).

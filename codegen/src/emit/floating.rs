@@ -4,9 +4,8 @@
 //! quantities, the configuration-space operations (`integrate`, `difference`, `neutral`, from
 //! `robodyn::floating`) and the `robodyn::model::FloatingBase` impl.
 //!
-//! Floating-base code needs the runtime crate (std, `f64`); the time derivatives, partial
-//! derivatives, `C(q, v)` and the elastic-joint control of fixed-base models are not generated
-//! for it yet.
+//! Floating-base code needs the runtime crate (std, `f64`); the elastic-joint control of
+//! fixed-base models is not generated for it yet.
 
 use super::code::{self, Lowered};
 use super::derivatives::Inputs;
@@ -227,6 +226,9 @@ pub fn module(
         )?
     };
 
+    let mut derivs = derivative_methods(&ctx, d)?;
+    derivs.extend(jet_methods(&ctx, d)?);
+
     let kin = frames_tokens(&ctx, d, &tname)?;
 
     let mod_doc = doc_attrs(&format!(
@@ -310,6 +312,8 @@ pub fn module(
 
                 #forward
 
+                #(#derivs)*
+
                 /// The configuration reached from `q` by moving with constant velocity `v` for
                 /// `dt` (the base by the SE(3) exponential of its twist, Pinocchio's `integrate`).
                 pub fn integrate(&self, q: #q_t, v: #v_t, dt: #t) -> Result<SVector<#t, NQ>, ::robodyn::floating::FloatingBaseError> {
@@ -348,6 +352,22 @@ pub fn module(
                 fn center_of_mass(&self, q: #q_t) -> SVector<#t, 3> { #tname::center_of_mass(self, q) }
                 fn center_of_mass_jacobian(&self, q: #q_t) -> SMatrix<#t, 3, NV> { #tname::center_of_mass_jacobian(self, q) }
                 fn total_mass(&self) -> #t { #tname::total_mass(self) }
+            }
+
+            impl ::robodyn::model::FloatingDerivatives<NQ, NV> for #tname {
+                fn inverse_dynamics_derivatives(&self, q: #q_t, v: #v_t, a: #v_t) -> (SMatrix<#t, NV, NV>, SMatrix<#t, NV, NV>) { #tname::inverse_dynamics_derivatives(self, q, v, a) }
+                fn gravity_derivative(&self, q: #q_t) -> SMatrix<#t, NV, NV> { #tname::gravity_derivative(self, q) }
+                fn mass_matrix_inverse(&self, q: #q_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix_inverse(self, q) }
+                fn forward_dynamics_derivatives(&self, q: #q_t, v: #v_t, tau: #v_t) -> Result<(SMatrix<#t, NV, NV>, SMatrix<#t, NV, NV>, SMatrix<#t, NV, NV>), ::robodyn::model::DynamicsError> { #tname::forward_dynamics_derivatives(self, q, v, tau) }
+                fn inverse_dynamics_jvp(&self, q: #q_t, v: #v_t, a: #v_t, dq: #v_t, dv: #v_t, da: #v_t) -> SVector<#t, NV> { #tname::inverse_dynamics_jvp(self, q, v, a, dq, dv, da) }
+            }
+
+            impl ::robodyn::model::FloatingTimeDerivatives<NQ, NV> for #tname {
+                fn mass_matrix_dot(&self, q: #q_t, v: #v_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix_dot(self, q, v) }
+                fn mass_matrix_ddot(&self, q: #q_t, v: #v_t, a: #v_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix_ddot(self, q, v, a) }
+                fn gravity_dot(&self, q: #q_t, v: #v_t) -> SVector<#t, NV> { #tname::gravity_dot(self, q, v) }
+                fn gravity_ddot(&self, q: #q_t, v: #v_t, a: #v_t) -> SVector<#t, NV> { #tname::gravity_ddot(self, q, v, a) }
+                fn inverse_dynamics_jet(&self, q: #q_t, v: #v_t, a: #v_t, a_dot: #v_t, a_ddot: #v_t) -> (SVector<#t, NV>, SVector<#t, NV>, SVector<#t, NV>) { #tname::inverse_dynamics_jet(self, q, v, a, a_dot, a_ddot) }
             }
         }
     };
@@ -445,4 +465,149 @@ fn frames_tokens(
             }
         }
     })
+}
+
+/// The partial-derivative methods (inside the robot type's `impl` block): `∂τ/∂(q, v)`, `∂g/∂q`,
+/// `M⁻¹`, the forward dynamics' derivatives and the JVP of `τ`, derivatives in `q` taken on the
+/// configuration's tangent space as Pinocchio does.
+fn derivative_methods(ctx: &Ctx<'_>, d: &FloatingDerivation) -> syn::Result<Vec<TokenStream>> {
+    let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
+    let nv = d.robot.dof() + 6;
+    let none = Inputs(&[]);
+    let q_t = quote! { &SVector<#t, NQ> };
+    let v_t = quote! { &SVector<#t, NV> };
+    let m_t = quote! { SMatrix<#t, NV, NV> };
+    let mut out = Vec::new();
+    out.push(ctx.method(
+        quote! {
+            /// Partial derivatives of the inverse dynamics, `(∂τ/∂q, ∂τ/∂v)` (NV × NV, row `i`
+            /// column `j` is `∂τ_i/∂(q or v)_j`) at `(q, v, a)`, Pinocchio's
+            /// `computeRNEADerivatives` with a free flyer: the `q` columns are derivatives along
+            /// the tangent space, `τ(integrate(q, δ e_j, 1))` at `δ = 0` (base linear
+            /// displacement in base coordinates, rotation about the base axes, then the joints),
+            /// with `v` and `a` held in base coordinates. `∂τ/∂a` is [`Self::mass_matrix`].
+            /// Elastic and friction forces included (Coulomb's `sign(q̇)` differentiated as 0).
+            pub fn inverse_dynamics_derivatives(&self, q: #q_t, v: #v_t, a: #v_t) -> (#m_t, #m_t)
+        },
+        ctx.matrices_fn(&[&d.dtau_dq, &d.dtau_dv], Coefs::Dynamic, &none, nv),
+    )?);
+    out.push(ctx.method(
+        quote! {
+            /// Derivative of the gravity term along the tangent space, `∂g/∂q` (NV × NV, columns
+            /// as in [`Self::inverse_dynamics_derivatives`]).
+            pub fn gravity_derivative(&self, q: #q_t) -> #m_t
+        },
+        ctx.matrices_fn(&[&d.dg_dq], Coefs::Dynamic, &none, nv),
+    )?);
+    out.push(ctx.method(
+        quote! {
+            /// Inverse inertia matrix `M(q)⁻¹` from the `Lᵀ D L` factorization generated for this
+            /// tree (no fill-in). Not checked: use [`Self::forward_dynamics`] for a checked
+            /// solve.
+            pub fn mass_matrix_inverse(&self, q: #q_t) -> #m_t
+        },
+        ctx.matrices_fn(&[&d.mass_matrix_inverse], Coefs::Inertial, &none, nv),
+    )?);
+    let dirs = Inputs(&["dq", "dv", "da"]);
+    let Lowered { stmts, outputs } =
+        ctx.lower_with(&d.inverse_dynamics_jvp, Coefs::Dynamic, &dirs, nv);
+    out.push(ctx.method(
+        quote! {
+            /// Directional derivative of the inverse dynamics at `(q, v, a)` along the tangent
+            /// direction `dq` (NV entries, as the columns of `∂τ/∂q`) and `dv`, `da`:
+            /// `∂τ/∂q dq + ∂τ/∂v dv + M(q) da`, in one forward-mode pass.
+            pub fn inverse_dynamics_jvp(&self, q: #q_t, v: #v_t, a: #v_t, dq: #v_t, dv: #v_t, da: #v_t) -> SVector<#t, NV>
+        },
+        quote! {
+            #(#stmts)*
+            #na::SVector::<#t, NV>::from_array_storage(#na::ArrayStorage([[#(#outputs),*]]))
+        },
+    )?);
+    out.push(ctx.method(
+        quote! {
+            /// Derivatives of the forward dynamics at `(q, v, τ)`, Pinocchio's
+            /// `computeABADerivatives` with a free flyer: `(∂a/∂q, ∂a/∂v, ∂a/∂τ)` with
+            /// `∂a/∂(q, v) = −M⁻¹ ∂τ/∂(q, v)` evaluated at `a = FD(q, v, τ)` (`q` columns on the
+            /// tangent space, as in [`Self::inverse_dynamics_derivatives`]) and `∂a/∂τ = M⁻¹`:
+            /// the generated forward dynamics, partial derivatives and `M⁻¹`, combined with two
+            /// dense products. Errors as [`Self::forward_dynamics`].
+            pub fn forward_dynamics_derivatives(&self, q: #q_t, v: #v_t, tau: #v_t) -> Result<(#m_t, #m_t, #m_t), ::robodyn::model::DynamicsError>
+        },
+        quote! {
+            let a = self.forward_dynamics(q, v, tau)?;
+            let (dtau_dq, dtau_dv) = self.inverse_dynamics_derivatives(q, v, &a);
+            let minv = self.mass_matrix_inverse(q);
+            Ok((-(minv * dtau_dq), -(minv * dtau_dv), minv))
+        },
+    )?);
+    Ok(out)
+}
+
+/// The time-derivative methods (inside the robot type's `impl` block): `Ṁ`, `M̈`, `ġ`, `g̈` and
+/// the jet of the rigid-body inverse dynamics, along a motion with velocity `v` (the
+/// configuration moving as `integrate` does), acceleration `a`, and `ȧ`, `ä`.
+fn jet_methods(ctx: &Ctx<'_>, d: &FloatingDerivation) -> syn::Result<Vec<TokenStream>> {
+    let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
+    let nv = d.robot.dof() + 6;
+    let j = &d.jets;
+    let none = Inputs(&[]);
+    let q_t = quote! { &SVector<#t, NQ> };
+    let v_t = quote! { &SVector<#t, NV> };
+    let m_t = quote! { SMatrix<#t, NV, NV> };
+    let vec_body = |exprs: &[crate::expr::Id], inputs: &Inputs<'_>| -> TokenStream {
+        let Lowered { stmts, outputs } = ctx.lower_with(exprs, Coefs::Dynamic, inputs, nv);
+        let vecs = outputs.chunks(nv).map(|c| {
+            quote! { #na::SVector::<#t, NV>::from_array_storage(#na::ArrayStorage([[#(#c),*]])) }
+        });
+        let vecs: Vec<TokenStream> = vecs.collect();
+        if vecs.len() == 1 {
+            quote! { #(#stmts)* #(#vecs)* }
+        } else {
+            quote! { #(#stmts)* (#(#vecs),*) }
+        }
+    };
+    let mut out = Vec::new();
+    out.push(ctx.method(
+        quote! {
+            /// Time derivative of the inertia matrix along a motion with velocity `v`,
+            /// `Ṁ(q, v)` (NV × NV; equal to `C + Cᵀ` with [`Self::coriolis_matrix`]).
+            pub fn mass_matrix_dot(&self, q: #q_t, v: #v_t) -> #m_t
+        },
+        ctx.matrices_fn(&[&j.mass_matrix_dot], Coefs::Inertial, &none, nv),
+    )?);
+    out.push(ctx.method(
+        quote! {
+            /// Second time derivative of the inertia matrix, `M̈(q, v, a)`, along a motion with
+            /// velocity `v` and acceleration `a = v̇`.
+            pub fn mass_matrix_ddot(&self, q: #q_t, v: #v_t, a: #v_t) -> #m_t
+        },
+        ctx.matrices_fn(&[&j.mass_matrix_ddot], Coefs::Inertial, &none, nv),
+    )?);
+    out.push(ctx.method(
+        quote! {
+            /// Time derivative of the gravity term along a motion with velocity `v`, `ġ(q, v)`
+            /// (the base's rotation turns gravity in the base frame).
+            pub fn gravity_dot(&self, q: #q_t, v: #v_t) -> SVector<#t, NV>
+        },
+        vec_body(&j.gravity_dot, &none),
+    )?);
+    out.push(ctx.method(
+        quote! {
+            /// Second time derivative of the gravity term, `g̈(q, v, a)`.
+            pub fn gravity_ddot(&self, q: #q_t, v: #v_t, a: #v_t) -> SVector<#t, NV>
+        },
+        vec_body(&j.gravity_ddot, &none),
+    )?);
+    out.push(ctx.method(
+        quote! {
+            /// Rigid-body inverse dynamics `τ_r = M(q) a + c(q, v) + g(q)` (links, base and
+            /// rotors; springs and friction left out) and its first two time derivatives along a
+            /// motion with velocity `v`, acceleration `a`, `ȧ` (`a_dot`) and `ä` (`a_ddot`), the
+            /// configuration moving as `integrate` does: `(τ_r, τ̇_r, τ̈_r)`, in one program
+            /// (Taylor mode through the recursion).
+            pub fn inverse_dynamics_jet(&self, q: #q_t, v: #v_t, a: #v_t, a_dot: #v_t, a_ddot: #v_t) -> (SVector<#t, NV>, SVector<#t, NV>, SVector<#t, NV>)
+        },
+        vec_body(&j.jet_outputs(), &Inputs(&["a_dot", "a_ddot"])),
+    )?);
+    Ok(out)
 }

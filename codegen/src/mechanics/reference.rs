@@ -337,6 +337,26 @@ pub fn floating_side_by_side(
         })
         .collect();
     let fd = crate::factor::ltdl(&mut a, &m).solve(&mut a, &rhs);
+    // the derivatives: forward mode through the numeric recursion
+    let dtau = {
+        let dq = fl::tangent_jacobian(&mut a, &tau, &r, nq);
+        let dv = fl::velocity_jacobian(&mut a, &tau, nq);
+        [dq.concat(), dv.concat()].concat()
+    };
+    let dg = fl::tangent_jacobian(&mut a, &grav, &r, nq).concat();
+    let minv = crate::factor::ltdl(&mut a, &m).inverse(&mut a).concat();
+    let jvp = {
+        let dir: Vec<Id> = (0..3 * nv)
+            .map(|k| a.var(Var::Input(2_000_000 + k as u32)))
+            .collect();
+        let (dq, rest) = dir.split_at(nv);
+        fl::jvp(&mut a, &r, &tau, (dq, &rest[..nv], &rest[nv..]))
+    };
+    // the time derivatives: Taylor mode through the numeric recursion
+    let jets = {
+        let tau_r = id(&mut a, &full, &qd, &qdd, Terms::RIGID);
+        fl::jets(&mut a, &r, nq, &m, &grav, tau_r)
+    };
     let rec: Vec<(String, Vec<Id>, OpCount)> = vec![
         (
             "mass_matrix".into(),
@@ -368,6 +388,51 @@ pub fn floating_side_by_side(
             "forward_dynamics".into(),
             d.forward_dynamics.clone(),
             stats::count(&a, &fd),
+        ),
+        (
+            "inverse_dynamics_derivatives".into(),
+            [d.dtau_dq.concat(), d.dtau_dv.concat()].concat(),
+            stats::count(&a, &dtau),
+        ),
+        (
+            "gravity_derivative".into(),
+            d.dg_dq.concat(),
+            stats::count(&a, &dg),
+        ),
+        (
+            "mass_matrix_inverse".into(),
+            d.mass_matrix_inverse.concat(),
+            stats::count(&a, &minv),
+        ),
+        (
+            "inverse_dynamics_jvp".into(),
+            d.inverse_dynamics_jvp.clone(),
+            stats::count(&a, &jvp),
+        ),
+        (
+            "mass_matrix_dot".into(),
+            d.jets.mass_matrix_dot.concat(),
+            stats::count(&a, &jets.mass_matrix_dot.concat()),
+        ),
+        (
+            "mass_matrix_ddot".into(),
+            d.jets.mass_matrix_ddot.concat(),
+            stats::count(&a, &jets.mass_matrix_ddot.concat()),
+        ),
+        (
+            "gravity_dot".into(),
+            d.jets.gravity_dot.clone(),
+            stats::count(&a, &jets.gravity_dot),
+        ),
+        (
+            "gravity_ddot".into(),
+            d.jets.gravity_ddot.clone(),
+            stats::count(&a, &jets.gravity_ddot),
+        ),
+        (
+            "inverse_dynamics_jet".into(),
+            d.jets.jet_outputs(),
+            stats::count(&a, &jets.jet_outputs()),
         ),
         (
             "centroidal_map".into(),
