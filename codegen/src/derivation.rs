@@ -114,7 +114,7 @@ pub enum DerivationError {
     },
     /// The model has a floating base: its outputs are a [`crate::floating::FloatingDerivation`].
     #[error(
-        "model `{0}` has a floating base (`[base] type = \"floating\"`): this needs the floating-base derivation (robodyn_codegen::floating::FloatingDerivation); the fixed-base tools (partial and time derivatives, C(q, q̇), elastic control, reduced dynamics) do not support floating bases yet"
+        "model `{0}` has a floating base (`[base] type = \"floating\"`): this needs the floating-base derivation (robodyn_codegen::floating::FloatingDerivation), which the generated code (the Builder, `robodyn generate`), `robodyn show` and `robodyn eval` use; this tool works on fixed-base models only"
     )]
     FloatingBase(String),
 }

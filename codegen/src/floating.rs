@@ -172,7 +172,8 @@ pub(crate) fn jvp(
     outs.iter().map(|&t| d.diff(a, t)).collect()
 }
 
-/// `Ṁ`, `M̈`, `ġ`, `g̈` and the jet of `τ_r` along a motion ([`total_derivative`]).
+/// `Ṁ`, `M̈`, `ġ`, `g̈` and the jet of `τ_r` along a motion ([`total_derivative`]); no elastic
+/// inverse dynamics (see [`elastic_inverse`]).
 pub(crate) fn jets(
     a: &mut Arena,
     r: &Mat3,
@@ -182,7 +183,7 @@ pub(crate) fn jets(
     tau_rigid: Vec<Id>,
 ) -> crate::jets::Jets {
     let nv = nj + 6;
-    let mut dt = total_derivative(a, r, nj);
+    let mut dt = total_derivative(a, r, nj, nv, 4);
     let (md, mdd) = crate::jets::first_two(a, &mut dt, &mass_matrix.concat());
     let (gd, gdd) = crate::jets::first_two(a, &mut dt, gravity);
     let (td, tdd) = crate::jets::first_two(a, &mut dt, &tau_rigid);
@@ -198,20 +199,59 @@ pub(crate) fn jets(
     }
 }
 
+/// For models with elastic joints, the exact elastic inverse dynamics along a link-side motion
+/// (base and links, [`crate::jets::elastic`]) with the base wrench it needs; the link jet's
+/// `a⁽ᵐ⁾` are `Input((m − 1) (6 + L)..)` with `L` link coordinates.
+pub(crate) fn elastic_inverse(
+    a: &mut Arena,
+    r: &Mat3,
+    robot: &Robot,
+    src: &crate::jets::Sources<'_>,
+) -> Option<crate::jets::ElasticInverse> {
+    if robot.elastic().is_empty() {
+        return None;
+    }
+    let links = robot.joints.len();
+    let mut time_derivative =
+        |a: &mut Arena, order: usize| total_derivative(a, r, links, links + 6, order);
+    Some(crate::jets::elastic(
+        a,
+        robot,
+        src,
+        crate::jets::Layout {
+            base: 6,
+            time_derivative: &mut time_derivative,
+        },
+    ))
+}
+
 /// The total time derivative along a motion of a floating-base model with velocity `v`,
-/// acceleration `a = v̇`, `ȧ = Input(0..nv)` and `ä = Input(nv..2nv)`: the configuration moves
-/// along its tangent direction `v` ([`tangent_seeds`]: `ṗ = R v_lin`, `quat' = ½ quat ⊗ (ω, 0)`,
-/// `q̇_j`), `v → a → ȧ → ä`. One differentiator applied twice gives the second derivative (the
-/// seeds are themselves differentiated: `quat'' = ½ quat' ⊗ ω + ½ quat ⊗ ω̇`).
-pub(crate) fn total_derivative(a: &mut Arena, r: &Mat3, nj: usize) -> Differentiator {
+/// acceleration `a = v̇` and its derivatives `a⁽ᵐ⁾ = Input((m − 1) chunk..(m − 1) chunk + nv)`
+/// up to `a⁽ᵒʳᵈᵉʳ⁻²⁾` (order 4: `ȧ = Input(0..nv)`, `ä = Input(chunk..chunk + nv)`), with
+/// `nv = 6 + nj`: the configuration moves along its tangent direction `v` ([`tangent_seeds`]:
+/// `ṗ = R v_lin`, `quat' = ½ quat ⊗ (ω, 0)`, `q̇_j`), `v → a → ȧ → ä → …`. One differentiator
+/// applied repeatedly gives the higher derivatives (the seeds are themselves differentiated:
+/// `quat'' = ½ quat' ⊗ ω + ½ quat ⊗ ω̇`).
+pub(crate) fn total_derivative(
+    a: &mut Arena,
+    r: &Mat3,
+    nj: usize,
+    chunk: usize,
+    order: usize,
+) -> Differentiator {
     let nv = nj + 6;
+    let input = |m: usize, k: usize| Var::Input(((m - 1) * chunk + k) as u32);
     let vel: Vec<Id> = (0..nv).map(|k| a.var(velocity_var(k))).collect();
     let mut seeds = tangent_seeds(a, r, &vel);
     for k in 0..nv {
         let acc = acceleration_var(k);
         seeds.push((velocity_var(k), a.var(acc)));
-        seeds.push((acc, a.var(Var::Input(k as u32))));
-        seeds.push((Var::Input(k as u32), a.var(Var::Input((nv + k) as u32))));
+        if order >= 3 {
+            seeds.push((acc, a.var(input(1, k))));
+        }
+        for m in 1..order.saturating_sub(2) {
+            seeds.push((input(m, k), a.var(input(m + 1, k))));
+        }
     }
     Differentiator::along(seeds)
 }
@@ -732,7 +772,22 @@ impl FloatingDerivation {
             let t = rnea::inverse_dynamics_floating(a, ch, sym, &full, &qd, &qdd, Terms::RIGID);
             sets.restrict(a, Coefs::Dynamic, &t, true)
         });
-        let jets = jets(&mut a, &r, nq, &mass_matrix, &gravity, tau_rigid);
+        let elastic = elastic_inverse(
+            &mut a,
+            &r,
+            robot,
+            &crate::jets::Sources {
+                mass_matrix: &mass_matrix,
+                gravity: &gravity,
+                tau_rigid: &tau_rigid,
+                tau: &inverse_dynamics,
+                joint_forces: &joint_forces,
+            },
+        );
+        let jets = crate::jets::Jets {
+            elastic,
+            ..jets(&mut a, &r, nq, &mass_matrix, &gravity, tau_rigid)
+        };
 
         Ok(FloatingDerivation {
             robot: robot.clone(),

@@ -71,6 +71,9 @@ pub struct ElasticInverse {
     pub u: Vec<Id>,
     /// The stiffness `K` of each elastic joint (dynamic coefficients), for every elastic model.
     pub stiffness: Vec<Id>,
+    /// Floating bases: the wrench on the base (base frame, force then torque) that the motion
+    /// needs, which the environment (contacts) must supply; empty for a fixed base.
+    pub base_wrench: Vec<Id>,
     /// Why the function is not generated for this model (`Some`: the expressions above are
     /// empty).
     pub unsupported: Option<String>,
@@ -89,13 +92,19 @@ impl Jets {
 
 impl ElasticInverse {
     /// The outputs of the generated `elastic_inverse_dynamics`: `θ`, `θ̇`, `θ̈` (one per elastic
-    /// joint each), then `u` (one per joint).
+    /// joint each), then `u` (one per joint), then a floating base's wrench (6).
     pub fn outputs(&self) -> Vec<Id> {
-        [&self.theta, &self.theta_dot, &self.theta_ddot, &self.u]
-            .into_iter()
-            .flatten()
-            .copied()
-            .collect()
+        [
+            &self.theta,
+            &self.theta_dot,
+            &self.theta_ddot,
+            &self.u,
+            &self.base_wrench,
+        ]
+        .into_iter()
+        .flatten()
+        .copied()
+        .collect()
     }
 }
 
@@ -158,7 +167,21 @@ pub fn derive(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> Jets {
     };
     let (gd, gdd) = first_two(a, &mut dt, src.gravity);
     let (td, tdd) = first_two(a, &mut dt, src.tau_rigid);
-    let elastic = (!robot.elastic().is_empty()).then(|| elastic(a, robot, src));
+    let elastic = (!robot.elastic().is_empty()).then(|| {
+        let mut time_derivative = |a: &mut Arena, order: usize| {
+            let links = robot.joints.len();
+            total_derivative(a, links, links, order)
+        };
+        elastic(
+            a,
+            robot,
+            src,
+            Layout {
+                base: 0,
+                time_derivative: &mut time_derivative,
+            },
+        )
+    });
     Jets {
         mass_matrix_dot: rows(md),
         mass_matrix_ddot: rows(mdd),
@@ -228,14 +251,31 @@ fn ordinal(k: usize) -> String {
     format!("{k}{suffix}")
 }
 
+/// Where the rows of a model's `τ` are and how time is differentiated along a link trajectory.
+pub(crate) struct Layout<'l> {
+    /// Rows before the joints' in `τ`: 6 for a floating base (its wrench), 0 for a fixed one.
+    pub base: usize,
+    /// The total time derivative along the link-side motion, up to the given derivative of the
+    /// link trajectory (for a fixed base [`total_derivative`] over the link coordinates; a
+    /// floating base's moves its configuration along the base velocity).
+    pub time_derivative: &'l mut dyn FnMut(&mut Arena, usize) -> Differentiator,
+}
+
 /// The elastic inverse dynamics. The link equation of elastic joint `j` is
 /// `τ_L,j + K_j (q_j − θ_j) = 0`, where `τ_L,j` (links and rotors, no springs) involves the link
 /// jet and, under the complete rotor model, the rates and accelerations of the motors carried
 /// further out along the chain. Solving each equation for `θ_j` once the motors it involves are
 /// known (outermost first) gives `θ_j = q_j + K_j⁻¹ τ_L,j` as a function of the link jet, whose
 /// order grows by two with each motor acceleration it goes through; `θ̇_j` and `θ̈_j` are its
-/// total time derivatives, and `u` is the inverse dynamics at the resulting state.
-fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
+/// total time derivatives, and `u` is the inverse dynamics at the resulting state (a floating
+/// base's rows of it the wrench the motion needs).
+pub(crate) fn elastic(
+    a: &mut Arena,
+    robot: &Robot,
+    src: &Sources<'_>,
+    layout: Layout<'_>,
+) -> ElasticInverse {
+    let base = layout.base;
     let links = robot.joints.len();
     let elastic = robot.elastic();
     let ne = elastic.len();
@@ -243,7 +283,7 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
     for &j in &elastic {
         // K_j = ∂τ_j/∂q_j of the elastic force k_j (q_j − θ_j) on the link row
         let mut d = Differentiator::new(Var::Q(j as u32));
-        stiffness.push(d.diff(a, src.joint_forces[j]));
+        stiffness.push(d.diff(a, src.joint_forces[base + j]));
     }
     let empty = |why: String, order: usize| ElasticInverse {
         links,
@@ -254,10 +294,11 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
         theta_ddot: Vec::new(),
         u: Vec::new(),
         stiffness: stiffness.clone(),
+        base_wrench: Vec::new(),
         unsupported: Some(why),
     };
     let name = |k: usize| robot.joints[elastic[k]].name.clone();
-    let link_rows: Vec<Id> = elastic.iter().map(|&j| src.tau_rigid[j]).collect();
+    let link_rows: Vec<Id> = elastic.iter().map(|&j| src.tau_rigid[base + j]).collect();
     let deps: Vec<Vec<(usize, usize)>> = link_rows
         .iter()
         .map(|&x| motor_levels(a, x, links))
@@ -290,11 +331,15 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
         sequence.push(k);
     }
     let order: Vec<usize> = order.into_iter().map(|o| o.unwrap_or(0)).collect();
-    let rows: Vec<Id> = (0..links)
-        .map(|j| match elastic.iter().position(|&e| e == j) {
-            Some(k) => src.tau[links + k],
-            None => src.tau[j],
-        })
+    // the base's rows, then per joint its motor's row (elastic) or its own
+    let rows: Vec<Id> = (0..base)
+        .map(|r| src.tau[r])
+        .chain(
+            (0..links).map(|j| match elastic.iter().position(|&e| e == j) {
+                Some(k) => src.tau[base + links + k],
+                None => src.tau[base + j],
+            }),
+        )
         .collect();
     let needed = rows
         .iter()
@@ -319,7 +364,7 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
         );
     }
     // the total time derivative along the link jet
-    let mut dt = total_derivative(a, links, links, needed);
+    let mut dt = (layout.time_derivative)(a, needed);
     let start = a.len();
     let mut motion: Vec<Option<[Id; 3]>> = vec![None; ne];
     for &k in &sequence {
@@ -343,7 +388,8 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
         }
     }
     // one substitution for every row: the rows share the recursion's program
-    let u = substitute_motors(a, &rows, links, &motion);
+    let mut u = substitute_motors(a, &rows, links, &motion);
+    let u_joints = u.split_off(base);
     let pick = |w: usize| -> Vec<Id> { motion.iter().flatten().map(|m| m[w]).collect() };
     ElasticInverse {
         links,
@@ -352,8 +398,9 @@ fn elastic(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> ElasticInverse {
         theta: pick(0),
         theta_dot: pick(1),
         theta_ddot: pick(2),
-        u,
+        u: u_joints,
         stiffness,
+        base_wrench: u,
         unsupported: None,
     }
 }

@@ -1,6 +1,6 @@
 //! Exact inverse dynamics of robots with elastic joints: the types that generated
-//! `elastic_inverse_dynamics` functions return, and the trait that makes user code generic over
-//! elastic robots.
+//! `elastic_inverse_dynamics` functions return (fixed and floating bases), and the traits that
+//! make user code generic over elastic robots.
 
 use crate::model::{Dynamics, DynamicsError, TimeDerivatives};
 use nalgebra::{SMatrix, SVector};
@@ -41,6 +41,70 @@ pub trait ElasticInverseDynamics<const L: usize, const E: usize> {
 pub trait ElasticInverseJet<const L: usize, const E: usize, const J: usize> {
     /// See [`ElasticReference`]: from the link-side jet `jet[k] = q⁽ᵏ⁾`.
     fn elastic_inverse_jet(&self, jet: &[SVector<f64, L>; J]) -> ElasticReference<L, E>;
+}
+
+/// The motor trajectory, actuator torques and base wrench that make a floating-base robot with
+/// elastic joints follow a motion of its base and links exactly (`L` joints, `E` of them
+/// elastic). The base is not actuated: `base_wrench` is what the environment (contacts, a
+/// support) must apply to it, in the base frame (force, then torque about the base origin); it
+/// is zero along a motion the robot can make in free flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloatingElasticReference<const L: usize, const E: usize> {
+    /// Motor angles reflected through the gear, one per elastic joint (joint order).
+    pub theta: SVector<f64, E>,
+    /// Their rates.
+    pub theta_dot: SVector<f64, E>,
+    /// Their accelerations.
+    pub theta_ddot: SVector<f64, E>,
+    /// Actuator torques, one per joint: the motor torque of an elastic joint, the joint torque
+    /// of a rigid one.
+    pub u: SVector<f64, L>,
+    /// The wrench on the base the motion needs (base frame: force, then torque).
+    pub base_wrench: SVector<f64, 6>,
+}
+
+/// A generated floating-base robot with elastic joints and an exact inverse dynamics from the
+/// link-side motion up to `ä` (the reduced rotor model, or a complete one that needs no more):
+/// `QL = 7 + L` configuration entries and `VL = 6 + L` velocity coordinates of the base and
+/// the links (the motors left out).
+pub trait FloatingElasticInverseDynamics<
+    const QL: usize,
+    const VL: usize,
+    const L: usize,
+    const E: usize,
+>
+{
+    /// See [`FloatingElasticReference`]: from the base and link configuration `q`, velocity
+    /// `v`, acceleration `a` and its first two derivatives (the configuration moving as
+    /// `integrate` does).
+    fn elastic_inverse_dynamics(
+        &self,
+        q: &SVector<f64, QL>,
+        v: &SVector<f64, VL>,
+        a: &SVector<f64, VL>,
+        a_dot: &SVector<f64, VL>,
+        a_ddot: &SVector<f64, VL>,
+    ) -> FloatingElasticReference<L, E>;
+}
+
+/// A generated floating-base robot with elastic joints and an exact inverse dynamics, whatever
+/// the rotor model: `J` is the number of acceleration derivatives `[a, ȧ, ä, …]` it takes (the
+/// generated module's `ELASTIC_INVERSE_ORDER − 1`).
+pub trait FloatingElasticInverseJet<
+    const QL: usize,
+    const VL: usize,
+    const L: usize,
+    const E: usize,
+    const J: usize,
+>
+{
+    /// See [`FloatingElasticReference`]: `accel[m] = a⁽ᵐ⁾`.
+    fn elastic_inverse_jet(
+        &self,
+        q: &SVector<f64, QL>,
+        v: &SVector<f64, VL>,
+        accel: &[SVector<f64, VL>; J],
+    ) -> FloatingElasticReference<L, E>;
 }
 
 /// An elastic-joint robot with every joint elastic under the reduced rotor model (`L` joints,

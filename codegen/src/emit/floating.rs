@@ -4,8 +4,10 @@
 //! quantities, the configuration-space operations (`integrate`, `difference`, `neutral`, from
 //! `robodyn::floating`) and the `robodyn::model::FloatingBase` impl.
 //!
-//! Floating-base code needs the runtime crate (std, `f64`); the elastic-joint control of
-//! fixed-base models is not generated for it yet.
+//! Floating-base code needs the runtime crate (std, `f64`). Models with elastic joints get
+//! their exact inverse dynamics along a motion of the base and the links
+//! ([`super::floating_elastic`]); the feedback linearization of fixed-base elastic models needs
+//! every coordinate actuated and is not generated for a free base.
 
 use super::code::{self, Lowered};
 use super::derivatives::Inputs;
@@ -228,6 +230,12 @@ pub fn module(
 
     let mut derivs = derivative_methods(&ctx, d)?;
     derivs.extend(jet_methods(&ctx, d)?);
+    let super::floating_elastic::ElasticItems {
+        methods: elastic_methods,
+        consts: elastic_consts,
+        impls: elastic_impls,
+    } = super::floating_elastic::items(&ctx, d, &tname)?;
+    derivs.extend(elastic_methods);
 
     let kin = frames_tokens(&ctx, d, &tname)?;
 
@@ -299,6 +307,7 @@ pub fn module(
             pub const COORDINATES: [&str; NV] = [#(#vnames),*];
             /// Names of the symbolic parameters (the fields of [`Params`]).
             pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
+            #elastic_consts
             #coefficient_consts
 
             #types
@@ -369,6 +378,8 @@ pub fn module(
                 fn gravity_ddot(&self, q: #q_t, v: #v_t, a: #v_t) -> SVector<#t, NV> { #tname::gravity_ddot(self, q, v, a) }
                 fn inverse_dynamics_jet(&self, q: #q_t, v: #v_t, a: #v_t, a_dot: #v_t, a_ddot: #v_t) -> (SVector<#t, NV>, SVector<#t, NV>, SVector<#t, NV>) { #tname::inverse_dynamics_jet(self, q, v, a, a_dot, a_ddot) }
             }
+
+            #elastic_impls
         }
     };
     progress(Stage::Formatting);

@@ -211,29 +211,13 @@ fn elastic_inverse(
         );
     }
     // bind the jet's entries by name; those no output needs are bound as `_`
-    let mut used = vec![false; names.len()];
-    for id in d.arena.reachable(&outs) {
-        let crate::expr::Node::Var(v) = d.arena.node(id) else {
-            continue;
-        };
-        let k = match *v {
-            crate::expr::Var::Q(_) => 0,
-            crate::expr::Var::Qd(_) => 1,
-            crate::expr::Var::Qdd(_) => 2,
-            crate::expr::Var::Input(i) => 3 + i as usize / e.links.max(1),
-            _ => continue,
-        };
-        if let Some(u) = used.get_mut(k) {
-            *u = true;
-        }
-    }
-    let binds = names.iter().enumerate().map(|(k, n)| {
-        if used[k] {
-            let id = proc_macro2::Ident::new(n, proc_macro2::Span::call_site());
-            quote! { #id }
-        } else {
-            quote! { _ }
-        }
+    let links = e.links.max(1);
+    let binds = bindings(&d.arena, &outs, &names, |v| match v {
+        crate::expr::Var::Q(_) => Some(0),
+        crate::expr::Var::Qd(_) => Some(1),
+        crate::expr::Var::Qdd(_) => Some(2),
+        crate::expr::Var::Input(i) => Some(3 + i as usize / links),
+        _ => None,
     });
     let doc = doc_attrs(&format!(
         "Exact inverse dynamics of the elastic joints (complete rotor model): the motor trajectory `θ`, `θ̇`, `θ̈` (motor angles reflected through the gear, one per elastic joint) and {what} that make the links follow the trajectory with the link-side jet `jet = [q, q̇, q̈, q⁽³⁾, …, q{sup}]` exactly (`{n}` = [`ELASTIC_INVERSE_ORDER`]). The link equation of each elastic joint, `τ_L + K (q − θ) = 0`, is solved for its motor angle outermost joint first: the rates and accelerations of the motors carried further out enter it through the rotor coupling, so each adds two derivatives of `q`.",
@@ -251,4 +235,35 @@ fn elastic_inverse(
             #body
         },
     )
+}
+
+/// The patterns that bind an array argument's entries `names` in a generated function of
+/// `outs`: the name where some output reads the entry (`entry(v)` says which entry a variable
+/// belongs to), `_` where none does.
+pub(crate) fn bindings(
+    arena: &crate::expr::Arena,
+    outs: &[crate::expr::Id],
+    names: &[String],
+    entry: impl Fn(crate::expr::Var) -> Option<usize>,
+) -> Vec<TokenStream> {
+    let mut used = vec![false; names.len()];
+    for id in arena.reachable(outs) {
+        if let crate::expr::Node::Var(v) = arena.node(id)
+            && let Some(u) = entry(*v).and_then(|k| used.get_mut(k))
+        {
+            *u = true;
+        }
+    }
+    names
+        .iter()
+        .zip(used)
+        .map(|(n, used)| {
+            if used {
+                let id = proc_macro2::Ident::new(n, proc_macro2::Span::call_site());
+                quote! { #id }
+            } else {
+                quote! { _ }
+            }
+        })
+        .collect()
 }

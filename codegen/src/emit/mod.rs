@@ -5,6 +5,7 @@
 pub mod code;
 mod derivatives;
 pub mod floating;
+mod floating_elastic;
 mod jets;
 pub mod module;
 mod multiversion;

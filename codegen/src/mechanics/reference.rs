@@ -353,10 +353,25 @@ pub fn floating_side_by_side(
         fl::jvp(&mut a, &r, &tau, (dq, &rest[..nv], &rest[nv..]))
     };
     // the time derivatives: Taylor mode through the numeric recursion
-    let jets = {
-        let tau_r = id(&mut a, &full, &qd, &qdd, Terms::RIGID);
-        fl::jets(&mut a, &r, nq, &m, &grav, tau_r)
+    let tau_r = id(&mut a, &full, &qd, &qdd, Terms::RIGID);
+    let elastic = {
+        let mut jf = vec![a.zero(); nq];
+        rnea::extra_forces(&mut a, &dy, &qd, Terms::ALL, &mut jf);
+        let joint_forces: Vec<Id> = vec![a.zero(); 6].into_iter().chain(jf).collect();
+        fl::elastic_inverse(
+            &mut a,
+            &r,
+            &d.robot,
+            &crate::jets::Sources {
+                mass_matrix: &m,
+                gravity: &grav,
+                tau_rigid: &tau_r,
+                tau: &tau,
+                joint_forces: &joint_forces,
+            },
+        )
     };
+    let jets = fl::jets(&mut a, &r, nq, &m, &grav, tau_r);
     let rec: Vec<(String, Vec<Id>, OpCount)> = vec![
         (
             "mass_matrix".into(),
@@ -449,6 +464,18 @@ pub fn floating_side_by_side(
         .into_iter()
         .map(|(name, outs, r)| (name, stats::count(&d.arena, &outs), r))
         .collect();
+    let supported = |e: &Option<crate::jets::ElasticInverse>| {
+        e.as_ref()
+            .filter(|e| e.unsupported.is_none())
+            .map(|e| e.outputs())
+    };
+    if let (Some(generated), Some(rec)) = (supported(&d.jets.elastic), supported(&elastic)) {
+        out.push((
+            "elastic_inverse_dynamics".into(),
+            stats::count(&d.arena, &generated),
+            stats::count(&a, &rec),
+        ));
+    }
     for (f, (j, jd)) in d.frames.iter().zip(frames) {
         out.push((
             format!("{}_jacobian", f.name),
