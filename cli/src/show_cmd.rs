@@ -54,8 +54,9 @@ impl ShowArgs {
 /// Largest expansion printed as a formula.
 const TERM_BUDGET: usize = 48;
 
-struct Printer<'d> {
-    d: &'d Derivation,
+struct Printer {
+    /// The model's coordinate names.
+    names: Vec<String>,
     style: Style,
     /// Coordinate `i` of the printed expressions is coordinate `coords[i]` of the model.
     coords: Vec<usize>,
@@ -63,9 +64,9 @@ struct Printer<'d> {
     params: Vec<String>,
 }
 
-impl Printer<'_> {
+impl Printer {
     fn coord(&self, i: usize) -> String {
-        let n = &self.d.robot.coordinate_names()[self.coords[i]];
+        let n = &self.names[self.coords[i]];
         match self.style {
             Style::Text => n.clone(),
             Style::Latex => latex_name(n),
@@ -100,7 +101,21 @@ impl Printer<'_> {
                 }
             }
             Var::Input(i) => format!("u{i}"),
-            Var::Base(i) => format!("base{i}"),
+            Var::Base(i) => {
+                use robodyn_codegen::emit::floating::{BASE_CONFIGURATION, BASE_VELOCITY};
+                let i = i as usize;
+                let (n, dots) = match i {
+                    0..7 => (BASE_CONFIGURATION[i], 0),
+                    7..13 => (BASE_VELOCITY[i - 7], 0),
+                    _ => (BASE_VELOCITY[(i - 13) % 6], 1),
+                };
+                match (self.style, dots) {
+                    (Style::Text, 0) => n.to_string(),
+                    (Style::Text, _) => format!("d{n}"),
+                    (Style::Latex, 0) => format!("\\mathrm{{{}}}", n.replace('_', "\\_")),
+                    (Style::Latex, _) => format!("\\dot{{\\mathrm{{{}}}}}", n.replace('_', "\\_")),
+                }
+            }
         }
     }
     /// An expression, expanded into a canonical sum when small enough.
@@ -176,7 +191,7 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
         return show_reduced(d, style, &args.fix);
     }
     let p = Printer {
-        d: &d,
+        names: d.robot.coordinate_names(),
         style,
         coords: (0..d.robot.dof()).collect(),
         params: d.robot.symbols.iter().map(|s| s.name.clone()).collect(),
@@ -417,10 +432,11 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
 fn show_floating(robot: &robodyn_codegen::model::Robot, args: &ShowArgs) -> Result<(), String> {
     use robodyn_codegen::emit::floating::{configuration_names, velocity_names};
     if !args.fix.is_empty() {
-        return Err(format!(
-            "model `{}` has a floating base: `--fix` (reduced dynamics) is not supported for floating bases yet",
-            robot.name
-        ));
+        let style = match args.format {
+            Format::Text => Style::Text,
+            Format::Latex => Style::Latex,
+        };
+        return show_reduced_floating(robot, style, &args.fix);
     }
     let d = robodyn_codegen::floating::FloatingDerivation::new(robot).map_err(|e| e.to_string())?;
     let mut out = String::new();
@@ -481,37 +497,83 @@ fn show_reduced(mut d: Derivation, style: Style, fix: &[String]) -> Result<(), S
     let fixed: Vec<&str> = fix.iter().map(|s| s.trim()).collect();
     let red =
         robodyn_codegen::reduction::reduce(&mut d, "reduced", &fixed).map_err(|e| e.to_string())?;
+    let sets = (&d.inertial, &d.dynamic);
+    print_reduced(&d.robot, style, d.arena.clone(), &red, sets)
+}
+
+/// `show --fix` of a floating-base model: the base stays free, its six velocity coordinates
+/// first in the blocks.
+fn show_reduced_floating(
+    robot: &robodyn_codegen::model::Robot,
+    style: Style,
+    fix: &[String],
+) -> Result<(), String> {
+    let mut d =
+        robodyn_codegen::floating::FloatingDerivation::new(robot).map_err(|e| e.to_string())?;
+    let fixed: Vec<&str> = fix.iter().map(|s| s.trim()).collect();
+    let red = robodyn_codegen::reduction::reduce_floating(&mut d, "reduced", &fixed)
+        .map_err(|e| e.to_string())?;
+    let sets = (&d.inertial, &d.dynamic);
+    print_reduced(&d.robot, style, d.arena.clone(), &red, sets)
+}
+
+/// Writes the blocks of `red`, a reduction of `robot` (a floating base's six velocity
+/// coordinates lead its free block; they are not in `red.free`).
+fn print_reduced(
+    robot: &robodyn_codegen::model::Robot,
+    style: Style,
+    mut arena: Arena,
+    red: &robodyn_codegen::reduction::Reduction,
+    (inertial, dynamic): (&CoefficientSet, &CoefficientSet),
+) -> Result<(), String> {
     let p = Printer {
-        d: &d,
+        names: robot.coordinate_names(),
         style,
         coords: red.free.clone(),
         params: red.symbols.iter().map(|s| s.name.clone()).collect(),
     };
-    let mut arena = d.arena.clone();
-    let names = d.robot.coordinate_names();
-    let free: Vec<String> = red.free.iter().map(|&i| names[i].clone()).collect();
-    let fixed_names: Vec<String> = red.fixed.iter().map(|&i| names[i].clone()).collect();
-    let latex = style == Style::Latex;
+    let free: Vec<String> = red.free.iter().map(|&i| p.names[i].clone()).collect();
+    let (heading, base) = if robot.is_floating() {
+        let h = format!(
+            "reduced model of {} (floating base): v_a = (base's six: {}; {}) free",
+            robot.name,
+            robodyn_codegen::emit::floating::BASE_VELOCITY.join(", "),
+            free.join(", ")
+        );
+        (h, 6)
+    } else {
+        let h = format!(
+            "reduced model of {}: q_a = ({}) free",
+            robot.name,
+            free.join(", ")
+        );
+        (h, 0)
+    };
+    let path = &robot.path;
+    let fixed_names: Vec<String> = red.fixed.iter().map(|&i| p.names[i].clone()).collect();
+    let latex = p.style == Style::Latex;
     let mut out = String::new();
     if latex {
         out.push_str(&format!(
-            "% robodyn show {} --fix {}\n",
-            d.robot.path,
+            "% robodyn show {path} --fix {}\n",
             fixed_names.join(",")
         ));
         out.push_str("\\begin{align*}\n");
     } else {
-        out.push_str(&format!("reduced model of {}: q_a = ({}) free, q_b = ({}) held at q_b,d (parameters named after the coordinates)\n", d.robot.name, free.join(", "), fixed_names.join(", ")));
+        out.push_str(&format!(
+            "{heading}, q_b = ({}) held at q_b,d (parameters named after the coordinates)\n",
+            fixed_names.join(", ")
+        ));
         out.push_str(
             "  M_aa(q_a) qdd_a + n_a(q_a, qd_a) = tau_a;  lambda = M_ab^T qdd_a + n_b - tau_b\n",
         );
         out.push_str("  (a_i in M: inertial coefficients; a_i in n: dynamic coefficients, see `robodyn show`)\n");
     }
     let mut lines: Vec<String> = Vec::new();
-    let (na, nb) = (red.free.len(), red.fixed.len());
+    let (na, nb) = (base + red.free.len(), red.fixed.len());
     for i in 0..na {
         for j in i..na {
-            let e = p.expr(&mut arena, red.m_aa[i][j], Some(&d.inertial));
+            let e = p.expr(&mut arena, red.m_aa[i][j], Some(inertial));
             lines.push(if latex {
                 format!("M_{{aa,{}{}}} &= {e}", i + 1, j + 1)
             } else {
@@ -521,7 +583,7 @@ fn show_reduced(mut d: Derivation, style: Style, fix: &[String]) -> Result<(), S
     }
     for i in 0..na {
         for j in 0..nb {
-            let e = p.expr(&mut arena, red.m_ab[i][j], Some(&d.inertial));
+            let e = p.expr(&mut arena, red.m_ab[i][j], Some(inertial));
             lines.push(if latex {
                 format!("M_{{ab,{}{}}} &= {e}", i + 1, j + 1)
             } else {
@@ -531,7 +593,7 @@ fn show_reduced(mut d: Derivation, style: Style, fix: &[String]) -> Result<(), S
     }
     for (label, v) in [("a", &red.n_a), ("b", &red.n_b)] {
         for (i, &e) in v.iter().enumerate() {
-            let s = p.expr(&mut arena, e, Some(&d.dynamic));
+            let s = p.expr(&mut arena, e, Some(dynamic));
             lines.push(if latex {
                 format!("n_{{{label},{}}} &= {s}", i + 1)
             } else {

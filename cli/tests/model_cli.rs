@@ -285,3 +285,57 @@ fn generate_writes_the_module_and_is_deterministic() {
         "no absolute path"
     );
 }
+
+/// `show --fix` on a floating base: the base stays free (its six velocity coordinates lead the
+/// free block), the blocks have the sizes of the reduced model, and the base's linear block is
+/// the total mass of everything that moves with it (links, base, rotors: 3.1 + 1.2 + 0.3 + 0.8 +
+/// 0.2 kg in the model file), whatever is held fixed.
+#[test]
+fn show_fix_on_a_floating_base_keeps_the_base_free() {
+    let text = stdout(&robodyn(&[
+        "show",
+        "tests/models/floating_2r_elastic.toml",
+        "--fix",
+        "j2",
+    ]));
+    let head = text.lines().next().expect("heading");
+    assert!(
+        head.contains("(floating base)") && head.contains("q_b = (j2)"),
+        "{head}"
+    );
+    assert!(
+        head.contains("base_vx") && head.contains("j1, jm1, jm2) free"),
+        "{head}"
+    );
+    // 6 base + 3 free velocity coordinates, 1 fixed
+    let count = |prefix: &str| {
+        text.lines()
+            .filter(|l| l.trim_start().starts_with(prefix))
+            .count()
+    };
+    assert_eq!(count("M_aa["), 9 * 10 / 2);
+    assert_eq!(count("M_ab["), 9);
+    assert_eq!(count("n_a["), 9);
+    assert_eq!(count("n_b["), 1);
+    for k in 1..=3 {
+        let line = format!("  M_aa[{k}][{k}] = 28/5");
+        assert!(text.lines().any(|l| l == line), "no `{line}` in\n{text}");
+    }
+    let latex = stdout(&robodyn(&[
+        "show",
+        "tests/models/floating_2r_elastic.toml",
+        "--fix",
+        "j2",
+        "--format",
+        "latex",
+    ]));
+    assert!(latex.contains("M_{aa,11} &= \\frac{28}{5}"));
+    let out = robodyn(&[
+        "show",
+        "tests/models/floating_2r_elastic.toml",
+        "--fix",
+        "j9",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("`j9` is not a coordinate"));
+}
