@@ -68,14 +68,6 @@ pub enum Error {
     /// Two models share a name.
     #[error("two models are named `{0}`: model names must be unique within one build")]
     DuplicateModel(String),
-    /// An option the floating-base generator does not support.
-    #[error(
-        "model `{model}` has a floating base: its generated code needs the runtime crate (std, f64); `float32` and `no_std` are not supported for floating bases yet"
-    )]
-    FloatingOptions {
-        /// Model name.
-        model: String,
-    },
 }
 
 /// One generated module.
@@ -139,7 +131,8 @@ impl Builder {
     }
     /// Generates `no_std` code (for microcontrollers): it uses only `nalgebra` (without default
     /// features, with `libm`) and `libm`; the runtime traits, `forward_dynamics` and `Pose` are
-    /// left out (poses are `(Vector3, Matrix3)` tuples).
+    /// left out (poses are `(Vector3, Matrix3)` tuples), and for a floating base `integrate`
+    /// and `difference` too (`neutral` stays). Reduced models need the runtime.
     pub fn no_std(mut self) -> Self {
         self.emit.no_std = true;
         self
@@ -452,11 +445,6 @@ fn generate_floating(
     robot: &Robot,
     opts: &EmitOptions,
 ) -> Result<(Generated, crate::floating::FloatingDerivation), Error> {
-    if !opts.runtime() {
-        return Err(Error::FloatingOptions {
-            model: robot.name.clone(),
-        });
-    }
     let d = crate::floating::FloatingDerivation::new(robot)?;
     let source = crate::emit::floating::module(&d, opts, &mut |_| {}).map_err(|e| Error::Emit {
         model: robot.name.clone(),

@@ -99,12 +99,40 @@ fn floating_base_limits_are_errors_naming_the_model() {
         msg.contains("solo12_locked") && msg.contains("`fl_hip`") && msg.contains("fl_haa"),
         "{msg}"
     );
-    // no_std code of a floating-base model
+    // a reduced model of a floating base needs the runtime crate, as a fixed base's does
     let err = robodyn_codegen::Builder::new()
         .model(models().join("solo12.toml"))
+        .reduced_of("solo12", "solo12_locked", &["fl_haa"])
         .no_std()
         .generate()
-        .expect_err("not supported");
-    let msg = err.to_string();
-    assert!(msg.contains("`solo12`") && msg.contains("no_std"), "{msg}");
+        .expect_err("reduced models need the runtime");
+    assert!(err.to_string().contains("no_std"), "{err}");
+}
+
+/// no_std code of a floating-base model names neither the runtime crate nor `std`, and keeps
+/// the plain functions (its numbers are checked in `tests/embedded`).
+#[test]
+fn floating_base_no_std_code_needs_no_runtime() {
+    let out = robodyn_codegen::Builder::new()
+        .model(models().join("solo12.toml"))
+        .no_std()
+        .scalar_f32()
+        .generate()
+        .expect("no_std floating base");
+    let src = &out[0].source;
+    assert!(
+        !src.contains("robodyn::") && !src.contains("std::"),
+        "runtime or std named"
+    );
+    for f in [
+        "pub fn mass_matrix(",
+        "pub fn inverse_dynamics(",
+        "pub fn centroidal_map(",
+        "pub fn inverse_dynamics_derivatives(",
+        "pub fn neutral(",
+        "-> (::nalgebra::Vector3<f32>, ::nalgebra::Matrix3<f32>)",
+    ] {
+        assert!(src.contains(f), "no `{f}`");
+    }
+    assert!(!src.contains("pub fn integrate(") && !src.contains("pub fn forward_dynamics("));
 }

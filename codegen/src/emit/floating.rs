@@ -4,7 +4,10 @@
 //! quantities, the configuration-space operations (`integrate`, `difference`, `neutral`, from
 //! `robodyn::floating`) and the `robodyn::model::FloatingBase` impl.
 //!
-//! Floating-base code needs the runtime crate (std, `f64`). Models with elastic joints get
+//! Without the runtime crate (`no_std`, `f32`) the module keeps every plain function (the
+//! poses as tuples, `neutral` written out) and leaves out what returns the runtime's types:
+//! the checked `forward_dynamics` and its derivatives, `integrate`, `difference`, the trait
+//! impls and the elastic inverse dynamics, as for a fixed base. Models with elastic joints get
 //! their exact inverse dynamics along a motion of the base and the links
 //! ([`super::floating_elastic`]); the feedback linearization of fixed-base elastic models needs
 //! every coordinate actuated and is not generated for a free base.
@@ -52,15 +55,7 @@ pub fn module(
     opts: &EmitOptions,
     progress: &mut dyn FnMut(Stage),
 ) -> Result<String, syn::Error> {
-    if !opts.runtime() {
-        return Err(syn::Error::new(
-            proc_macro2::Span::call_site(),
-            format!(
-                "model `{}` has a floating base: its generated code needs the runtime crate (std, f64); `float32` and `no_std` are not supported for floating bases yet",
-                d.robot.name
-            ),
-        ));
-    }
+    let runtime = opts.runtime();
     progress(Stage::Emission);
     let ctx = Ctx {
         arena: &d.arena,
@@ -197,7 +192,10 @@ pub fn module(
         }
     };
 
-    let forward = {
+    // the checked solve returns the runtime's error type
+    let forward = if !runtime {
+        quote! {}
+    } else {
         let tau = Inputs(&["tau"]);
         let outs: Vec<_> = d
             .forward_dynamics
@@ -228,16 +226,16 @@ pub fn module(
         )?
     };
 
-    let mut derivs = derivative_methods(&ctx, d)?;
+    let mut derivs = derivative_methods(&ctx, d, runtime)?;
     derivs.extend(jet_methods(&ctx, d)?);
     let super::floating_elastic::ElasticItems {
         methods: elastic_methods,
         consts: elastic_consts,
         impls: elastic_impls,
-    } = super::floating_elastic::items(&ctx, d, &tname)?;
+    } = super::floating_elastic::items(&ctx, d, &tname, runtime)?;
     derivs.extend(elastic_methods);
 
-    let kin = frames_tokens(&ctx, d, &tname)?;
+    let kin = frames_tokens(&ctx, d, &tname, runtime)?;
 
     let mod_doc = doc_attrs(&format!(
         "Generated dynamics of `{}`{}.\n\nA floating-base model. Configuration `q` = ({}): the base origin in the world, its orientation as a unit quaternion `x y z w` (normalized by every function, so any nonzero multiple gives the same result), then the joints. Velocity `v` = ({}): the linear velocity of the base origin and the angular velocity, both in base coordinates, then the joint rates; `a` = `v̇` likewise. Generalized forces: the wrench on the base in base coordinates (force, then torque about its origin), then the joint forces. Gravity is given in world coordinates. This is Pinocchio's free-flyer convention. {}",
@@ -273,56 +271,11 @@ pub fn module(
             ),
         ),
     );
-    let prelude = &ctx.flavor.prelude;
-    let tokens = quote! {
-        #mod_doc
-        pub mod #modname {
-            // Parameter and coordinate names follow the model file, as in textbooks.
-            #![allow(non_snake_case)]
-            // Geometry and inertia from data files carry all the digits they were given.
-            #![allow(clippy::excessive_precision)]
-            // Numeric model values such as 1.5707963 are data, not approximations of constants.
-            #![allow(clippy::approx_constant)]
-            // Straight-line code from a symbolic derivation: long bodies, many locals.
-            #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
-            // Terms come out of the symbolic engine in canonical order, `-x + y` included.
-            #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
-            // `let` bindings keep the symbolic structure visible even when used once.
-            #![allow(clippy::let_and_return)]
-            #![allow(clippy::type_complexity, clippy::too_many_arguments)]
-            #![allow(unused_variables)]
-
-            use #na::{SMatrix, SVector};
-            #prelude
-
-            /// Number of configuration entries (7 for the base, then the joints).
-            pub const NQ: usize = #nq;
-            /// Number of velocity coordinates (6 for the base, then the joints).
-            pub const NV: usize = #nv;
-            /// Number of joint (and motor) coordinates.
-            pub const NJ: usize = #njl;
-            /// Names of the configuration entries, in order.
-            pub const CONFIGURATION: [&str; NQ] = [#(#cnames),*];
-            /// Names of the velocity coordinates, in order (the rows of `M`, `τ`, `J`'s columns).
-            pub const COORDINATES: [&str; NV] = [#(#vnames),*];
-            /// Names of the symbolic parameters (the fields of [`Params`]).
-            pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
-            #elastic_consts
-            #coefficient_consts
-
-            #types
-
-            impl #tname {
-                #accessors
-
-                #(#methods)*
-
-                #total_mass
-
-                #forward
-
-                #(#derivs)*
-
+    // the configuration-space operations, the traits and the checked functions use the runtime
+    // crate; code without it (no_std, f32) keeps the plain methods and a local `sign`
+    let (config_ops, trait_impls, sign_fn) = if runtime {
+        (
+            quote! {
                 /// The configuration reached from `q` by moving with constant velocity `v` for
                 /// `dt` (the base by the SE(3) exponential of its twist, Pinocchio's `integrate`).
                 pub fn integrate(&self, q: #q_t, v: #v_t, dt: #t) -> Result<SVector<#t, NQ>, ::robodyn::floating::FloatingBaseError> {
@@ -339,10 +292,8 @@ pub fn module(
                 pub fn neutral(&self) -> SVector<#t, NQ> {
                     SVector::<#t, NQ>::from_column_slice(&::robodyn::floating::neutral(NV))
                 }
-            }
-
-            #kin
-
+            },
+            quote! {
             impl ::robodyn::model::FloatingBase<NQ, NV> for #tname {
                 type Frame = Frame;
                 const FRAMES: &'static [Frame] = &Frame::ALL;
@@ -380,6 +331,86 @@ pub fn module(
             }
 
             #elastic_impls
+            },
+            quote! {},
+        )
+    } else {
+        (
+            quote! {
+                /// The neutral configuration: base at the origin, identity orientation, joints at 0.
+                pub fn neutral(&self) -> SVector<#t, NQ> {
+                    let mut q = SVector::<#t, NQ>::zeros();
+                    q[6] = 1.0;
+                    q
+                }
+            },
+            quote! {},
+            quote! {
+                /// `sign(x)` with `sign(0) = 0` (Coulomb friction).
+                // Only models with Coulomb friction call it.
+                #[allow(dead_code)]
+                #[inline]
+                fn sign(x: #t) -> #t { if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 } }
+            },
+        )
+    };
+    let prelude = &ctx.flavor.prelude;
+    let tokens = quote! {
+        #mod_doc
+        pub mod #modname {
+            // Parameter and coordinate names follow the model file, as in textbooks.
+            #![allow(non_snake_case)]
+            // Geometry and inertia from data files carry all the digits they were given.
+            #![allow(clippy::excessive_precision)]
+            // Numeric model values such as 1.5707963 are data, not approximations of constants.
+            #![allow(clippy::approx_constant)]
+            // Straight-line code from a symbolic derivation: long bodies, many locals.
+            #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
+            // Terms come out of the symbolic engine in canonical order, `-x + y` included.
+            #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
+            // `let` bindings keep the symbolic structure visible even when used once.
+            #![allow(clippy::let_and_return)]
+            #![allow(clippy::type_complexity, clippy::too_many_arguments)]
+            #![allow(unused_variables)]
+
+            use #na::{SMatrix, SVector};
+            #prelude
+            #sign_fn
+
+            /// Number of configuration entries (7 for the base, then the joints).
+            pub const NQ: usize = #nq;
+            /// Number of velocity coordinates (6 for the base, then the joints).
+            pub const NV: usize = #nv;
+            /// Number of joint (and motor) coordinates.
+            pub const NJ: usize = #njl;
+            /// Names of the configuration entries, in order.
+            pub const CONFIGURATION: [&str; NQ] = [#(#cnames),*];
+            /// Names of the velocity coordinates, in order (the rows of `M`, `τ`, `J`'s columns).
+            pub const COORDINATES: [&str; NV] = [#(#vnames),*];
+            /// Names of the symbolic parameters (the fields of [`Params`]).
+            pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
+            #elastic_consts
+            #coefficient_consts
+
+            #types
+
+            impl #tname {
+                #accessors
+
+                #(#methods)*
+
+                #total_mass
+
+                #forward
+
+                #(#derivs)*
+
+                #config_ops
+            }
+
+            #kin
+
+            #trait_impls
         }
     };
     progress(Stage::Formatting);
@@ -399,8 +430,14 @@ fn frames_tokens(
     ctx: &Ctx<'_>,
     d: &FloatingDerivation,
     tname: &proc_macro2::Ident,
+    runtime: bool,
 ) -> syn::Result<TokenStream> {
     let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
+    let pose_ty = if runtime {
+        quote! { ::robodyn::model::Pose }
+    } else {
+        quote! { (#na::Vector3<#t>, #na::Matrix3<#t>) }
+    };
     let variants: Vec<proc_macro2::Ident> = d
         .frames
         .iter()
@@ -439,9 +476,14 @@ fn frames_tokens(
             "Drift `J̇(q, v) v` of frame `{}`: the classical acceleration of its origin (rows 0–2) and its angular acceleration (rows 3–5) at `a = 0`, world axes.",
             f.name
         ));
+        let pose_ctor = if runtime {
+            quote! { ::robodyn::model::Pose { position: #na::Vector3::new(#(#p),*), rotation: #na::Matrix3::new(#(#r),*) } }
+        } else {
+            quote! { (#na::Vector3::new(#(#p),*), #na::Matrix3::new(#(#r),*)) }
+        };
         methods.push(ctx.method(
-            quote! { #pdoc pub fn #pose_fn(&self, q: &SVector<#t, NQ>) -> ::robodyn::model::Pose },
-            quote! { #(#stmts)* ::robodyn::model::Pose { position: #na::Vector3::new(#(#p),*), rotation: #na::Matrix3::new(#(#r),*) } },
+            quote! { #pdoc pub fn #pose_fn(&self, q: &SVector<#t, NQ>) -> #pose_ty },
+            quote! { #(#stmts)* #pose_ctor },
         )?);
         methods.push(ctx.method(
             quote! { #jdoc pub fn #jac_fn(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, 6, NV> },
@@ -463,7 +505,7 @@ fn frames_tokens(
             #(#methods)*
 
             /// Pose of `frame` in the world.
-            pub fn pose(&self, frame: Frame, q: &SVector<#t, NQ>) -> ::robodyn::model::Pose {
+            pub fn pose(&self, frame: Frame, q: &SVector<#t, NQ>) -> #pose_ty {
                 match frame { #(#pose_arms),* }
             }
             /// Jacobian of `frame` (LOCAL_WORLD_ALIGNED, 6 × NV).
@@ -481,7 +523,11 @@ fn frames_tokens(
 /// The partial-derivative methods (inside the robot type's `impl` block): `∂τ/∂(q, v)`, `∂g/∂q`,
 /// `M⁻¹`, the forward dynamics' derivatives and the JVP of `τ`, derivatives in `q` taken on the
 /// configuration's tangent space as Pinocchio does.
-fn derivative_methods(ctx: &Ctx<'_>, d: &FloatingDerivation) -> syn::Result<Vec<TokenStream>> {
+fn derivative_methods(
+    ctx: &Ctx<'_>,
+    d: &FloatingDerivation,
+    runtime: bool,
+) -> syn::Result<Vec<TokenStream>> {
     let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
     let nv = d.robot.dof() + 6;
     let none = Inputs(&[]);
@@ -534,6 +580,10 @@ fn derivative_methods(ctx: &Ctx<'_>, d: &FloatingDerivation) -> syn::Result<Vec<
             #na::SVector::<#t, NV>::from_array_storage(#na::ArrayStorage([[#(#outputs),*]]))
         },
     )?);
+    if !runtime {
+        // composed with the checked forward dynamics, which needs the runtime's error type
+        return Ok(out);
+    }
     out.push(ctx.method(
         quote! {
             /// Derivatives of the forward dynamics at `(q, v, τ)`, Pinocchio's

@@ -40,11 +40,14 @@ fn accel_names(order: usize) -> Vec<String> {
         .collect()
 }
 
-/// The elastic items of floating-base model `d` (empty without elastic joints).
+/// The elastic items of floating-base model `d` (empty without elastic joints); without the
+/// runtime crate (`runtime` false: no_std, f32) the constants and `stiffness` only, as for a
+/// fixed base.
 pub(crate) fn items(
     ctx: &Ctx<'_>,
     d: &FloatingDerivation,
     tname: &Ident,
+    runtime: bool,
 ) -> syn::Result<ElasticItems> {
     let Some(e) = &d.jets.elastic else {
         return Ok(ElasticItems::default());
@@ -76,6 +79,13 @@ pub(crate) fn items(
         },
     )?];
     let mut impls = quote! {};
+    if !runtime {
+        return Ok(ElasticItems {
+            methods,
+            consts,
+            impls,
+        });
+    }
     if let Some(why) = &e.unsupported {
         let doc = doc_attrs(&format!(
             "`elastic_inverse_dynamics` is not generated for this model: {why}."

@@ -5,3 +5,4 @@
 
 include!(concat!(env!("OUT_DIR"), "/robodyn/planar_2r_elastic.rs"));
 include!(concat!(env!("OUT_DIR"), "/robodyn/planar_4r.rs"));
+include!(concat!(env!("OUT_DIR"), "/robodyn/floating_2r_elastic.rs"));
