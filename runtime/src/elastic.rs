@@ -20,6 +20,42 @@ pub struct ElasticReference<const L: usize, const E: usize> {
     pub u: SVector<f64, L>,
 }
 
+impl<const L: usize, const E: usize> ElasticReference<L, E> {
+    /// The full model's generalized forces (`N = L + E` coordinates: links, then motors): the
+    /// joint torque of each rigid joint, zero on the link rows of the elastic ones (their springs
+    /// carry the load), the motor torques on the motor rows. `elastic_joints` is the generated
+    /// module's `ELASTIC_JOINTS`. `None` when `N` is not `L + E` or an index is not a joint.
+    pub fn generalized_forces<const N: usize>(
+        &self,
+        elastic_joints: &[usize; E],
+    ) -> Option<SVector<f64, N>> {
+        let mut tau = SVector::<f64, N>::zeros();
+        place(&self.u, elastic_joints, 0, tau.as_mut_slice())?;
+        Some(tau)
+    }
+}
+
+/// Writes `u` into `tau` (`base` leading rows untouched): rigid joints on their rows, elastic
+/// ones on their motors'.
+fn place<const L: usize, const E: usize>(
+    u: &SVector<f64, L>,
+    elastic_joints: &[usize; E],
+    base: usize,
+    tau: &mut [f64],
+) -> Option<()> {
+    if tau.len() != base + L + E || elastic_joints.iter().any(|&j| j >= L) {
+        return None;
+    }
+    for j in 0..L {
+        let row = match elastic_joints.iter().position(|&e| e == j) {
+            Some(k) => base + L + k,
+            None => base + j,
+        };
+        tau[row] = u[j];
+    }
+    Some(())
+}
+
 /// A generated elastic-joint robot with an exact inverse dynamics from the jet up to `q⁽⁴⁾`
 /// (the reduced rotor model, or a complete one that needs no more).
 pub trait ElasticInverseDynamics<const L: usize, const E: usize> {
@@ -39,6 +75,8 @@ pub trait ElasticInverseDynamics<const L: usize, const E: usize> {
 /// module's `ELASTIC_INVERSE_ORDER + 1`: 5 for the reduced rotor model, more for the complete
 /// one).
 pub trait ElasticInverseJet<const L: usize, const E: usize, const J: usize> {
+    /// The index among the joints of each elastic joint, in motor order.
+    const ELASTIC_JOINTS: [usize; E];
     /// See [`ElasticReference`]: from the link-side jet `jet[k] = q⁽ᵏ⁾`.
     fn elastic_inverse_jet(&self, jet: &[SVector<f64, L>; J]) -> ElasticReference<L, E>;
 }
@@ -61,6 +99,22 @@ pub struct FloatingElasticReference<const L: usize, const E: usize> {
     pub u: SVector<f64, L>,
     /// The wrench on the base the motion needs (base frame: force, then torque).
     pub base_wrench: SVector<f64, 6>,
+}
+
+impl<const L: usize, const E: usize> FloatingElasticReference<L, E> {
+    /// The full model's generalized forces (`NV = 6 + L + E`: the base, the joints, the motors):
+    /// the base wrench, the joint torque of each rigid joint, zero on the link rows of the elastic
+    /// ones, the motor torques on the motor rows. `elastic_joints` is the generated module's
+    /// `ELASTIC_JOINTS`. `None` when `NV` is not `6 + L + E` or an index is not a joint.
+    pub fn generalized_forces<const NV: usize>(
+        &self,
+        elastic_joints: &[usize; E],
+    ) -> Option<SVector<f64, NV>> {
+        let mut tau = SVector::<f64, NV>::zeros();
+        place(&self.u, elastic_joints, 6, tau.as_mut_slice())?;
+        tau.fixed_rows_mut::<6>(0).copy_from(&self.base_wrench);
+        Some(tau)
+    }
 }
 
 /// A generated floating-base robot with elastic joints and an exact inverse dynamics from the
@@ -98,6 +152,8 @@ pub trait FloatingElasticInverseJet<
     const J: usize,
 >
 {
+    /// The index among the joints of each elastic joint, in motor order.
+    const ELASTIC_JOINTS: [usize; E];
     /// See [`FloatingElasticReference`]: `accel[m] = a⁽ᵐ⁾`.
     fn elastic_inverse_jet(
         &self,

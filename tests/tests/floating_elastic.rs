@@ -35,24 +35,6 @@ fn stack<const A: usize, const E: usize, const N: usize>(
     v
 }
 
-/// The full model's generalized forces: the base wrench, the joint torque of each rigid joint
-/// (zero on the link rows of the elastic ones), the motor torques.
-fn forces<const L: usize, const E: usize, const NV: usize>(
-    reference: &FloatingElasticReference<L, E>,
-    elastic: &[usize],
-) -> SVector<f64, NV> {
-    assert_eq!(NV, 6 + L + E);
-    let mut tau = SVector::<f64, NV>::zeros();
-    tau.fixed_rows_mut::<6>(0).copy_from(&reference.base_wrench);
-    for j in 0..L {
-        match elastic.iter().position(|&e| e == j) {
-            Some(k) => tau[6 + L + k] = reference.u[j],
-            None => tau[6 + j] = reference.u[j],
-        }
-    }
-    tau
-}
-
 fn random<const N: usize>(r: &mut impl Rng, s: f64) -> SVector<f64, N> {
     SVector::from_fn(|_, _| r.gen_range(-s..s))
 }
@@ -108,8 +90,18 @@ fn check<
     R: FloatingBase<NQ, NV> + FloatingElasticInverseJet<QL, VL, L, E, J>,
 {
     assert_eq!((QL, VL, NV), (L + 7, L + 6, L + E + 6));
+    // the generated motor order against the model file's
     let elastic = load_robot(file).elastic();
-    assert_eq!(elastic.len(), E);
+    assert_eq!(
+        R::ELASTIC_JOINTS.to_vec(),
+        elastic,
+        "{file}: ELASTIC_JOINTS"
+    );
+    let forces = |reference: &FloatingElasticReference<L, E>| -> SVector<f64, NV> {
+        reference
+            .generalized_forces(&R::ELASTIC_JOINTS)
+            .expect("NV = 6 + L + E")
+    };
     let mut g = rng(77);
     let mut worst = [0.0f64; 4];
     for _ in 0..3 {
@@ -121,7 +113,19 @@ fn check<
         let qf: SVector<f64, NQ> = stack(&q, &ref0.theta);
         let vf: SVector<f64, NV> = stack(&v, &ref0.theta_dot);
         let af: SVector<f64, NV> = stack(&accel[0], &ref0.theta_ddot);
-        let want: SVector<f64, NV> = forces(&ref0, &elastic);
+        let want = forces(&ref0);
+        // the rows by hand: base wrench, rigid joints on their rows, elastic on their motors'
+        for j in 0..L {
+            let row = match elastic.iter().position(|&e| e == j) {
+                Some(k) => 6 + L + k,
+                None => 6 + j,
+            };
+            assert_eq!(want[row], ref0.u[j]);
+        }
+        assert_eq!(want.fixed_rows::<6>(0), ref0.base_wrench);
+        for &j in &elastic {
+            assert_eq!(want[6 + j], 0.0, "link row of elastic joint {j}");
+        }
         let tau = r.inverse_dynamics(&qf, &vf, &af);
         let e0 = rel(&tau, &want);
         assert!(
@@ -159,7 +163,7 @@ fn check<
         }
     }
     let exact = open_loop::<R, NQ, NV, QL, VL, L, E, J>(r, &|q, v, accel| {
-        forces(&r.elastic_inverse_jet(q, v, accel), &elastic)
+        forces(&r.elastic_inverse_jet(q, v, accel))
     });
     // rigid feedforward: the motors at the link angles, each elastic joint's torque the sum of
     // its link and motor rows

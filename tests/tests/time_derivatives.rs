@@ -210,6 +210,18 @@ fn simulate<
         &full(&qdd0, &r0.theta_ddot),
     );
     let want = torque(&r0.u);
+    assert_eq!(
+        R::ELASTIC_JOINTS.to_vec(),
+        elastic,
+        "{}: ELASTIC_JOINTS",
+        R::NAME
+    );
+    assert_eq!(
+        r0.generalized_forces::<N>(&R::ELASTIC_JOINTS),
+        Some(want),
+        "{}: generalized_forces",
+        R::NAME
+    );
     for i in 0..N {
         assert!(
             (tau0[i] - want[i]).abs() <= 1e-10 * (1.0 + want.amax()),

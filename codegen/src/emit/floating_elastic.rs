@@ -55,6 +55,7 @@ pub(crate) fn items(
     let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
     let nvl = e.links + 6;
     let (l, ne) = (idx(e.links), idx(d.robot.elastic().len()));
+    let elastic_joints = super::jets::elastic_joints_const(&d.robot);
     let mut consts = quote! {
         /// Number of joints (link coordinates): the motion `elastic_inverse_dynamics` follows
         /// is that of the base and these.
@@ -65,6 +66,7 @@ pub(crate) fn items(
         pub const NQL: usize = NL + 7;
         /// Velocity coordinates of the base and the links (`6 + NL`).
         pub const NVL: usize = NL + 6;
+        #elastic_joints
     };
     let Lowered { stmts, outputs } =
         ctx.lower_with(&e.stiffness, Coefs::Dynamic, &Inputs(&[]), nvl);
@@ -129,6 +131,7 @@ pub(crate) fn items(
                 fn elastic_inverse_dynamics(&self, q: #q_t, v: #v_t, a: #v_t, a_dot: #v_t, a_ddot: #v_t) -> #reference { #tname::elastic_inverse_dynamics(self, q, v, a, a_dot, a_ddot) }
             }
             impl ::robodyn::elastic::FloatingElasticInverseJet<NQL, NVL, NL, NE, { ELASTIC_INVERSE_ORDER - 1 }> for #tname {
+                const ELASTIC_JOINTS: [usize; NE] = ELASTIC_JOINTS;
                 fn elastic_inverse_jet(&self, q: #q_t, v: #v_t, accel: &[SVector<#t, NVL>; ELASTIC_INVERSE_ORDER - 1]) -> #reference {
                     let [a, a_dot, a_ddot] = accel;
                     #tname::elastic_inverse_dynamics(self, q, v, a, a_dot, a_ddot)
@@ -138,6 +141,7 @@ pub(crate) fn items(
     } else {
         quote! {
             impl ::robodyn::elastic::FloatingElasticInverseJet<NQL, NVL, NL, NE, { ELASTIC_INVERSE_ORDER - 1 }> for #tname {
+                const ELASTIC_JOINTS: [usize; NE] = ELASTIC_JOINTS;
                 fn elastic_inverse_jet(&self, q: #q_t, v: #v_t, accel: &[SVector<#t, NVL>; ELASTIC_INVERSE_ORDER - 1]) -> #reference { #tname::elastic_inverse_dynamics(self, q, v, accel) }
             }
         }

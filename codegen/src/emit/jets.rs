@@ -90,11 +90,13 @@ pub(crate) fn methods(
         let ne = idx(d.robot.elastic().len());
         let doc_l = "Number of link coordinates (the joints), the first `NL` entries of `q`.";
         let doc_e = "Number of elastic joints (motor coordinates), the last `NE` entries of `q`.";
+        let elastic_joints = elastic_joints_const(&d.robot);
         consts = quote! {
             #[doc = #doc_l]
             pub const NL: usize = #l;
             #[doc = #doc_e]
             pub const NE: usize = #ne;
+            #elastic_joints
         };
         let Lowered { stmts, outputs } = ctx.lower_with(&e.stiffness, Coefs::Dynamic, &none, nq);
         out.push(ctx.method(
@@ -266,4 +268,24 @@ pub(crate) fn bindings(
             }
         })
         .collect()
+}
+
+/// `ELASTIC_JOINTS`: the index among the joints of each elastic joint, in motor order (motor
+/// coordinate `k` is the motor of joint `ELASTIC_JOINTS[k]`).
+pub(crate) fn elastic_joints_const(robot: &crate::model::Robot) -> TokenStream {
+    let joints = robot.elastic();
+    let names: Vec<&str> = joints
+        .iter()
+        .map(|&j| robot.joints[j].name.as_str())
+        .collect();
+    let doc = format!(
+        "Index among the joints of each elastic joint, in motor order: motor coordinate `k` drives joint `ELASTIC_JOINTS[k]` through its spring ({}).",
+        names.join(", ")
+    );
+    let doc = doc_attrs(&doc);
+    let idxs = joints.iter().map(|&j| idx(j));
+    quote! {
+        #doc
+        pub const ELASTIC_JOINTS: [usize; NE] = [#(#idxs),*];
+    }
 }

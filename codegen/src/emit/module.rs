@@ -539,6 +539,7 @@ pub fn module_with_progress(
                         fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4) }
                     }
                     impl ::robodyn::elastic::ElasticInverseJet<NL, NE, { ELASTIC_INVERSE_ORDER + 1 }> for #tname {
+                        const ELASTIC_JOINTS: [usize; NE] = ELASTIC_JOINTS;
                         fn elastic_inverse_jet(&self, jet: &[SVector<#t, NL>; ELASTIC_INVERSE_ORDER + 1]) -> ::robodyn::elastic::ElasticReference<NL, NE> {
                             let [q, qd, qdd, q3, q4] = jet;
                             #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4)
@@ -548,6 +549,7 @@ pub fn module_with_progress(
             } else {
                 quote! {
                     impl ::robodyn::elastic::ElasticInverseJet<NL, NE, { ELASTIC_INVERSE_ORDER + 1 }> for #tname {
+                        const ELASTIC_JOINTS: [usize; NE] = ELASTIC_JOINTS;
                         fn elastic_inverse_jet(&self, jet: &[SVector<#t, NL>; ELASTIC_INVERSE_ORDER + 1]) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, jet) }
                     }
                 }
