@@ -136,11 +136,29 @@ struct Raw {
     near: Vec<(usize, f64)>,
 }
 
+/// `a · b` with four partial sums (so that the loop vectorizes; the order of the additions is
+/// fixed, so the result is the same on every machine).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 fn analyze(stack: &Stack, order: &[usize], names: &[String]) -> Result<Raw, BasisError> {
-    let rows = stack.len();
-    let col = |k: usize| -> Vec<f64> { (0..rows).map(|r| stack[r][k]).collect() };
-    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let norms: Vec<f64> = (0..names.len()).map(|k| norm(&col(k))).collect();
+    // column-major copy: the sweep reads whole columns
+    let columns: Vec<Vec<f64>> = (0..names.len())
+        .map(|k| stack.iter().map(|row| row[k]).collect())
+        .collect();
+    let col = |k: usize| -> &[f64] { &columns[k] };
+    let norm = |v: &[f64]| dot(v, v).sqrt();
+    let norms: Vec<f64> = (0..names.len()).map(|k| norm(col(k))).collect();
     let max = norms.iter().cloned().fold(0.0, f64::max);
     let mut q: Vec<Vec<f64>> = Vec::new(); // orthonormal basis of kept (normalized) columns
     let mut r: Vec<Vec<f64>> = Vec::new(); // r[i][j]: coefficient of q_i in kept column j (normalized)
@@ -158,7 +176,7 @@ fn analyze(stack: &Stack, order: &[usize], names: &[String]) -> Result<Raw, Basi
         let mut coefs = vec![0.0; q.len()];
         for _ in 0..2 {
             for (i, qi) in q.iter().enumerate() {
-                let d: f64 = qi.iter().zip(&v).map(|(a, b)| a * b).sum();
+                let d = dot(qi, &v);
                 coefs[i] += d;
                 for (x, y) in v.iter_mut().zip(qi) {
                     *x -= d * y;
