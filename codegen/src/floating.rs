@@ -182,21 +182,8 @@ pub(crate) fn jets(
     gravity: &[Id],
     tau_rigid: Vec<Id>,
 ) -> crate::jets::Jets {
-    let nv = nj + 6;
-    let mut dt = total_derivative(a, r, nj, nv, 4);
-    let (md, mdd) = crate::jets::first_two(a, &mut dt, &mass_matrix.concat());
-    let (gd, gdd) = crate::jets::first_two(a, &mut dt, gravity);
-    let (td, tdd) = crate::jets::first_two(a, &mut dt, &tau_rigid);
-    crate::jets::Jets {
-        mass_matrix_dot: rows(&md, nv),
-        mass_matrix_ddot: rows(&mdd, nv),
-        gravity_dot: gd,
-        gravity_ddot: gdd,
-        tau: tau_rigid,
-        tau_dot: td,
-        tau_ddot: tdd,
-        elastic: None,
-    }
+    let mut dt = total_derivative(a, r, nj, nj + 6, 4);
+    crate::jets::rigid(a, &mut dt, mass_matrix, gravity, &tau_rigid)
 }
 
 /// For models with elastic joints, the exact elastic inverse dynamics along a link-side motion

@@ -156,17 +156,8 @@ pub struct Sources<'s> {
 /// Builds [`Jets`] for `robot`.
 pub fn derive(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> Jets {
     let nq = robot.dof();
-    let flat = src.mass_matrix.concat();
     let mut dt = total_derivative(a, nq, nq, 4);
-    let (md, mdd) = first_two(a, &mut dt, &flat);
-    let rows = |v: Vec<Id>| -> Matrix {
-        if nq == 0 {
-            return Vec::new();
-        }
-        v.chunks(nq).map(|c| c.to_vec()).collect()
-    };
-    let (gd, gdd) = first_two(a, &mut dt, src.gravity);
-    let (td, tdd) = first_two(a, &mut dt, src.tau_rigid);
+    let rigid = rigid(a, &mut dt, src.mass_matrix, src.gravity, src.tau_rigid);
     let elastic = (!robot.elastic().is_empty()).then(|| {
         let mut time_derivative = |a: &mut Arena, order: usize| {
             let links = robot.joints.len();
@@ -182,15 +173,31 @@ pub fn derive(a: &mut Arena, robot: &Robot, src: &Sources<'_>) -> Jets {
             },
         )
     });
+    Jets { elastic, ..rigid }
+}
+
+/// `Ṁ`, `M̈`, `ġ`, `g̈` and the jet of `τ_r` with the time derivative `dt` (a fixed base's
+/// [`total_derivative`] or a floating base's), without the elastic inverse dynamics.
+pub(crate) fn rigid(
+    a: &mut Arena,
+    dt: &mut Differentiator,
+    mass_matrix: &[Vec<Id>],
+    gravity: &[Id],
+    tau_rigid: &[Id],
+) -> Jets {
+    let n = mass_matrix.len();
+    let (md, mdd) = first_two(a, dt, &mass_matrix.concat());
+    let (gd, gdd) = first_two(a, dt, gravity);
+    let (td, tdd) = first_two(a, dt, tau_rigid);
     Jets {
-        mass_matrix_dot: rows(md),
-        mass_matrix_ddot: rows(mdd),
+        mass_matrix_dot: crate::derivation::rows(&md, n),
+        mass_matrix_ddot: crate::derivation::rows(&mdd, n),
         gravity_dot: gd,
         gravity_ddot: gdd,
-        tau: src.tau_rigid.to_vec(),
+        tau: tau_rigid.to_vec(),
         tau_dot: td,
         tau_ddot: tdd,
-        elastic,
+        elastic: None,
     }
 }
 

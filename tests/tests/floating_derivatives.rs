@@ -91,21 +91,12 @@ where
         let (fq, fv) = differences(|q, v, _| model.inverse_dynamics(q, v, &a), &q, &v, false, h);
         let (fg, _) = differences(|q, _, _| model.gravity(q), &q, &v, false, h);
         let errs = [rel(&dq, &fq), rel(&dv, &fv), rel(&dg, &fg)];
-        assert!(
-            errs[0] < 1e-7,
-            "{name}: ∂τ/∂q against finite differences: {:.2e}",
-            errs[0]
-        );
-        assert!(
-            errs[1] < 1e-7,
-            "{name}: ∂τ/∂v against finite differences: {:.2e}",
-            errs[1]
-        );
-        assert!(
-            errs[2] < 1e-7,
-            "{name}: ∂g/∂q against finite differences: {:.2e}",
-            errs[2]
-        );
+        for (what, e) in ["∂τ/∂q", "∂τ/∂v", "∂g/∂q"].iter().zip(errs) {
+            assert!(
+                e < 1e-7,
+                "{name}: {what} against finite differences: {e:.2e}"
+            );
+        }
 
         let m = model.mass_matrix(&q);
         let minv = model.mass_matrix_inverse(&q);
@@ -125,21 +116,13 @@ where
         // ∂a/∂τ by differences in τ (the forward dynamics is affine in τ)
         let (_, gt) = differences(|_, _, t| fd(&q, &v, &(tau + t)), &q, &v, true, h);
         let e_fd = [rel(&aq, &gq), rel(&av, &gv), rel(&at, &gt)];
-        assert!(
-            e_fd[0] < 1e-7,
-            "{name}: ∂a/∂q against finite differences: {:.2e}",
-            e_fd[0]
-        );
-        assert!(
-            e_fd[1] < 1e-7,
-            "{name}: ∂a/∂v against finite differences: {:.2e}",
-            e_fd[1]
-        );
-        assert!(
-            e_fd[2] < 1e-8,
-            "{name}: ∂a/∂τ against differences in τ: {:.2e}",
-            e_fd[2]
-        );
+        let checks = [("∂a/∂q", 1e-7), ("∂a/∂v", 1e-7), ("∂a/∂τ", 1e-8)];
+        for ((what, tol), e) in checks.iter().zip(e_fd) {
+            assert!(
+                e < *tol,
+                "{name}: {what} against finite differences: {e:.2e}"
+            );
+        }
 
         let (ddq, ddv, dda) = (
             SVector::<f64, NV>::from_fn(|_, _| r.gen_range(-1.0..1.0)),

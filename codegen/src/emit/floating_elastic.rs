@@ -56,7 +56,7 @@ pub(crate) fn items(
     let nvl = e.links + 6;
     let (l, ne) = (idx(e.links), idx(d.robot.elastic().len()));
     let elastic_joints = super::jets::elastic_joints_const(&d.robot);
-    let mut consts = quote! {
+    let consts = quote! {
         /// Number of joints (link coordinates): the motion `elastic_inverse_dynamics` follows
         /// is that of the base and these.
         pub const NL: usize = #l;
@@ -80,52 +80,30 @@ pub(crate) fn items(
             #na::SVector::<#t, NE>::from_array_storage(#na::ArrayStorage([[#(#outputs),*]]))
         },
     )?];
-    let mut impls = quote! {};
-    if !runtime {
-        return Ok(ElasticItems {
-            methods,
-            consts,
-            impls,
-        });
-    }
-    if let Some(why) = &e.unsupported {
-        let doc = doc_attrs(&format!(
-            "`elastic_inverse_dynamics` is not generated for this model: {why}."
-        ));
-        consts = quote! {
-            #consts
-            #doc
-            pub const ELASTIC_INVERSE_DYNAMICS: bool = false;
-        };
-        return Ok(ElasticItems {
-            methods,
-            consts,
-            impls,
-        });
-    }
-    let order = idx(e.order);
-    let doc = format!(
+    let order_doc = format!(
         "The highest derivative of the link-side configuration that `elastic_inverse_dynamics` takes: {} (`a⁽{}⁾`; {}).",
         e.order,
-        e.order - 2,
+        e.order.saturating_sub(2),
         if e.order == 4 {
             "`ä`, as under the reduced rotor model"
         } else {
             "the complete rotor model: the motor accelerations in the link equations add two orders each"
         }
     );
-    consts = quote! {
-        #consts
-        /// `elastic_inverse_dynamics` is generated.
-        pub const ELASTIC_INVERSE_DYNAMICS: bool = true;
-        #[doc = #doc]
-        pub const ELASTIC_INVERSE_ORDER: usize = #order;
-    };
+    let inverse_consts = super::jets::inverse_consts(e, runtime, &order_doc);
+    let consts = quote! { #consts #inverse_consts };
+    if !runtime || e.unsupported.is_some() {
+        return Ok(ElasticItems {
+            methods,
+            consts,
+            impls: quote! {},
+        });
+    }
     methods.push(inverse(ctx, d, e)?);
     let q_t = quote! { &SVector<#t, NQL> };
     let v_t = quote! { &SVector<#t, NVL> };
     let reference = quote! { ::robodyn::elastic::FloatingElasticReference<NL, NE> };
-    impls = if e.order == 4 {
+    let impls = if e.order == 4 {
         quote! {
             impl ::robodyn::elastic::FloatingElasticInverseDynamics<NQL, NVL, NL, NE> for #tname {
                 fn elastic_inverse_dynamics(&self, q: #q_t, v: #v_t, a: #v_t, a_dot: #v_t, a_ddot: #v_t) -> #reference { #tname::elastic_inverse_dynamics(self, q, v, a, a_dot, a_ddot) }

@@ -124,39 +124,20 @@ pub(crate) fn methods(
                 }
             });
         }
-        match (&e.unsupported, runtime) {
-            (None, true) => out.push(elastic_inverse(ctx, d, e)?),
-            (Some(why), _) => {
-                let doc = doc_attrs(&format!(
-                    "`elastic_inverse_dynamics` is not generated for this model: {why}."
-                ));
-                consts = quote! {
-                    #consts
-                    #doc
-                    pub const ELASTIC_INVERSE_DYNAMICS: bool = false;
-                };
+        if e.unsupported.is_none() && runtime {
+            out.push(elastic_inverse(ctx, d, e)?);
+        }
+        let order_doc = format!(
+            "The highest derivative of the link trajectory that `elastic_inverse_dynamics` takes: {} ({}).",
+            e.order,
+            if e.order == 4 {
+                "`q⁽⁴⁾`, as under the reduced rotor model"
+            } else {
+                "the complete rotor model: the motor accelerations in the link equations add two orders each"
             }
-            (None, false) => {}
-        }
-        if e.unsupported.is_none() {
-            let order = idx(e.order);
-            let doc = format!(
-                "The highest derivative of the link trajectory that `elastic_inverse_dynamics` takes: {} ({}).",
-                e.order,
-                if e.order == 4 {
-                    "`q⁽⁴⁾`, as under the reduced rotor model"
-                } else {
-                    "the complete rotor model: the motor accelerations in the link equations add two orders each"
-                }
-            );
-            consts = quote! {
-                #consts
-                /// `elastic_inverse_dynamics` is generated.
-                pub const ELASTIC_INVERSE_DYNAMICS: bool = true;
-                #[doc = #doc]
-                pub const ELASTIC_INVERSE_ORDER: usize = #order;
-            };
-        }
+        );
+        let inverse = inverse_consts(e, runtime, &order_doc);
+        consts = quote! { #consts #inverse };
     }
     Ok((out, consts))
 }
@@ -287,5 +268,46 @@ pub(crate) fn elastic_joints_const(robot: &crate::model::Robot) -> TokenStream {
     quote! {
         #doc
         pub const ELASTIC_JOINTS: [usize; NE] = [#(#idxs),*];
+    }
+}
+
+/// `ELASTIC_INVERSE_DYNAMICS` (whether the function is generated; a doc saying why not) and,
+/// where the model's order is known, `ELASTIC_INVERSE_ORDER` with `order_doc`.
+pub(crate) fn inverse_consts(
+    e: &crate::jets::ElasticInverse,
+    runtime: bool,
+    order_doc: &str,
+) -> TokenStream {
+    let why = match (&e.unsupported, runtime) {
+        (Some(why), _) => Some(why.clone()),
+        (None, false) => Some(
+            "it returns the runtime crate's types, and this code is generated without the runtime (no_std or f32)"
+                .to_string(),
+        ),
+        (None, true) => None,
+    };
+    let flag = match why {
+        Some(why) => {
+            let doc = doc_attrs(&format!(
+                "`elastic_inverse_dynamics` is not generated for this model: {why}."
+            ));
+            quote! {
+                #doc
+                pub const ELASTIC_INVERSE_DYNAMICS: bool = false;
+            }
+        }
+        None => quote! {
+            /// `elastic_inverse_dynamics` is generated.
+            pub const ELASTIC_INVERSE_DYNAMICS: bool = true;
+        },
+    };
+    if e.unsupported.is_some() {
+        return flag;
+    }
+    let order = idx(e.order);
+    quote! {
+        #flag
+        #[doc = #order_doc]
+        pub const ELASTIC_INVERSE_ORDER: usize = #order;
     }
 }
