@@ -1,5 +1,5 @@
-//! `robodyn generate MODEL [-o FILE] [--quiet]`: writes the generated Rust module of a model,
-//! with a progress bar on a terminal.
+//! `robodyn generate MODEL [-o FILE] [--quiet] [--timings]`: writes the generated Rust module of a
+//! model, with a progress bar on a terminal and, on request, the time each stage took.
 
 use crate::model_arg;
 use crate::progress;
@@ -19,21 +19,31 @@ pub struct GenerateArgs {
     /// No progress bar (it is drawn only when standard error is a terminal anyway).
     #[arg(short = 'q', long = "quiet")]
     pub quiet: bool,
+    /// Print the wall-clock time of each stage of generation to standard error.
+    #[arg(long = "timings")]
+    pub timings: bool,
 }
 
 /// Runs the subcommand.
 pub fn run(args: &GenerateArgs) -> Result<(), String> {
     let robot = model_arg::load(&args.model)?;
     let bar = progress::generation_bar(&robot.name, args.quiet);
+    let start = std::time::Instant::now();
+    let mut entered: Vec<(robodyn_codegen::progress::Stage, std::time::Duration)> = Vec::new();
     let mut report = |stage| {
+        entered.push((stage, start.elapsed()));
         if let Some(bar) = &bar {
             progress::enter(bar, stage);
         }
     };
     let result = generate(&robot, &mut report);
+    let total = start.elapsed();
     if let Some(bar) = &bar {
         // the bar goes before anything else reaches the terminal
         bar.finish_and_clear();
+    }
+    if args.timings {
+        eprint!("{}", stage_timings(&entered, total));
     }
     let (warnings, src) = result?;
     for w in warnings {
@@ -60,4 +70,40 @@ fn generate(
     let src = module::module_with_progress(&d, &Default::default(), report)
         .map_err(|e| format!("internal error: {e}"))?;
     Ok((robodyn_codegen::builder::warnings(&d), src))
+}
+
+/// One line per stage (its label and the seconds until the next stage began), then the total.
+fn stage_timings(
+    entered: &[(robodyn_codegen::progress::Stage, std::time::Duration)],
+    total: std::time::Duration,
+) -> String {
+    let mut out = String::new();
+    for (k, (stage, at)) in entered.iter().enumerate() {
+        let end = entered.get(k + 1).map_or(total, |next| next.1);
+        let secs = end.saturating_sub(*at).as_secs_f64();
+        out.push_str(&format!("{:>36}  {secs:8.3} s\n", stage.label()));
+    }
+    out.push_str(&format!("{:>36}  {:8.3} s\n", "total", total.as_secs_f64()));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::stage_timings;
+    use robodyn_codegen::progress::Stage;
+    use std::time::Duration;
+
+    #[test]
+    fn each_stage_lasts_until_the_next_one_starts() {
+        let entered = [
+            (Stage::Mechanics, Duration::from_millis(0)),
+            (Stage::Coefficients, Duration::from_millis(250)),
+        ];
+        let text = stage_timings(&entered, Duration::from_millis(1000));
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 3);
+        assert!(lines[0].trim_start().starts_with("mechanics") && lines[0].ends_with("0.250 s"));
+        assert!(lines[1].ends_with("0.750 s"), "{}", lines[1]);
+        assert!(lines[2].trim_start().starts_with("total") && lines[2].ends_with("1.000 s"));
+    }
 }

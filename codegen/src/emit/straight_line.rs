@@ -583,7 +583,14 @@ impl StraightLine {
                 slot,
             }
         };
-        extract_pairs(self, &mut bags, key, &mut make);
+        extract_pairs(
+            self,
+            &mut bags,
+            key,
+            |t: &Term| t.slot,
+            |k: &TermPair| (k.0, k.2),
+            &mut make,
+        );
         for (s, mut bag) in adds.into_iter().zip(bags) {
             bag.sort_by_key(|t| t.slot);
             let op = match bag.as_slice() {
@@ -622,7 +629,14 @@ impl StraightLine {
                 .entry(*k)
                 .or_insert_with(|| p.mul(Number::one(), vec![k.0, k.1]))
         };
-        extract_pairs(self, &mut bags, key, &mut make);
+        extract_pairs(
+            self,
+            &mut bags,
+            key,
+            |x: &Slot| *x,
+            |k: &(Slot, Slot)| *k,
+            &mut make,
+        );
         for (s, mut bag) in muls.into_iter().zip(bags) {
             let Op::Mul(c, _) = self.ops[s] else { continue };
             if bag == [s] {
@@ -692,11 +706,17 @@ fn split_coef<'n>(arena: &Arena, f: &'n [Id]) -> (Number, &'n [Id]) {
 /// frequent pair is replaced, in every bag that holds it, by one element computed once; counts
 /// are updated incrementally. `key` gives an order-independent key of a pair and whether the bag
 /// holds it negated; `make` creates (once per key) the shared element and returns what replaces
-/// the pair in a bag.
+/// the pair in a bag. `id` names the slot an element reads and `ids` the two slots of a key: in a
+/// bag whose elements read distinct slots each key occurs at most once, and replacing a pair only
+/// changes the keys of pairs that touch it, which is what the update then visits (linear in the
+/// bag's length instead of quadratic); bags with a repeated slot (powers `x·x`, or a shared
+/// element equal to a term already there) are recounted whole.
 fn extract_pairs<E, K>(
     p: &mut StraightLine,
     bags: &mut [Vec<E>],
     key: impl Fn(&E, &E) -> (K, bool),
+    id: impl Fn(&E) -> Slot,
+    ids: impl Fn(&K) -> (Slot, Slot),
     make: &mut dyn FnMut(&mut StraightLine, &K, &E, &E, bool) -> E,
 ) where
     E: Clone,
@@ -732,6 +752,12 @@ fn extract_pairs<E, K>(
         }
         out
     };
+    let distinct_slots = |bag: &[E]| -> bool {
+        let mut s: Vec<Slot> = bag.iter().map(&id).collect();
+        s.sort_unstable();
+        s.windows(2).all(|w| w[0] != w[1])
+    };
+    let mut distinct: Vec<bool> = bags.iter().map(|b| distinct_slots(b)).collect();
     for (b, bag) in bags.iter().enumerate() {
         for (k, n) in pairs_of(bag) {
             *counts.entry(k).or_insert(0) += n;
@@ -753,6 +779,79 @@ fn extract_pairs<E, K>(
         hs.sort_unstable();
         hs.dedup();
         for b in hs {
+            if distinct[b] {
+                // the key's one occurrence, if the bag still holds it
+                let (u, w) = ids(&k);
+                let bag = &bags[b];
+                let pu = bag.iter().position(|e| id(e) == u);
+                let pw = bag.iter().position(|e| id(e) == w);
+                let (Some(pu), Some(pw)) = (pu, pw) else {
+                    continue;
+                };
+                let (i, j) = (pu.min(pw), pu.max(pw));
+                let (x, y) = (bag[i].clone(), bag[j].clone());
+                let (kx, flip) = key(&x, &y);
+                if kx != k {
+                    continue;
+                }
+                // pairs that lose an element: (x, y) itself and those of x or y with the rest
+                if let Some(c) = counts.get_mut(&k) {
+                    *c -= 1;
+                }
+                for (e, other) in bag.iter().enumerate() {
+                    if e == i || e == j {
+                        continue;
+                    }
+                    for lost in [&x, &y] {
+                        let old = key(lost, other).0;
+                        if let Some(c) = counts.get_mut(&old) {
+                            *c -= 1;
+                            if *c >= 2 {
+                                heap.push((*c, Reverse(old)));
+                            }
+                        }
+                    }
+                }
+                let repl = make(p, &k, &x, &y, flip);
+                let bag = &mut bags[b];
+                bag.remove(j);
+                bag.remove(i);
+                let r = id(&repl);
+                if bag.iter().any(|e| id(e) == r) {
+                    // the shared element is already a term of this bag: recount it whole
+                    for (old, m) in pairs_of(bag) {
+                        if let Some(c) = counts.get_mut(&old) {
+                            *c -= m;
+                        }
+                    }
+                    bag.push(repl);
+                    distinct[b] = false;
+                    for (new, m) in pairs_of(&bags[b]) {
+                        let c = counts.entry(new).or_insert(0);
+                        *c += m;
+                        if *c >= 2 {
+                            heap.push((*c, Reverse(new)));
+                        }
+                        holders.entry(new).or_default().push(b);
+                    }
+                    continue;
+                }
+                bag.push(repl);
+                let bag = &bags[b];
+                let Some((last, rest)) = bag.split_last() else {
+                    continue;
+                };
+                for other in rest {
+                    let new = key(other, last).0;
+                    let c = counts.entry(new).or_insert(0);
+                    *c += 1;
+                    if *c >= 2 {
+                        heap.push((*c, Reverse(new)));
+                    }
+                    holders.entry(new).or_default().push(b);
+                }
+                continue;
+            }
             let before = pairs_of(&bags[b]);
             if !before.iter().any(|(x, _)| *x == k) {
                 continue;
