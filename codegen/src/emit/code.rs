@@ -2,12 +2,19 @@
 //! (common-subexpression elimination is free on a hash-consed DAG), single-use nodes are inlined,
 //! sines and cosines of the same angle are computed together with `sin_cos`, and operator
 //! precedence is handled here so the printed code carries no redundant parentheses.
+//!
+//! Statements and expressions are built as `syn` trees, shaped exactly as `syn` parses the
+//! tokens they print as (`a * b * c` is `(a * b) * c`, `-a * b` is `(-a) * b`), and reach the
+//! module either as tokens or, when the flavour carries a [`Splices`] store, as placeholders
+//! filled in at formatting (see [`super::splice`]).
 
+use super::splice::Splices;
 use super::straight_line::{Op, Slot, StraightLine, Term};
 use crate::expr::{Arena, Id, Number, Var};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
-use quote::quote;
+use quote::{ToTokens, quote};
 use rustc_hash::FxHashMap as HashMap;
+use syn::{BinOp, Expr};
 
 /// How generated code spells its scalar type and elementary functions (std/no_std, f64/f32).
 #[derive(Debug, Clone)]
@@ -28,6 +35,9 @@ pub struct Flavor {
     pub mul_add: Option<TokenStream>,
     /// `use` items that bring the runtime's elementary functions into a generated module.
     pub prelude: TokenStream,
+    /// Where lowered bodies are kept as syntax trees until the module is formatted (`None`:
+    /// [`lower`] returns plain tokens).
+    pub splices: Option<Splices>,
 }
 
 impl Flavor {
@@ -80,7 +90,15 @@ impl Flavor {
             sqrt,
             mul_add,
             prelude,
+            splices: None,
         }
+    }
+
+    /// The same flavour with a fresh [`Splices`] store: what [`lower`] returns is placeholders,
+    /// to be filled by [`Splices::file`].
+    pub fn spliced(mut self) -> Self {
+        self.splices = Some(Splices::default());
+        self
     }
 }
 
@@ -130,14 +148,22 @@ pub fn lower(
     let order = prog.order();
     let uses = prog.uses(&order);
     let ready = prog.ready_times(&order);
+    let path = |ts: &TokenStream| parse_expr(ts.clone());
     let mut l = Lowerer {
         prog: &prog,
         ready,
         leaf,
+        leaves: HashMap::default(),
         names: HashMap::default(),
+        head: Vec::new(),
         stmts: Vec::new(),
         counter: 0,
-        flavor,
+        fns: Fns {
+            sin_cos: path(&flavor.sin_cos),
+            sign: path(&flavor.sign),
+            sqrt: path(&flavor.sqrt),
+            mul_add: flavor.mul_add.as_ref().map(path),
+        },
         angle_sep: if prog
             .ops
             .iter()
@@ -203,14 +229,14 @@ pub fn lower(
                 let (sn, cn) = l.trig_names(x);
                 let sp = match si {
                     Some(si) => {
-                        l.names.insert(si, quote! { #sn });
+                        l.names.insert(si, ident_expr(&sn));
                         quote! { #sn }
                     }
                     None => quote! { _ },
                 };
                 let cp = match co {
                     Some(co) => {
-                        l.names.insert(co, quote! { #cn });
+                        l.names.insert(co, ident_expr(&cn));
                         quote! { #cn }
                     }
                     None => quote! { _ },
@@ -221,7 +247,11 @@ pub fn lower(
                 l.names.entry(x).or_insert_with(|| v.clone());
                 vals.push(v);
             }
-            l.stmts
+            // the call stays in tokens, where the dispatcher looks for it (see `multiversion`),
+            // after the merged angles it reads
+            l.head
+                .extend(l.stmts.drain(..).map(|s| s.to_token_stream()));
+            l.head
                 .push(quote! { let [#(#pats),*] = #batch([#(#vals),*]); });
         }
     }
@@ -233,36 +263,51 @@ pub fn lower(
             let (sn_slot, cn_slot) = pairs.get(&x).copied().unwrap_or((None, None));
             let (sn, cn) = l.trig_names(x);
             let arg = l.expr(x, Prec::Sum);
-            let sc = l.flavor.sin_cos.clone();
-            match (sn_slot, cn_slot) {
+            let sc = l.fns.sin_cos.clone();
+            let stmt: syn::Stmt = match (sn_slot, cn_slot) {
                 (Some(si), Some(co)) => {
-                    l.stmts.push(quote! { let (#sn, #cn) = #sc(#arg); });
-                    l.names.insert(si, quote! { #sn });
-                    l.names.insert(co, quote! { #cn });
+                    l.names.insert(si, ident_expr(&sn));
+                    l.names.insert(co, ident_expr(&cn));
+                    syn::parse_quote! { let (#sn, #cn) = #sc(#arg); }
                 }
                 (Some(si), None) => {
-                    l.stmts.push(quote! { let #sn = #sc(#arg).0; });
-                    l.names.insert(si, quote! { #sn });
+                    l.names.insert(si, ident_expr(&sn));
+                    syn::parse_quote! { let #sn = #sc(#arg).0; }
                 }
                 (_, _) => {
-                    l.stmts.push(quote! { let #cn = #sc(#arg).1; });
-                    l.names.insert(s, quote! { #cn });
+                    l.names.insert(s, ident_expr(&cn));
+                    syn::parse_quote! { let #cn = #sc(#arg).1; }
                 }
-            }
+            };
+            l.stmts.push(stmt);
             continue;
         }
         l.bind(s, flat);
     }
-    let outs = prog.outputs.iter().map(|&o| l.expr(o, Prec::Sum)).collect();
-    let mut stmts = l.stmts;
+    let outs: Vec<Expr> = prog.outputs.iter().map(|&o| l.expr(o, Prec::Sum)).collect();
+    let mut head = l.head;
     if flat {
         let n = Literal::usize_unsuffixed(l.counter.max(1));
         let t = &flavor.t;
-        stmts.insert(0, quote! { let mut x: [#t; #n] = [0.0; #n]; });
+        head.insert(0, quote! { let mut x: [#t; #n] = [0.0; #n]; });
     }
-    Lowered {
-        stmts,
-        outputs: outs,
+    match &flavor.splices {
+        Some(sp) => {
+            if !l.stmts.is_empty() {
+                head.push(sp.stmts(l.stmts));
+            }
+            Lowered {
+                stmts: head,
+                outputs: outs.into_iter().map(|e| sp.expr(e)).collect(),
+            }
+        }
+        None => {
+            head.extend(l.stmts.iter().map(ToTokens::to_token_stream));
+            Lowered {
+                stmts: head,
+                outputs: outs.iter().map(ToTokens::to_token_stream).collect(),
+            }
+        }
     }
 }
 
@@ -287,15 +332,27 @@ fn angle_sum(prog: &StraightLine, x: Slot) -> Option<Vec<u32>> {
     }
 }
 
+/// The flavour's elementary functions as expressions.
+struct Fns {
+    sin_cos: Expr,
+    sign: Expr,
+    sqrt: Expr,
+    mul_add: Option<Expr>,
+}
+
 struct Lowerer<'a> {
     prog: &'a StraightLine,
     /// When each slot's value is ready ([`StraightLine::ready_times`]).
     ready: Vec<u32>,
     leaf: &'a dyn Fn(Var) -> TokenStream,
-    names: HashMap<Slot, TokenStream>,
-    stmts: Vec<TokenStream>,
+    /// The spelling of each variable met so far.
+    leaves: HashMap<Var, Expr>,
+    names: HashMap<Slot, Expr>,
+    /// Statements kept as tokens, before the others (the batched sines and cosines).
+    head: Vec<TokenStream>,
+    stmts: Vec<syn::Stmt>,
     counter: usize,
-    flavor: &'a Flavor,
+    fns: Fns,
     /// Separator of coordinate numbers in the names of merged angles: `s23`, or `s2_3` once a
     /// coordinate number of the function has two digits.
     angle_sep: &'static str,
@@ -308,13 +365,37 @@ impl Lowerer<'_> {
         let k = self.counter;
         self.counter += 1;
         if flat {
-            let i = Literal::usize_unsuffixed(k);
-            self.stmts.push(quote! { x[#i] = #e; });
-            self.names.insert(s, quote! { x[#i] });
+            let place = scratch(k);
+            self.stmts.push(syn::Stmt::Expr(
+                Expr::Assign(syn::ExprAssign {
+                    attrs: Vec::new(),
+                    left: Box::new(place.clone()),
+                    eq_token: Default::default(),
+                    right: Box::new(e),
+                }),
+                Some(Default::default()),
+            ));
+            self.names.insert(s, place);
         } else {
             let name = Ident::new(&format!("x{k}"), Span::call_site());
-            self.stmts.push(quote! { let #name = #e; });
-            self.names.insert(s, quote! { #name });
+            self.stmts.push(syn::Stmt::Local(syn::Local {
+                attrs: Vec::new(),
+                let_token: Default::default(),
+                pat: syn::Pat::Ident(syn::PatIdent {
+                    attrs: Vec::new(),
+                    by_ref: None,
+                    mutability: None,
+                    ident: name.clone(),
+                    subpat: None,
+                }),
+                init: Some(syn::LocalInit {
+                    eq_token: Default::default(),
+                    expr: Box::new(e),
+                    diverge: None,
+                }),
+                semi_token: Default::default(),
+            }));
+            self.names.insert(s, ident_expr(&name));
         }
     }
 
@@ -338,80 +419,83 @@ impl Lowerer<'_> {
     }
 
     /// The expression for slot `s` in a context of precedence `ctx` (parenthesized if weaker).
-    fn expr(&mut self, s: Slot, ctx: Prec) -> TokenStream {
+    fn expr(&mut self, s: Slot, ctx: Prec) -> Expr {
         if let Some(n) = self.names.get(&s) {
             return n.clone();
         }
         self.expr_node(s, ctx)
     }
 
-    fn expr_node(&mut self, s: Slot, ctx: Prec) -> TokenStream {
-        let (ts, p) = self.build(s);
-        if p < ctx {
-            quote! { (#ts) }
-        } else {
-            ts
-        }
+    fn expr_node(&mut self, s: Slot, ctx: Prec) -> Expr {
+        let (e, p) = self.build(s);
+        if p < ctx { paren(e) } else { e }
     }
 
-    fn build(&mut self, s: Slot) -> (TokenStream, Prec) {
+    fn leaf(&mut self, v: Var) -> Expr {
+        if let Some(e) = self.leaves.get(&v) {
+            return e.clone();
+        }
+        let e = parse_expr((self.leaf)(v));
+        self.leaves.insert(v, e.clone());
+        e
+    }
+
+    fn build(&mut self, s: Slot) -> (Expr, Prec) {
         let prog = self.prog;
         match &prog.ops[s] {
             Op::Num(n) => {
                 let v = n.to_f64();
                 if v < 0.0 {
-                    let lit = float_lit(-v);
-                    (quote! { -#lit }, Prec::Unary)
+                    (neg(lit(-v)), Prec::Unary)
                 } else {
-                    (float_lit(v), Prec::Atom)
+                    (lit(v), Prec::Atom)
                 }
             }
-            Op::Var(v) => ((self.leaf)(*v), Prec::Atom),
+            Op::Var(v) => (self.leaf(*v), Prec::Atom),
             Op::Add(terms) => {
                 // earliest operands first, so the latest one enters last
                 let mut terms = terms.clone();
                 terms.sort_by_key(|t| self.ready[t.slot]);
                 let terms = &terms;
-                if let Some(fma) = self.flavor.mul_add.clone() {
+                if let Some(fma) = self.fns.mul_add.clone() {
                     if let Some(r) = self.fused_sum(terms, &fma) {
                         return r;
                     }
                 }
-                let items: Vec<(bool, TokenStream)> =
+                let items: Vec<(bool, Expr)> =
                     terms.iter().map(|t| self.term(t.coef, t.slot)).collect();
                 (signed_sum(items), Prec::Sum)
             }
             Op::Mul(c, f) => {
-                let (neg, ts) = self.product(*c, f);
+                let (neg, e) = self.product(*c, f);
                 if neg {
-                    (negated(ts), Prec::Unary)
+                    (negated(e), Prec::Unary)
                 } else {
-                    (ts, Prec::Product)
+                    (e, Prec::Product)
                 }
             }
             Op::Sin(x) => {
                 let a = self.expr(*x, Prec::Sum);
-                let f = &self.flavor.sin_cos;
-                (quote! { #f(#a).0 }, Prec::Atom)
+                (field(call(&self.fns.sin_cos, vec![a]), 0), Prec::Atom)
             }
             Op::Cos(x) => {
                 let a = self.expr(*x, Prec::Sum);
-                let f = &self.flavor.sin_cos;
-                (quote! { #f(#a).1 }, Prec::Atom)
+                (field(call(&self.fns.sin_cos, vec![a]), 1), Prec::Atom)
             }
             Op::Sqrt(x) => {
                 let a = self.expr(*x, Prec::Sum);
-                let f = &self.flavor.sqrt;
-                (quote! { #f(#a) }, Prec::Atom)
+                (call(&self.fns.sqrt, vec![a]), Prec::Atom)
             }
             Op::Recip(x) => {
                 let a = self.expr(*x, Prec::Unary);
-                (quote! { 1.0 / #a }, Prec::Product)
+                (
+                    join(lit(1.0), BinOp::Div(Default::default()), a),
+                    Prec::Product,
+                )
             }
             Op::Sign(x) => {
                 let a = self.expr(*x, Prec::Sum);
-                let f = &self.flavor.sign;
-                (quote! { #f(#a) }, Prec::Atom)
+                (call(&self.fns.sign, vec![a]), Prec::Atom)
             }
         }
     }
@@ -421,7 +505,7 @@ impl Lowerer<'_> {
     /// chains of at most [`FMA_CHAIN`] products added together at the end: the chains are
     /// independent (the CPU overlaps them instead of waiting on each FMA's latency) and the
     /// formatted source stays shallow. `None` if no term is a product.
-    fn fused_sum(&mut self, terms: &[Term], fma: &TokenStream) -> Option<(TokenStream, Prec)> {
+    fn fused_sum(&mut self, terms: &[Term], fma: &Expr) -> Option<(Expr, Prec)> {
         let mut prods: Vec<(bool, Vec<Piece>, Slot)> = Vec::new();
         let mut rest: Vec<&Term> = Vec::new();
         for t in terms {
@@ -433,7 +517,7 @@ impl Lowerer<'_> {
         if prods.is_empty() {
             return None;
         }
-        let plain: Vec<(bool, TokenStream)> = match rest.as_slice() {
+        let plain: Vec<(bool, Expr)> = match rest.as_slice() {
             // a lone unit term is a whole argument: no parentheses
             [t] if t.coef.is_one() => vec![(false, self.expr(t.slot, Prec::Sum))],
             _ => rest.iter().map(|t| self.term(t.coef, t.slot)).collect(),
@@ -452,28 +536,27 @@ impl Lowerer<'_> {
         if chains.len() == 1 {
             return chains.pop().map(|c| (c, Prec::Atom));
         }
-        Some((quote! { #(#chains)+* }, Prec::Sum))
+        let mut chains = chains.into_iter();
+        let first = chains.next()?;
+        let sum = chains.fold(first, |acc, c| join(acc, BinOp::Add(Default::default()), c));
+        Some((sum, Prec::Sum))
     }
 
     /// One chain of `mul_add`s adding `prods` to `start` (or to the first product).
     fn fma_chain(
         &mut self,
-        start: Option<TokenStream>,
+        start: Option<Expr>,
         mut prods: Vec<(bool, Vec<Piece>, Slot)>,
-        fma: &TokenStream,
-    ) -> TokenStream {
+        fma: &Expr,
+    ) -> Expr {
         let mut acc = match start {
             Some(s) => s,
             None => {
                 let (neg, x, y) = prods.remove(0);
                 let x = self.pieces(&x, Prec::Product);
                 let y = self.expr(y, Prec::Product);
-                if neg {
-                    let x = negated(x);
-                    quote! { #x * #y }
-                } else {
-                    quote! { #x * #y }
-                }
+                let x = if neg { negated(x) } else { x };
+                join(x, BinOp::Mul(Default::default()), y)
             }
         };
         for (neg, x, y) in prods {
@@ -482,19 +565,17 @@ impl Lowerer<'_> {
                 Some(Piece::Lit(v)) => Some(*v),
                 _ => None,
             };
-            acc = if let (true, Some(v)) = (neg, lead) {
+            let x = if let (true, Some(v)) = (neg, lead) {
                 // a negative constant factor is written as a negative literal
                 let mut x = x;
                 x[0] = Piece::Lit(-v);
-                let x = self.pieces(&x, Prec::Sum);
-                quote! { #fma(#x, #y, #acc) }
+                self.pieces(&x, Prec::Sum)
             } else if neg {
-                let x = negated(self.pieces(&x, Prec::Unary));
-                quote! { #fma(#x, #y, #acc) }
+                negated(self.pieces(&x, Prec::Unary))
             } else {
-                let x = self.pieces(&x, Prec::Sum);
-                quote! { #fma(#x, #y, #acc) }
+                self.pieces(&x, Prec::Sum)
             };
+            acc = call(fma, vec![x, y, acc]);
         }
         acc
     }
@@ -531,63 +612,66 @@ impl Lowerer<'_> {
     }
 
     /// A product of pieces in a context of precedence `ctx`.
-    fn pieces(&mut self, p: &[Piece], ctx: Prec) -> TokenStream {
+    fn pieces(&mut self, p: &[Piece], ctx: Prec) -> Expr {
         if let [Piece::Slot(x)] = p {
             return self.expr(*x, ctx);
         }
-        let mut ts = TokenStream::new();
-        for (i, piece) in p.iter().enumerate() {
-            if i > 0 {
-                ts.extend(quote! { * });
-            }
-            ts.extend(match piece {
-                Piece::Lit(v) => float_lit(*v),
+        let mut acc: Option<Expr> = None;
+        for piece in p {
+            let e = match piece {
+                Piece::Lit(v) => lit(*v),
                 Piece::Slot(x) => self.expr(*x, Prec::Product),
+            };
+            acc = Some(match acc {
+                None => e,
+                Some(a) => join(a, BinOp::Mul(Default::default()), e),
             });
         }
-        if Prec::Product < ctx {
-            quote! { (#ts) }
-        } else {
-            ts
-        }
+        let e = acc.unwrap_or_else(|| lit(1.0));
+        if Prec::Product < ctx { paren(e) } else { e }
     }
 
-    /// A term `c·x` of a sum without its sign, in product precedence: `(negative?, tokens)`.
-    fn term(&mut self, c: Number, s: Slot) -> (bool, TokenStream) {
+    /// A term `c·x` of a sum without its sign, in product precedence: `(negative?, expression)`.
+    fn term(&mut self, c: Number, s: Slot) -> (bool, Expr) {
         let neg = c.is_negative();
         let c = if neg { c.neg() } else { c };
         if self.prog.is_one(s) {
-            return (neg, float_lit(c.to_f64()));
+            return (neg, lit(c.to_f64()));
         }
         if self.names.contains_key(&s) || !matches!(self.prog.ops[s], Op::Mul(..)) {
             let x = self.expr(s, Prec::Product);
             return if c.is_one() {
                 (neg, x)
             } else {
-                let lit = float_lit(c.to_f64());
-                (neg, quote! { #lit * #x })
+                (
+                    neg,
+                    join(lit(c.to_f64()), BinOp::Mul(Default::default()), x),
+                )
             };
         }
         let Op::Mul(k, f) = &self.prog.ops[s] else {
             unreachable!("checked above")
         };
-        let (n2, ts) = self.product(*k, f);
+        let (n2, e) = self.product(*k, f);
         if c.is_one() {
-            (neg != n2, ts)
+            (neg != n2, e)
         } else {
-            let lit = float_lit(c.to_f64());
-            (neg != n2, quote! { #lit * #ts })
+            (
+                neg != n2,
+                join(lit(c.to_f64()), BinOp::Mul(Default::default()), e),
+            )
         }
     }
 
-    /// `c · Π f` without its sign: `(negative?, tokens)`; unnamed reciprocals become divisions.
-    fn product(&mut self, c: Number, f: &[Slot]) -> (bool, TokenStream) {
+    /// `c · Π f` without its sign: `(negative?, expression)`; unnamed reciprocals become
+    /// divisions.
+    fn product(&mut self, c: Number, f: &[Slot]) -> (bool, Expr) {
         let mut neg = c.is_negative();
         let c = if neg { c.neg() } else { c };
-        let mut num: Vec<TokenStream> = Vec::new();
-        let mut den: Vec<TokenStream> = Vec::new();
+        let mut num: Vec<Expr> = Vec::new();
+        let mut den: Vec<Expr> = Vec::new();
         if !c.is_one() {
-            num.push(float_lit(c.to_f64()));
+            num.push(lit(c.to_f64()));
         }
         for &x in f {
             match &self.prog.ops[x] {
@@ -599,66 +683,198 @@ impl Lowerer<'_> {
                 // (never `--a * b`)
                 Op::Mul(k, g) if !self.names.contains_key(&x) => {
                     let (k, g) = (*k, g.clone());
-                    let (n2, ts) = self.product(k, &g);
+                    let (n2, e) = self.product(k, &g);
                     neg ^= n2;
-                    num.push(ts);
+                    num.push(e);
                 }
                 _ => num.push(self.expr(x, Prec::Product)),
             }
         }
-        let mut ts = TokenStream::new();
-        if num.is_empty() {
-            ts.extend(quote! { 1.0 });
+        let mut num = num.into_iter();
+        let mut acc = num.next().unwrap_or_else(|| lit(1.0));
+        for e in num {
+            acc = join(acc, BinOp::Mul(Default::default()), e);
         }
-        for (k, t) in num.into_iter().enumerate() {
-            if k > 0 {
-                ts.extend(quote! { * });
-            }
-            ts.extend(t);
+        for e in den {
+            acc = join(acc, BinOp::Div(Default::default()), e);
         }
-        for t in den {
-            ts.extend(quote! { / #t });
-        }
-        (neg, ts)
+        (neg, acc)
     }
 }
 
 /// Signed terms joined into a sum, starting with a positive one (it reads better).
-fn signed_sum(mut items: Vec<(bool, TokenStream)>) -> TokenStream {
+fn signed_sum(mut items: Vec<(bool, Expr)>) -> Expr {
     if let Some(k) = items.iter().position(|(neg, _)| !neg) {
         let first = items.remove(k);
         items.insert(0, first);
     }
-    let mut out = TokenStream::new();
-    for (k, (neg, ts)) in items.into_iter().enumerate() {
-        match (k, neg) {
-            (0, true) => out.extend(negated(ts)),
-            (0, false) => out.extend(ts),
-            (_, true) => match strip_minus(&ts) {
-                Some(rest) => out.extend(quote! { + #rest }),
-                None => out.extend(quote! { - #ts }),
+    let mut out: Option<Expr> = None;
+    for (neg, e) in items {
+        out = Some(match (out, neg) {
+            (None, true) => negated(e),
+            (None, false) => e,
+            (Some(acc), true) => match strip_minus(&e) {
+                Some(rest) => join(acc, BinOp::Add(Default::default()), rest),
+                None => join(acc, BinOp::Sub(Default::default()), e),
             },
-            (_, false) => out.extend(quote! { + #ts }),
-        }
+            (Some(acc), false) => join(acc, BinOp::Add(Default::default()), e),
+        });
     }
-    out
+    out.unwrap_or_else(|| lit(0.0))
 }
 
-/// `ts` without its leading unary minus, if it has one (`-a * b` → `a * b`: the minus binds to
-/// the first factor only, so dropping it negates the whole product or power).
-fn strip_minus(ts: &TokenStream) -> Option<TokenStream> {
-    let mut it = ts.clone().into_iter();
-    match it.next() {
-        Some(proc_macro2::TokenTree::Punct(p)) if p.as_char() == '-' => Some(it.collect()),
+/// Binding strength of a binary operator (the ones lowering writes).
+fn binds(op: &BinOp) -> u8 {
+    match op {
+        BinOp::Mul(_) | BinOp::Div(_) => 2,
+        _ => 1,
+    }
+}
+
+/// `l op r` as `syn` parses the tokens `l op r`: where `r` is itself a chain of operators that
+/// bind no tighter than `op` (it was printed without parentheses), its leftmost operand joins
+/// `l` first (`a * (b * c)` printed as `a * b * c` is `(a * b) * c`); likewise a chain `l` of
+/// looser operators keeps `op` on its right operand.
+fn join(l: Expr, op: BinOp, r: Expr) -> Expr {
+    let l = match l {
+        Expr::Binary(b) if binds(&b.op) < binds(&op) => {
+            return Expr::Binary(syn::ExprBinary {
+                attrs: Vec::new(),
+                left: b.left,
+                op: b.op,
+                right: Box::new(join(*b.right, op, r)),
+            });
+        }
+        l => l,
+    };
+    match r {
+        Expr::Binary(b) if binds(&b.op) <= binds(&op) => Expr::Binary(syn::ExprBinary {
+            attrs: Vec::new(),
+            left: Box::new(join(l, op, *b.left)),
+            op: b.op,
+            right: b.right,
+        }),
+        r => Expr::Binary(syn::ExprBinary {
+            attrs: Vec::new(),
+            left: Box::new(l),
+            op,
+            right: Box::new(r),
+        }),
+    }
+}
+
+/// The expression without the unary minus its printed form starts with, if it has one (the
+/// minus of `-a * b` binds to `a`, the leftmost operand: dropping it negates the whole product).
+fn strip_minus(e: &Expr) -> Option<Expr> {
+    match e {
+        Expr::Unary(u) if matches!(u.op, syn::UnOp::Neg(_)) => Some((*u.expr).clone()),
+        Expr::Binary(b) => {
+            let left = strip_minus(&b.left)?;
+            Some(Expr::Binary(syn::ExprBinary {
+                attrs: Vec::new(),
+                left: Box::new(left),
+                op: b.op,
+                right: b.right.clone(),
+            }))
+        }
         _ => None,
     }
 }
 
-/// `-ts`, written without a double minus when `ts` already starts with one.
-fn negated(ts: TokenStream) -> TokenStream {
-    match strip_minus(&ts) {
-        Some(rest) => rest,
-        None => quote! { -#ts },
+/// The expression printed with a minus in front (`-a * b` is `(-a) * b`), without a double
+/// minus when it already starts with one.
+fn negated(e: Expr) -> Expr {
+    if let Some(rest) = strip_minus(&e) {
+        return rest;
+    }
+    match e {
+        Expr::Binary(b) => Expr::Binary(syn::ExprBinary {
+            attrs: Vec::new(),
+            left: Box::new(negated(*b.left)),
+            op: b.op,
+            right: b.right,
+        }),
+        e => neg(e),
+    }
+}
+
+/// `-e` (a unary minus on an operand).
+fn neg(e: Expr) -> Expr {
+    Expr::Unary(syn::ExprUnary {
+        attrs: Vec::new(),
+        op: syn::UnOp::Neg(Default::default()),
+        expr: Box::new(e),
+    })
+}
+
+/// `(e)`.
+fn paren(e: Expr) -> Expr {
+    Expr::Paren(syn::ExprParen {
+        attrs: Vec::new(),
+        paren_token: Default::default(),
+        expr: Box::new(e),
+    })
+}
+
+/// `f(args)`.
+fn call(f: &Expr, args: Vec<Expr>) -> Expr {
+    Expr::Call(syn::ExprCall {
+        attrs: Vec::new(),
+        func: Box::new(f.clone()),
+        paren_token: Default::default(),
+        args: args.into_iter().collect(),
+    })
+}
+
+/// `e.k` (a tuple field).
+fn field(e: Expr, k: u32) -> Expr {
+    Expr::Field(syn::ExprField {
+        attrs: Vec::new(),
+        base: Box::new(e),
+        dot_token: Default::default(),
+        member: syn::Member::Unnamed(syn::Index {
+            index: k,
+            span: Span::call_site(),
+        }),
+    })
+}
+
+/// The scratch entry `x[k]`.
+fn scratch(k: usize) -> Expr {
+    Expr::Index(syn::ExprIndex {
+        attrs: Vec::new(),
+        expr: Box::new(ident_expr(&Ident::new("x", Span::call_site()))),
+        bracket_token: Default::default(),
+        index: Box::new(Expr::Lit(syn::ExprLit {
+            attrs: Vec::new(),
+            lit: syn::Lit::Int(syn::LitInt::from(Literal::usize_unsuffixed(k))),
+        })),
+    })
+}
+
+/// A variable read by name.
+fn ident_expr(name: &Ident) -> Expr {
+    Expr::Path(syn::ExprPath {
+        attrs: Vec::new(),
+        qself: None,
+        path: name.clone().into(),
+    })
+}
+
+/// A float literal, spelled as [`float_lit`] spells it.
+fn lit(v: f64) -> Expr {
+    Expr::Lit(syn::ExprLit {
+        attrs: Vec::new(),
+        lit: syn::Lit::Float(syn::LitFloat::from(Literal::f64_unsuffixed(v))),
+    })
+}
+
+/// Tokens of a variable or function path as an expression (kept verbatim if they are not one,
+/// which the emitters never produce).
+fn parse_expr(ts: TokenStream) -> Expr {
+    match syn::parse2::<Expr>(ts.clone()) {
+        Ok(e) => e,
+        Err(_) => Expr::Verbatim(ts),
     }
 }
 

@@ -11,5 +11,6 @@ pub mod module;
 mod multiversion;
 pub mod names;
 pub mod reduced;
+pub mod splice;
 pub mod stats;
 pub mod straight_line;
