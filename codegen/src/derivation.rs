@@ -624,7 +624,11 @@ fn cheapest(
     first: impl FnOnce(&mut Arena) -> Vec<Id>,
     others: &[Build<'_>],
 ) -> Vec<Id> {
-    let all = candidates(a, first, others);
+    let mut all = candidates(a, first, others);
+    if all.iter().all(|c| *c == all[0]) {
+        // one formulation left (the others blew up or coincide): nothing to count
+        return all.swap_remove(0);
+    }
     let mut best: Option<(usize, Vec<Id>)> = None;
     for c in all {
         if best.as_ref().is_some_and(|(_, b)| *b == c) {
