@@ -545,53 +545,89 @@ impl StraightLine {
     /// Rewrite 3: pairs of terms shared by several sums, up to a common sign.
     fn share_term_pairs(&mut self) {
         let adds = self.live_adds();
-        let mut bags: Vec<Vec<Term>> = adds
+        // every weight a pair can carry (the sums' weights, their opposites, and the ±1 of the
+        // shared pairs), ranked in the order of their keys: a pair's key is four small numbers
+        // that compare as the slots and weights do
+        let one = Number::one();
+        let minus_one = Number::int(-1);
+        let mut weights: Vec<NumberKey> = vec![one.key(), minus_one.key()];
+        for &s in &adds {
+            if let Op::Add(t) = &self.ops[s] {
+                weights.extend(t.iter().flat_map(|t| [t.coef.key(), t.coef.neg().key()]));
+            }
+        }
+        weights.sort_unstable();
+        weights.dedup();
+        let rank_of: HashMap<NumberKey, u32> = weights
+            .iter()
+            .enumerate()
+            .map(|(k, w)| (*w, k as u32))
+            .collect();
+        let ranked = |t: Term| Ranked {
+            term: t,
+            rank: rank_of[&t.coef.key()],
+            neg_rank: rank_of[&t.coef.neg().key()],
+        };
+        let mut bags: Vec<Vec<Ranked>> = adds
             .iter()
             .map(|&s| match &self.ops[s] {
-                Op::Add(t) => t.clone(),
+                Op::Add(t) => t.iter().map(|&t| ranked(t)).collect(),
                 _ => Vec::new(),
             })
             .collect();
-        let key = |a: &Term, b: &Term| -> (TermPair, bool) {
-            let (a, b) = if a.slot <= b.slot { (a, b) } else { (b, a) };
-            let flip = a.coef.is_negative();
-            let (ca, cb) = if flip {
-                (a.coef.neg(), b.coef.neg())
+        let key = |a: &Ranked, b: &Ranked| -> (TermPair, bool) {
+            let (a, b) = if a.term.slot <= b.term.slot {
+                (a, b)
             } else {
-                (a.coef, b.coef)
+                (b, a)
             };
-            ((a.slot, ca.key(), b.slot, cb.key()), flip)
+            let flip = a.term.coef.is_negative();
+            let (ra, rb) = if flip {
+                (a.neg_rank, b.neg_rank)
+            } else {
+                (a.rank, b.rank)
+            };
+            ((a.term.slot as u32, ra, b.term.slot as u32, rb), flip)
         };
+        // the ranks (of the weight, of its opposite) of +1 and −1
+        let plus = (rank_of[&one.key()], rank_of[&minus_one.key()]);
+        let minus = (plus.1, plus.0);
         let mut made: HashMap<TermPair, Slot> = HashMap::default();
-        let mut make = |p: &mut StraightLine, k: &TermPair, a: &Term, b: &Term, flip: bool| {
+        let mut make = |p: &mut StraightLine, k: &TermPair, a: &Ranked, b: &Ranked, flip: bool| {
             let slot = *made.entry(*k).or_insert_with(|| {
                 let sign = |t: &Term| if flip { t.coef.neg() } else { t.coef };
                 let terms = vec![
                     Term {
-                        coef: sign(a),
-                        slot: a.slot,
+                        coef: sign(&a.term),
+                        slot: a.term.slot,
                     },
                     Term {
-                        coef: sign(b),
-                        slot: b.slot,
+                        coef: sign(&b.term),
+                        slot: b.term.slot,
                     },
                 ];
                 p.add(terms)
             });
-            Term {
-                coef: if flip { Number::int(-1) } else { Number::one() },
-                slot,
+            let (rank, neg_rank) = if flip { minus } else { plus };
+            Ranked {
+                term: Term {
+                    coef: if flip { minus_one } else { one },
+                    slot,
+                },
+                rank,
+                neg_rank,
             }
         };
         extract_pairs(
             self,
             &mut bags,
             key,
-            |t: &Term| t.slot,
-            |k: &TermPair| (k.0, k.2),
+            |t: &Ranked| t.term.slot,
+            |k: &TermPair| (k.0 as Slot, k.2 as Slot),
             &mut make,
         );
-        for (s, mut bag) in adds.into_iter().zip(bags) {
+        for (s, bag) in adds.into_iter().zip(bags) {
+            let mut bag: Vec<Term> = bag.into_iter().map(|r| r.term).collect();
             bag.sort_by_key(|t| t.slot);
             let op = match bag.as_slice() {
                 // the sum was the shared pair itself: it stays as it is
@@ -683,7 +719,17 @@ impl StraightLine {
     }
 }
 
-type TermPair = (Slot, NumberKey, Slot, NumberKey);
+/// A pair of sum terms: the lower slot, its weight's rank, the other slot, its weight's rank
+/// (weights as the first term's sign makes them; see `share_term_pairs`).
+type TermPair = (u32, u32, u32, u32);
+
+/// A term of a sum with the ranks of its weight and of the weight's opposite.
+#[derive(Debug, Clone, Copy)]
+struct Ranked {
+    term: Term,
+    rank: u32,
+    neg_rank: u32,
+}
 
 fn abs(c: Number) -> Number {
     if c.is_negative() { c.neg() } else { c }
