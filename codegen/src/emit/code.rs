@@ -8,6 +8,7 @@
 //! module either as tokens or, when the flavour carries a [`Splices`] store, as placeholders
 //! filled in at formatting (see [`super::splice`]).
 
+use super::prefetch::{Prefetch, Request};
 use super::splice::Splices;
 use super::straight_line::{Op, Slot, StraightLine, Term};
 use crate::expr::{Arena, Id, Number, Var};
@@ -38,6 +39,8 @@ pub struct Flavor {
     /// Where lowered bodies are kept as syntax trees until the module is formatted (`None`:
     /// [`lower`] returns plain tokens).
     pub splices: Option<Splices>,
+    /// Programs built ahead in parallel (see [`super::prefetch`]).
+    pub prefetch: Prefetch,
 }
 
 impl Flavor {
@@ -91,6 +94,7 @@ impl Flavor {
             mul_add,
             prelude,
             splices: None,
+            prefetch: Prefetch::default(),
         }
     }
 
@@ -144,7 +148,17 @@ pub fn lower(
     leaf: &dyn Fn(Var) -> TokenStream,
     flavor: &Flavor,
 ) -> Lowered {
-    let prog = StraightLine::new(arena, outputs);
+    let prog = match flavor.prefetch.request(outputs) {
+        Request::Recorded => {
+            // first pass of a prefetch: only the shape of the result matters
+            return Lowered {
+                stmts: Vec::new(),
+                outputs: outputs.iter().map(|_| float_lit(0.0)).collect(),
+            };
+        }
+        Request::Ready(p) => p,
+        Request::Build => StraightLine::new(arena, outputs),
+    };
     let order = prog.order();
     let uses = prog.uses(&order);
     let ready = prog.ready_times(&order);

@@ -66,21 +66,25 @@ pub fn module(
         dispatched: opts.dispatched(),
         floating: true,
     };
-    let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
-    let robot = &d.robot;
-    let nj = robot.dof();
-    let (nq, nv, njl) = (idx(nj + 7), idx(nj + 6), idx(nj));
-    let modname = ident(&robot.name);
-    let tname = ident(&names::camel_case(&robot.name));
-    let vnames = velocity_names(d);
-    let cnames = configuration_names(d);
-    let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
-    let sym_names: Vec<&str> = robot.symbols.iter().map(|s| s.name.as_str()).collect();
-    let nsym = idx(sym_names.len());
+    let tokens = super::prefetch::twice(
+        &ctx.flavor.prefetch,
+        ctx.arena,
+        || -> Result<TokenStream, syn::Error> {
+            let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
+            let robot = &d.robot;
+            let nj = robot.dof();
+            let (nq, nv, njl) = (idx(nj + 7), idx(nj + 6), idx(nj));
+            let modname = ident(&robot.name);
+            let tname = ident(&names::camel_case(&robot.name));
+            let vnames = velocity_names(d);
+            let cnames = configuration_names(d);
+            let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
+            let sym_names: Vec<&str> = robot.symbols.iter().map(|s| s.name.as_str()).collect();
+            let nsym = idx(sym_names.len());
 
-    let q_t = quote! { &SVector<#t, NQ> };
-    let v_t = quote! { &SVector<#t, NV> };
-    let methods = [
+            let q_t = quote! { &SVector<#t, NQ> };
+            let v_t = quote! { &SVector<#t, NV> };
+            let methods = [
         (
             quote! {
                 /// Inertia matrix `M(q)` (NV × NV), symmetric positive definite: the kinetic
@@ -184,28 +188,29 @@ pub fn module(
     .map(|(sig, body)| ctx.method(sig, body))
     .collect::<syn::Result<Vec<_>>>()?;
 
-    let total_mass = {
-        let Lowered { stmts, outputs } = ctx.body(&[d.total_mass], Coefs::Dynamic);
-        quote! {
-            /// Total mass of the robot (links, base, rotors).
-            pub fn total_mass(&self) -> #t { #(#stmts)* #(#outputs)* }
-        }
-    };
+            let total_mass = {
+                let Lowered { stmts, outputs } = ctx.body(&[d.total_mass], Coefs::Dynamic);
+                quote! {
+                    /// Total mass of the robot (links, base, rotors).
+                    pub fn total_mass(&self) -> #t { #(#stmts)* #(#outputs)* }
+                }
+            };
 
-    // the checked solve returns the runtime's error type
-    let forward = if !runtime {
-        quote! {}
-    } else {
-        let tau = Inputs(&["tau"]);
-        let outs: Vec<_> = d
-            .forward_dynamics
-            .iter()
-            .chain(&d.forward_pivots)
-            .copied()
-            .collect();
-        let Lowered { stmts, outputs } = ctx.lower_with(&outs, Coefs::Dynamic, &tau, nj + 6);
-        let (acc, piv) = outputs.split_at(nj + 6);
-        ctx.method(
+            // the checked solve returns the runtime's error type
+            let forward = if !runtime {
+                quote! {}
+            } else {
+                let tau = Inputs(&["tau"]);
+                let outs: Vec<_> = d
+                    .forward_dynamics
+                    .iter()
+                    .chain(&d.forward_pivots)
+                    .copied()
+                    .collect();
+                let Lowered { stmts, outputs } =
+                    ctx.lower_with(&outs, Coefs::Dynamic, &tau, nj + 6);
+                let (acc, piv) = outputs.split_at(nj + 6);
+                ctx.method(
             quote! {
                 /// Forward dynamics `a = M(q)⁻¹ (τ − c(q, v) − g(q) − τ_j)`, solved with the
                 /// `Lᵀ D L` factorization generated for this model (the base block is the root of
@@ -224,40 +229,40 @@ pub fn module(
                 ::robodyn::model::checked_solution(&pivots, a)
             },
         )?
-    };
+            };
 
-    let mut derivs = derivative_methods(&ctx, d, runtime)?;
-    derivs.extend(jet_methods(&ctx, d)?);
-    let super::floating_elastic::ElasticItems {
-        methods: elastic_methods,
-        consts: elastic_consts,
-        impls: elastic_impls,
-    } = super::floating_elastic::items(&ctx, d, &tname, runtime)?;
-    derivs.extend(elastic_methods);
+            let mut derivs = derivative_methods(&ctx, d, runtime)?;
+            derivs.extend(jet_methods(&ctx, d)?);
+            let super::floating_elastic::ElasticItems {
+                methods: elastic_methods,
+                consts: elastic_consts,
+                impls: elastic_impls,
+            } = super::floating_elastic::items(&ctx, d, &tname, runtime)?;
+            derivs.extend(elastic_methods);
 
-    let kin = frames_tokens(&ctx, d, &tname, runtime)?;
+            let kin = frames_tokens(&ctx, d, &tname, runtime)?;
 
-    let mod_doc = doc_attrs(&format!(
-        "Generated dynamics of `{}`{}.\n\nA floating-base model. Configuration `q` = ({}): the base origin in the world, its orientation as a unit quaternion `x y z w` (normalized by every function, so any nonzero multiple gives the same result), then the joints. Velocity `v` = ({}): the linear velocity of the base origin and the angular velocity, both in base coordinates, then the joint rates; `a` = `v̇` likewise. Generalized forces: the wrench on the base in base coordinates (force, then torque about its origin), then the joint forces. Gravity is given in world coordinates. This is Pinocchio's free-flyer convention. {}",
-        robot.name,
-        robot
-            .description
-            .as_ref()
-            .map(|s| format!(": {s}"))
-            .unwrap_or_default(),
-        cnames.join(", "),
-        vnames.join(", "),
-        robot
-            .source
-            .as_ref()
-            .map(|s| format!("Source: {s}."))
-            .unwrap_or_default()
-    ));
-    let type_doc = doc_attrs(&format!(
-        "The `{}` robot (floating base): its parameters and the coefficient values computed from them.",
-        robot.name
-    ));
-    let RobotItems {
+            let mod_doc = doc_attrs(&format!(
+                "Generated dynamics of `{}`{}.\n\nA floating-base model. Configuration `q` = ({}): the base origin in the world, its orientation as a unit quaternion `x y z w` (normalized by every function, so any nonzero multiple gives the same result), then the joints. Velocity `v` = ({}): the linear velocity of the base origin and the angular velocity, both in base coordinates, then the joint rates; `a` = `v̇` likewise. Generalized forces: the wrench on the base in base coordinates (force, then torque about its origin), then the joint forces. Gravity is given in world coordinates. This is Pinocchio's free-flyer convention. {}",
+                robot.name,
+                robot
+                    .description
+                    .as_ref()
+                    .map(|s| format!(": {s}"))
+                    .unwrap_or_default(),
+                cnames.join(", "),
+                vnames.join(", "),
+                robot
+                    .source
+                    .as_ref()
+                    .map(|s| format!("Source: {s}."))
+                    .unwrap_or_default()
+            ));
+            let type_doc = doc_attrs(&format!(
+                "The `{}` robot (floating base): its parameters and the coefficient values computed from them.",
+                robot.name
+            ));
+            let RobotItems {
         consts: coefficient_consts,
         types,
         accessors,
@@ -271,148 +276,154 @@ pub fn module(
             ),
         ),
     );
-    // the configuration-space operations, the traits and the checked functions use the runtime
-    // crate; code without it (no_std, f32) keeps the plain methods and a local `sign`
-    let (config_ops, trait_impls, sign_fn) = if runtime {
-        (
-            quote! {
-                /// The configuration reached from `q` by moving with constant velocity `v` for
-                /// `dt` (the base by the SE(3) exponential of its twist, Pinocchio's `integrate`).
-                pub fn integrate(&self, q: #q_t, v: #v_t, dt: #t) -> Result<SVector<#t, NQ>, ::robodyn::floating::FloatingBaseError> {
-                    ::robodyn::floating::integrate(q.as_slice(), v.as_slice(), dt).map(|x| SVector::<#t, NQ>::from_column_slice(&x))
+            // the configuration-space operations, the traits and the checked functions use the runtime
+            // crate; code without it (no_std, f32) keeps the plain methods and a local `sign`
+            let (config_ops, trait_impls, sign_fn) = if runtime {
+                (
+                    quote! {
+                        /// The configuration reached from `q` by moving with constant velocity `v` for
+                        /// `dt` (the base by the SE(3) exponential of its twist, Pinocchio's `integrate`).
+                        pub fn integrate(&self, q: #q_t, v: #v_t, dt: #t) -> Result<SVector<#t, NQ>, ::robodyn::floating::FloatingBaseError> {
+                            ::robodyn::floating::integrate(q.as_slice(), v.as_slice(), dt).map(|x| SVector::<#t, NQ>::from_column_slice(&x))
+                        }
+
+                        /// The constant velocity that moves `q0` to `q1` in unit time (the base by the
+                        /// SE(3) logarithm, Pinocchio's `difference`).
+                        pub fn difference(&self, q0: #q_t, q1: #q_t) -> Result<SVector<#t, NV>, ::robodyn::floating::FloatingBaseError> {
+                            ::robodyn::floating::difference(q0.as_slice(), q1.as_slice()).map(|x| SVector::<#t, NV>::from_column_slice(&x))
+                        }
+
+                        /// The neutral configuration: base at the origin, identity orientation, joints at 0.
+                        pub fn neutral(&self) -> SVector<#t, NQ> {
+                            SVector::<#t, NQ>::from_column_slice(&::robodyn::floating::neutral(NV))
+                        }
+                    },
+                    quote! {
+                    impl ::robodyn::model::FloatingBase<NQ, NV> for #tname {
+                        type Frame = Frame;
+                        const FRAMES: &'static [Frame] = &Frame::ALL;
+                        const COORDINATES: [&'static str; NV] = COORDINATES;
+                        fn mass_matrix(&self, q: #q_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix(self, q) }
+                        fn inverse_dynamics(&self, q: #q_t, v: #v_t, a: #v_t) -> SVector<#t, NV> { #tname::inverse_dynamics(self, q, v, a) }
+                        fn gravity(&self, q: #q_t) -> SVector<#t, NV> { #tname::gravity(self, q) }
+                        fn coriolis(&self, q: #q_t, v: #v_t) -> SVector<#t, NV> { #tname::coriolis(self, q, v) }
+                        fn coriolis_matrix(&self, q: #q_t, v: #v_t) -> SMatrix<#t, NV, NV> { #tname::coriolis_matrix(self, q, v) }
+                        fn forward_dynamics(&self, q: #q_t, v: #v_t, tau: #v_t) -> Result<SVector<#t, NV>, ::robodyn::model::DynamicsError> { #tname::forward_dynamics(self, q, v, tau) }
+                        fn pose(&self, frame: Frame, q: #q_t) -> ::robodyn::model::Pose { #tname::pose(self, frame, q) }
+                        fn jacobian(&self, frame: Frame, q: #q_t) -> SMatrix<#t, 6, NV> { #tname::jacobian(self, frame, q) }
+                        fn jacobian_dot_v(&self, frame: Frame, q: #q_t, v: #v_t) -> SVector<#t, 6> { #tname::jacobian_dot_v(self, frame, q, v) }
+                        fn centroidal_map(&self, q: #q_t) -> SMatrix<#t, 6, NV> { #tname::centroidal_map(self, q) }
+                        fn centroidal_map_dot_v(&self, q: #q_t, v: #v_t) -> SVector<#t, 6> { #tname::centroidal_map_dot_v(self, q, v) }
+                        fn center_of_mass(&self, q: #q_t) -> SVector<#t, 3> { #tname::center_of_mass(self, q) }
+                        fn center_of_mass_jacobian(&self, q: #q_t) -> SMatrix<#t, 3, NV> { #tname::center_of_mass_jacobian(self, q) }
+                        fn total_mass(&self) -> #t { #tname::total_mass(self) }
+                    }
+
+                    impl ::robodyn::model::FloatingDerivatives<NQ, NV> for #tname {
+                        fn inverse_dynamics_derivatives(&self, q: #q_t, v: #v_t, a: #v_t) -> (SMatrix<#t, NV, NV>, SMatrix<#t, NV, NV>) { #tname::inverse_dynamics_derivatives(self, q, v, a) }
+                        fn gravity_derivative(&self, q: #q_t) -> SMatrix<#t, NV, NV> { #tname::gravity_derivative(self, q) }
+                        fn mass_matrix_inverse(&self, q: #q_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix_inverse(self, q) }
+                        fn forward_dynamics_derivatives(&self, q: #q_t, v: #v_t, tau: #v_t) -> Result<(SMatrix<#t, NV, NV>, SMatrix<#t, NV, NV>, SMatrix<#t, NV, NV>), ::robodyn::model::DynamicsError> { #tname::forward_dynamics_derivatives(self, q, v, tau) }
+                        fn inverse_dynamics_jvp(&self, q: #q_t, v: #v_t, a: #v_t, dq: #v_t, dv: #v_t, da: #v_t) -> SVector<#t, NV> { #tname::inverse_dynamics_jvp(self, q, v, a, dq, dv, da) }
+                    }
+
+                    impl ::robodyn::model::FloatingTimeDerivatives<NQ, NV> for #tname {
+                        fn mass_matrix_dot(&self, q: #q_t, v: #v_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix_dot(self, q, v) }
+                        fn mass_matrix_ddot(&self, q: #q_t, v: #v_t, a: #v_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix_ddot(self, q, v, a) }
+                        fn gravity_dot(&self, q: #q_t, v: #v_t) -> SVector<#t, NV> { #tname::gravity_dot(self, q, v) }
+                        fn gravity_ddot(&self, q: #q_t, v: #v_t, a: #v_t) -> SVector<#t, NV> { #tname::gravity_ddot(self, q, v, a) }
+                        fn inverse_dynamics_jet(&self, q: #q_t, v: #v_t, a: #v_t, a_dot: #v_t, a_ddot: #v_t) -> (SVector<#t, NV>, SVector<#t, NV>, SVector<#t, NV>) { #tname::inverse_dynamics_jet(self, q, v, a, a_dot, a_ddot) }
+                    }
+
+                    #elastic_impls
+                    },
+                    quote! {},
+                )
+            } else {
+                (
+                    quote! {
+                        /// The neutral configuration: base at the origin, identity orientation, joints at 0.
+                        pub fn neutral(&self) -> SVector<#t, NQ> {
+                            let mut q = SVector::<#t, NQ>::zeros();
+                            q[6] = 1.0;
+                            q
+                        }
+                    },
+                    quote! {},
+                    quote! {
+                        /// `sign(x)` with `sign(0) = 0` (Coulomb friction).
+                        // Only models with Coulomb friction call it.
+                        #[allow(dead_code)]
+                        #[inline]
+                        fn sign(x: #t) -> #t { if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 } }
+                    },
+                )
+            };
+            let prelude = &ctx.flavor.prelude;
+            let tokens = quote! {
+                #mod_doc
+                pub mod #modname {
+                    // Parameter and coordinate names follow the model file, as in textbooks.
+                    #![allow(non_snake_case)]
+                    // Geometry and inertia from data files carry all the digits they were given.
+                    #![allow(clippy::excessive_precision)]
+                    // Numeric model values such as 1.5707963 are data, not approximations of constants.
+                    #![allow(clippy::approx_constant)]
+                    // Straight-line code from a symbolic derivation: long bodies, many locals.
+                    #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
+                    // Terms come out of the symbolic engine in canonical order, `-x + y` included.
+                    #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
+                    // `let` bindings keep the symbolic structure visible even when used once.
+                    #![allow(clippy::let_and_return)]
+                    #![allow(clippy::type_complexity, clippy::too_many_arguments)]
+                    #![allow(unused_variables)]
+
+                    use #na::{SMatrix, SVector};
+                    #prelude
+                    #sign_fn
+
+                    /// Number of configuration entries (7 for the base, then the joints).
+                    pub const NQ: usize = #nq;
+                    /// Number of velocity coordinates (6 for the base, then the joints).
+                    pub const NV: usize = #nv;
+                    /// Number of joint (and motor) coordinates.
+                    pub const NJ: usize = #njl;
+                    /// Names of the configuration entries, in order.
+                    pub const CONFIGURATION: [&str; NQ] = [#(#cnames),*];
+                    /// Names of the velocity coordinates, in order (the rows of `M`, `τ`, `J`'s columns).
+                    pub const COORDINATES: [&str; NV] = [#(#vnames),*];
+                    /// Names of the symbolic parameters (the fields of [`Params`]).
+                    pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
+                    #elastic_consts
+                    #coefficient_consts
+
+                    #types
+
+                    impl #tname {
+                        #accessors
+
+                        #(#methods)*
+
+                        #total_mass
+
+                        #forward
+
+                        #(#derivs)*
+
+                        #config_ops
+                    }
+
+                    #kin
+
+                    #trait_impls
                 }
-
-                /// The constant velocity that moves `q0` to `q1` in unit time (the base by the
-                /// SE(3) logarithm, Pinocchio's `difference`).
-                pub fn difference(&self, q0: #q_t, q1: #q_t) -> Result<SVector<#t, NV>, ::robodyn::floating::FloatingBaseError> {
-                    ::robodyn::floating::difference(q0.as_slice(), q1.as_slice()).map(|x| SVector::<#t, NV>::from_column_slice(&x))
-                }
-
-                /// The neutral configuration: base at the origin, identity orientation, joints at 0.
-                pub fn neutral(&self) -> SVector<#t, NQ> {
-                    SVector::<#t, NQ>::from_column_slice(&::robodyn::floating::neutral(NV))
-                }
-            },
-            quote! {
-            impl ::robodyn::model::FloatingBase<NQ, NV> for #tname {
-                type Frame = Frame;
-                const FRAMES: &'static [Frame] = &Frame::ALL;
-                const COORDINATES: [&'static str; NV] = COORDINATES;
-                fn mass_matrix(&self, q: #q_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix(self, q) }
-                fn inverse_dynamics(&self, q: #q_t, v: #v_t, a: #v_t) -> SVector<#t, NV> { #tname::inverse_dynamics(self, q, v, a) }
-                fn gravity(&self, q: #q_t) -> SVector<#t, NV> { #tname::gravity(self, q) }
-                fn coriolis(&self, q: #q_t, v: #v_t) -> SVector<#t, NV> { #tname::coriolis(self, q, v) }
-                fn coriolis_matrix(&self, q: #q_t, v: #v_t) -> SMatrix<#t, NV, NV> { #tname::coriolis_matrix(self, q, v) }
-                fn forward_dynamics(&self, q: #q_t, v: #v_t, tau: #v_t) -> Result<SVector<#t, NV>, ::robodyn::model::DynamicsError> { #tname::forward_dynamics(self, q, v, tau) }
-                fn pose(&self, frame: Frame, q: #q_t) -> ::robodyn::model::Pose { #tname::pose(self, frame, q) }
-                fn jacobian(&self, frame: Frame, q: #q_t) -> SMatrix<#t, 6, NV> { #tname::jacobian(self, frame, q) }
-                fn jacobian_dot_v(&self, frame: Frame, q: #q_t, v: #v_t) -> SVector<#t, 6> { #tname::jacobian_dot_v(self, frame, q, v) }
-                fn centroidal_map(&self, q: #q_t) -> SMatrix<#t, 6, NV> { #tname::centroidal_map(self, q) }
-                fn centroidal_map_dot_v(&self, q: #q_t, v: #v_t) -> SVector<#t, 6> { #tname::centroidal_map_dot_v(self, q, v) }
-                fn center_of_mass(&self, q: #q_t) -> SVector<#t, 3> { #tname::center_of_mass(self, q) }
-                fn center_of_mass_jacobian(&self, q: #q_t) -> SMatrix<#t, 3, NV> { #tname::center_of_mass_jacobian(self, q) }
-                fn total_mass(&self) -> #t { #tname::total_mass(self) }
-            }
-
-            impl ::robodyn::model::FloatingDerivatives<NQ, NV> for #tname {
-                fn inverse_dynamics_derivatives(&self, q: #q_t, v: #v_t, a: #v_t) -> (SMatrix<#t, NV, NV>, SMatrix<#t, NV, NV>) { #tname::inverse_dynamics_derivatives(self, q, v, a) }
-                fn gravity_derivative(&self, q: #q_t) -> SMatrix<#t, NV, NV> { #tname::gravity_derivative(self, q) }
-                fn mass_matrix_inverse(&self, q: #q_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix_inverse(self, q) }
-                fn forward_dynamics_derivatives(&self, q: #q_t, v: #v_t, tau: #v_t) -> Result<(SMatrix<#t, NV, NV>, SMatrix<#t, NV, NV>, SMatrix<#t, NV, NV>), ::robodyn::model::DynamicsError> { #tname::forward_dynamics_derivatives(self, q, v, tau) }
-                fn inverse_dynamics_jvp(&self, q: #q_t, v: #v_t, a: #v_t, dq: #v_t, dv: #v_t, da: #v_t) -> SVector<#t, NV> { #tname::inverse_dynamics_jvp(self, q, v, a, dq, dv, da) }
-            }
-
-            impl ::robodyn::model::FloatingTimeDerivatives<NQ, NV> for #tname {
-                fn mass_matrix_dot(&self, q: #q_t, v: #v_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix_dot(self, q, v) }
-                fn mass_matrix_ddot(&self, q: #q_t, v: #v_t, a: #v_t) -> SMatrix<#t, NV, NV> { #tname::mass_matrix_ddot(self, q, v, a) }
-                fn gravity_dot(&self, q: #q_t, v: #v_t) -> SVector<#t, NV> { #tname::gravity_dot(self, q, v) }
-                fn gravity_ddot(&self, q: #q_t, v: #v_t, a: #v_t) -> SVector<#t, NV> { #tname::gravity_ddot(self, q, v, a) }
-                fn inverse_dynamics_jet(&self, q: #q_t, v: #v_t, a: #v_t, a_dot: #v_t, a_ddot: #v_t) -> (SVector<#t, NV>, SVector<#t, NV>, SVector<#t, NV>) { #tname::inverse_dynamics_jet(self, q, v, a, a_dot, a_ddot) }
-            }
-
-            #elastic_impls
-            },
-            quote! {},
-        )
-    } else {
-        (
-            quote! {
-                /// The neutral configuration: base at the origin, identity orientation, joints at 0.
-                pub fn neutral(&self) -> SVector<#t, NQ> {
-                    let mut q = SVector::<#t, NQ>::zeros();
-                    q[6] = 1.0;
-                    q
-                }
-            },
-            quote! {},
-            quote! {
-                /// `sign(x)` with `sign(0) = 0` (Coulomb friction).
-                // Only models with Coulomb friction call it.
-                #[allow(dead_code)]
-                #[inline]
-                fn sign(x: #t) -> #t { if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 } }
-            },
-        )
-    };
-    let prelude = &ctx.flavor.prelude;
-    let tokens = quote! {
-        #mod_doc
-        pub mod #modname {
-            // Parameter and coordinate names follow the model file, as in textbooks.
-            #![allow(non_snake_case)]
-            // Geometry and inertia from data files carry all the digits they were given.
-            #![allow(clippy::excessive_precision)]
-            // Numeric model values such as 1.5707963 are data, not approximations of constants.
-            #![allow(clippy::approx_constant)]
-            // Straight-line code from a symbolic derivation: long bodies, many locals.
-            #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
-            // Terms come out of the symbolic engine in canonical order, `-x + y` included.
-            #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
-            // `let` bindings keep the symbolic structure visible even when used once.
-            #![allow(clippy::let_and_return)]
-            #![allow(clippy::type_complexity, clippy::too_many_arguments)]
-            #![allow(unused_variables)]
-
-            use #na::{SMatrix, SVector};
-            #prelude
-            #sign_fn
-
-            /// Number of configuration entries (7 for the base, then the joints).
-            pub const NQ: usize = #nq;
-            /// Number of velocity coordinates (6 for the base, then the joints).
-            pub const NV: usize = #nv;
-            /// Number of joint (and motor) coordinates.
-            pub const NJ: usize = #njl;
-            /// Names of the configuration entries, in order.
-            pub const CONFIGURATION: [&str; NQ] = [#(#cnames),*];
-            /// Names of the velocity coordinates, in order (the rows of `M`, `τ`, `J`'s columns).
-            pub const COORDINATES: [&str; NV] = [#(#vnames),*];
-            /// Names of the symbolic parameters (the fields of [`Params`]).
-            pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
-            #elastic_consts
-            #coefficient_consts
-
-            #types
-
-            impl #tname {
-                #accessors
-
-                #(#methods)*
-
-                #total_mass
-
-                #forward
-
-                #(#derivs)*
-
-                #config_ops
-            }
-
-            #kin
-
-            #trait_impls
-        }
-    };
+            };
+            Ok(tokens)
+        },
+    )?;
+    let robot = &d.robot;
+    let vnames = velocity_names(d);
+    let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
     progress(Stage::Formatting);
     let file = super::module::splice_file(&ctx.flavor, tokens)?;
     let body = prettyplease::unparse(&file);

@@ -431,26 +431,30 @@ pub fn module_with_progress(
         dispatched: opts.dispatched(),
         floating: false,
     };
-    let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
-    let robot = &d.robot;
-    let nq = idx(robot.dof());
-    let modname = ident(&robot.name);
-    let tname = ident(&names::camel_case(&robot.name));
-    let coords = robot.coordinate_names();
-    let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
-    let sym_names: Vec<&str> = robot.symbols.iter().map(|s| s.name.as_str()).collect();
-    let nsym = idx(sym_names.len());
+    let tokens = super::prefetch::twice(
+        &ctx.flavor.prefetch,
+        ctx.arena,
+        || -> Result<TokenStream, syn::Error> {
+            let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
+            let robot = &d.robot;
+            let nq = idx(robot.dof());
+            let modname = ident(&robot.name);
+            let tname = ident(&names::camel_case(&robot.name));
+            let coords = robot.coordinate_names();
+            let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
+            let sym_names: Vec<&str> = robot.symbols.iter().map(|s| s.name.as_str()).collect();
+            let nsym = idx(sym_names.len());
 
-    let m_body = ctx.matrix_fn(&d.mass_matrix, Coefs::Inertial);
-    let ym_body = ctx.matrix_fn(&d.inertial_regressor, Coefs::Inertial);
-    let y_body = ctx.matrix_fn(&d.regressor, Coefs::Dynamic);
-    let tau_body = ctx.vector_fn(&d.inverse_dynamics, Coefs::Dynamic);
-    let g_body = ctx.vector_fn(&d.gravity, Coefs::Dynamic);
-    let c_body = ctx.vector_fn(&d.coriolis, Coefs::Dynamic);
-    let cm_body = ctx.matrix_fn(&d.coriolis_matrix, Coefs::Inertial);
-    let jf_body = ctx.vector_fn(&d.joint_forces, Coefs::Dynamic);
+            let m_body = ctx.matrix_fn(&d.mass_matrix, Coefs::Inertial);
+            let ym_body = ctx.matrix_fn(&d.inertial_regressor, Coefs::Inertial);
+            let y_body = ctx.matrix_fn(&d.regressor, Coefs::Dynamic);
+            let tau_body = ctx.vector_fn(&d.inverse_dynamics, Coefs::Dynamic);
+            let g_body = ctx.vector_fn(&d.gravity, Coefs::Dynamic);
+            let c_body = ctx.vector_fn(&d.coriolis, Coefs::Dynamic);
+            let cm_body = ctx.matrix_fn(&d.coriolis_matrix, Coefs::Inertial);
+            let jf_body = ctx.vector_fn(&d.joint_forces, Coefs::Dynamic);
 
-    let methods = [
+            let methods = [
         (
             quote! {
                 /// Joint-space inertia matrix `M(q)`, symmetric positive definite, such that the
@@ -516,72 +520,72 @@ pub fn module_with_progress(
     .map(|(sig, body)| ctx.method(sig, body))
     .collect::<syn::Result<Vec<_>>>()?;
 
-    let kin = frames_tokens(&ctx, d, &tname, opts.runtime())?;
-    let mut derivative_methods = super::derivatives::methods(&ctx, d, opts.runtime())?;
-    let (jet_methods, jet_consts) = super::jets::methods(&ctx, d, opts.runtime())?;
-    derivative_methods.extend(jet_methods);
-    let elastic_impl = match &d.jets.elastic {
-        Some(e) if e.unsupported.is_none() && opts.runtime() => {
-            let control = if robot.elastic().len() == e.links && e.decoupled {
-                quote! {
-                    impl ::robodyn::elastic::ElasticControl<NL, NQ> for #tname {
-                        fn stiffness(&self) -> SVector<#t, NL> { #tname::stiffness(self) }
-                    }
-                }
-            } else {
-                quote! {}
-            };
-            // `ElasticInverseJet` for every elastic model; where the jet stops at q⁽⁴⁾ the
-            // generated function has the five-argument form of `ElasticInverseDynamics` too
-            let jet_impl = if e.order == 4 {
-                quote! {
-                    impl ::robodyn::elastic::ElasticInverseDynamics<NL, NE> for #tname {
-                        fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4) }
-                    }
-                    impl ::robodyn::elastic::ElasticInverseJet<NL, NE, { ELASTIC_INVERSE_ORDER + 1 }> for #tname {
-                        const ELASTIC_JOINTS: [usize; NE] = ELASTIC_JOINTS;
-                        fn elastic_inverse_jet(&self, jet: &[SVector<#t, NL>; ELASTIC_INVERSE_ORDER + 1]) -> ::robodyn::elastic::ElasticReference<NL, NE> {
-                            let [q, qd, qdd, q3, q4] = jet;
-                            #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4)
+            let kin = frames_tokens(&ctx, d, &tname, opts.runtime())?;
+            let mut derivative_methods = super::derivatives::methods(&ctx, d, opts.runtime())?;
+            let (jet_methods, jet_consts) = super::jets::methods(&ctx, d, opts.runtime())?;
+            derivative_methods.extend(jet_methods);
+            let elastic_impl = match &d.jets.elastic {
+                Some(e) if e.unsupported.is_none() && opts.runtime() => {
+                    let control = if robot.elastic().len() == e.links && e.decoupled {
+                        quote! {
+                            impl ::robodyn::elastic::ElasticControl<NL, NQ> for #tname {
+                                fn stiffness(&self) -> SVector<#t, NL> { #tname::stiffness(self) }
+                            }
                         }
-                    }
+                    } else {
+                        quote! {}
+                    };
+                    // `ElasticInverseJet` for every elastic model; where the jet stops at q⁽⁴⁾ the
+                    // generated function has the five-argument form of `ElasticInverseDynamics` too
+                    let jet_impl = if e.order == 4 {
+                        quote! {
+                            impl ::robodyn::elastic::ElasticInverseDynamics<NL, NE> for #tname {
+                                fn elastic_inverse_dynamics(&self, q: &SVector<#t, NL>, qd: &SVector<#t, NL>, qdd: &SVector<#t, NL>, q3: &SVector<#t, NL>, q4: &SVector<#t, NL>) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4) }
+                            }
+                            impl ::robodyn::elastic::ElasticInverseJet<NL, NE, { ELASTIC_INVERSE_ORDER + 1 }> for #tname {
+                                const ELASTIC_JOINTS: [usize; NE] = ELASTIC_JOINTS;
+                                fn elastic_inverse_jet(&self, jet: &[SVector<#t, NL>; ELASTIC_INVERSE_ORDER + 1]) -> ::robodyn::elastic::ElasticReference<NL, NE> {
+                                    let [q, qd, qdd, q3, q4] = jet;
+                                    #tname::elastic_inverse_dynamics(self, q, qd, qdd, q3, q4)
+                                }
+                            }
+                        }
+                    } else {
+                        quote! {
+                            impl ::robodyn::elastic::ElasticInverseJet<NL, NE, { ELASTIC_INVERSE_ORDER + 1 }> for #tname {
+                                const ELASTIC_JOINTS: [usize; NE] = ELASTIC_JOINTS;
+                                fn elastic_inverse_jet(&self, jet: &[SVector<#t, NL>; ELASTIC_INVERSE_ORDER + 1]) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, jet) }
+                            }
+                        }
+                    };
+                    quote! { #jet_impl #control }
                 }
-            } else {
-                quote! {
-                    impl ::robodyn::elastic::ElasticInverseJet<NL, NE, { ELASTIC_INVERSE_ORDER + 1 }> for #tname {
-                        const ELASTIC_JOINTS: [usize; NE] = ELASTIC_JOINTS;
-                        fn elastic_inverse_jet(&self, jet: &[SVector<#t, NL>; ELASTIC_INVERSE_ORDER + 1]) -> ::robodyn::elastic::ElasticReference<NL, NE> { #tname::elastic_inverse_dynamics(self, jet) }
-                    }
-                }
+                _ => quote! {},
             };
-            quote! { #jet_impl #control }
-        }
-        _ => quote! {},
-    };
 
-    let mod_doc = format!(
-        "Generated dynamics of `{}`{}.\n\nCoordinates `q` = ({}). {}",
-        robot.name,
-        robot
-            .description
-            .as_ref()
-            .map(|s| format!(": {s}"))
-            .unwrap_or_default(),
-        coords.join(", "),
-        robot
-            .source
-            .as_ref()
-            .map(|s| format!("Source: {s}."))
-            .unwrap_or_default()
-    );
+            let mod_doc = format!(
+                "Generated dynamics of `{}`{}.\n\nCoordinates `q` = ({}). {}",
+                robot.name,
+                robot
+                    .description
+                    .as_ref()
+                    .map(|s| format!(": {s}"))
+                    .unwrap_or_default(),
+                coords.join(", "),
+                robot
+                    .source
+                    .as_ref()
+                    .map(|s| format!("Source: {s}."))
+                    .unwrap_or_default()
+            );
 
-    let mod_doc = doc_attrs(&mod_doc);
-    let type_doc = format!(
-        "The `{}` robot: its parameters and the coefficient values computed from them.",
-        robot.name
-    );
-    let type_doc = doc_attrs(&type_doc);
-    let RobotItems {
+            let mod_doc = doc_attrs(&mod_doc);
+            let type_doc = format!(
+                "The `{}` robot: its parameters and the coefficient values computed from them.",
+                robot.name
+            );
+            let type_doc = doc_attrs(&type_doc);
+            let RobotItems {
         consts: coefficient_consts,
         types,
         accessors,
@@ -596,118 +600,124 @@ pub fn module_with_progress(
         ),
     );
 
-    let (forward, trait_impls, sign_fn) = if opts.runtime() {
-        (
-            quote! {},
-            quote! {
-                impl ::robodyn::model::MassMatrix<NQ> for #tname {
-                    const COORDINATES: [&'static str; NQ] = COORDINATES;
-                    fn mass_matrix(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix(self, q) }
+            let (forward, trait_impls, sign_fn) = if opts.runtime() {
+                (
+                    quote! {},
+                    quote! {
+                        impl ::robodyn::model::MassMatrix<NQ> for #tname {
+                            const COORDINATES: [&'static str; NQ] = COORDINATES;
+                            fn mass_matrix(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix(self, q) }
+                        }
+
+                        impl ::robodyn::model::Dynamics<NQ> for #tname {
+                            fn inverse_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::inverse_dynamics(self, q, qd, qdd) }
+                            fn gravity(&self, q: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::gravity(self, q) }
+                            fn coriolis(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::coriolis(self, q, qd) }
+                            fn coriolis_matrix(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::coriolis_matrix(self, q, qd) }
+                            fn joint_forces(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::joint_forces(self, q, qd) }
+                            fn forward_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<SVector<#t, NQ>, ::robodyn::model::DynamicsError> { #tname::forward_dynamics(self, q, qd, tau) }
+                        }
+
+                        impl ::robodyn::model::DynamicsDerivatives<NQ> for #tname {
+                            fn inverse_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> (SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>) { #tname::inverse_dynamics_derivatives(self, q, qd, qdd) }
+                            fn gravity_derivative(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::gravity_derivative(self, q) }
+                            fn mass_matrix_inverse(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix_inverse(self, q) }
+                            fn forward_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<(SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>), ::robodyn::model::DynamicsError> { #tname::forward_dynamics_derivatives(self, q, qd, tau) }
+                            fn inverse_dynamics_jvp(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>, dq: &SVector<#t, NQ>, dqd: &SVector<#t, NQ>, dqdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::inverse_dynamics_jvp(self, q, qd, qdd, dq, dqd, dqdd) }
+                        }
+
+                        impl ::robodyn::model::TimeDerivatives<NQ> for #tname {
+                            fn mass_matrix_dot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix_dot(self, q, qd) }
+                            fn mass_matrix_ddot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix_ddot(self, q, qd, qdd) }
+                            fn gravity_dot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::gravity_dot(self, q, qd) }
+                            fn gravity_ddot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::gravity_ddot(self, q, qd, qdd) }
+                            fn inverse_dynamics_jet(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>, q3: &SVector<#t, NQ>, q4: &SVector<#t, NQ>) -> (SVector<#t, NQ>, SVector<#t, NQ>, SVector<#t, NQ>) { #tname::inverse_dynamics_jet(self, q, qd, qdd, q3, q4) }
+                        }
+
+                        impl ::robodyn::model::Regressor<NQ, P> for #tname {
+                            const COEFFICIENTS: [&'static str; P] = COEFFICIENTS;
+                            fn coefficients(&self) -> SVector<#t, P> { #tname::coefficients(self) }
+                            fn regressor(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P> { #tname::regressor(self, q, qd, qdd) }
+                        }
+
+                        impl ::robodyn::model::InertialRegressor<NQ, P_INERTIAL> for #tname {
+                            const INERTIAL_COEFFICIENTS: [&'static str; P_INERTIAL] = INERTIAL_COEFFICIENTS;
+                            fn inertial_coefficients(&self) -> SVector<#t, P_INERTIAL> { #tname::inertial_coefficients(self) }
+                            fn inertial_regressor(&self, q: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P_INERTIAL> { #tname::inertial_regressor(self, q, qdd) }
+                        }
+                    },
+                    quote! {},
+                )
+            } else {
+                (
+                    quote! {},
+                    quote! {},
+                    quote! {
+                        /// `sign(x)` with `sign(0) = 0` (Coulomb friction).
+                        // Only models with Coulomb friction call it.
+                        #[allow(dead_code)]
+                        #[inline]
+                        fn sign(x: #t) -> #t { if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 } }
+                    },
+                )
+            };
+            let prelude = &ctx.flavor.prelude;
+            let tokens = quote! {
+                #mod_doc
+                pub mod #modname {
+                    // Parameter and coordinate names follow the model file (I1, Im2, ...), as in textbooks.
+                    #![allow(non_snake_case)]
+                    // Geometry and inertia from data files carry all the digits they were given.
+                    #![allow(clippy::excessive_precision)]
+                    // Numeric model values such as 1.5707963 are data, not approximations of constants.
+                    #![allow(clippy::approx_constant)]
+                    // Straight-line code from a symbolic derivation: long bodies, many locals.
+                    #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
+                    // Terms come out of the symbolic engine in canonical order, `-x + y` included.
+                    #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
+                    // `let` bindings keep the symbolic structure visible even when used once.
+                    #![allow(clippy::let_and_return)]
+                    // Derivative functions return tuples of matrices and take a direction per input.
+                    #![allow(clippy::type_complexity, clippy::too_many_arguments)]
+                    #![allow(unused_variables)]
+
+                    use #na::{SMatrix, SVector};
+                    #prelude
+
+                    /// Number of generalized coordinates.
+                    pub const NQ: usize = #nq;
+                    /// Names of the generalized coordinates, in order (links, then motors of elastic joints).
+                    pub const COORDINATES: [&str; NQ] = [#(#coords),*];
+                    /// Names of the symbolic parameters (the fields of [`Params`]).
+                    pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
+                    #coefficient_consts
+                    #jet_consts
+
+                    #types
+
+                    impl #tname {
+                        #accessors
+
+                        #(#methods)*
+
+                        #(#derivative_methods)*
+
+                        #forward
+                    }
+
+                    #kin
+
+                    #trait_impls
+                    #elastic_impl
+                    #sign_fn
                 }
-
-                impl ::robodyn::model::Dynamics<NQ> for #tname {
-                    fn inverse_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::inverse_dynamics(self, q, qd, qdd) }
-                    fn gravity(&self, q: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::gravity(self, q) }
-                    fn coriolis(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::coriolis(self, q, qd) }
-                    fn coriolis_matrix(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::coriolis_matrix(self, q, qd) }
-                    fn joint_forces(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::joint_forces(self, q, qd) }
-                    fn forward_dynamics(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<SVector<#t, NQ>, ::robodyn::model::DynamicsError> { #tname::forward_dynamics(self, q, qd, tau) }
-                }
-
-                impl ::robodyn::model::DynamicsDerivatives<NQ> for #tname {
-                    fn inverse_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> (SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>) { #tname::inverse_dynamics_derivatives(self, q, qd, qdd) }
-                    fn gravity_derivative(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::gravity_derivative(self, q) }
-                    fn mass_matrix_inverse(&self, q: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix_inverse(self, q) }
-                    fn forward_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<(SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>), ::robodyn::model::DynamicsError> { #tname::forward_dynamics_derivatives(self, q, qd, tau) }
-                    fn inverse_dynamics_jvp(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>, dq: &SVector<#t, NQ>, dqd: &SVector<#t, NQ>, dqdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::inverse_dynamics_jvp(self, q, qd, qdd, dq, dqd, dqdd) }
-                }
-
-                impl ::robodyn::model::TimeDerivatives<NQ> for #tname {
-                    fn mass_matrix_dot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix_dot(self, q, qd) }
-                    fn mass_matrix_ddot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, NQ> { #tname::mass_matrix_ddot(self, q, qd, qdd) }
-                    fn gravity_dot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::gravity_dot(self, q, qd) }
-                    fn gravity_ddot(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SVector<#t, NQ> { #tname::gravity_ddot(self, q, qd, qdd) }
-                    fn inverse_dynamics_jet(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>, q3: &SVector<#t, NQ>, q4: &SVector<#t, NQ>) -> (SVector<#t, NQ>, SVector<#t, NQ>, SVector<#t, NQ>) { #tname::inverse_dynamics_jet(self, q, qd, qdd, q3, q4) }
-                }
-
-                impl ::robodyn::model::Regressor<NQ, P> for #tname {
-                    const COEFFICIENTS: [&'static str; P] = COEFFICIENTS;
-                    fn coefficients(&self) -> SVector<#t, P> { #tname::coefficients(self) }
-                    fn regressor(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P> { #tname::regressor(self, q, qd, qdd) }
-                }
-
-                impl ::robodyn::model::InertialRegressor<NQ, P_INERTIAL> for #tname {
-                    const INERTIAL_COEFFICIENTS: [&'static str; P_INERTIAL] = INERTIAL_COEFFICIENTS;
-                    fn inertial_coefficients(&self) -> SVector<#t, P_INERTIAL> { #tname::inertial_coefficients(self) }
-                    fn inertial_regressor(&self, q: &SVector<#t, NQ>, qdd: &SVector<#t, NQ>) -> SMatrix<#t, NQ, P_INERTIAL> { #tname::inertial_regressor(self, q, qdd) }
-                }
-            },
-            quote! {},
-        )
-    } else {
-        (
-            quote! {},
-            quote! {},
-            quote! {
-                /// `sign(x)` with `sign(0) = 0` (Coulomb friction).
-                // Only models with Coulomb friction call it.
-                #[allow(dead_code)]
-                #[inline]
-                fn sign(x: #t) -> #t { if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 } }
-            },
-        )
-    };
-    let prelude = &ctx.flavor.prelude;
-    let tokens = quote! {
-        #mod_doc
-        pub mod #modname {
-            // Parameter and coordinate names follow the model file (I1, Im2, ...), as in textbooks.
-            #![allow(non_snake_case)]
-            // Geometry and inertia from data files carry all the digits they were given.
-            #![allow(clippy::excessive_precision)]
-            // Numeric model values such as 1.5707963 are data, not approximations of constants.
-            #![allow(clippy::approx_constant)]
-            // Straight-line code from a symbolic derivation: long bodies, many locals.
-            #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
-            // Terms come out of the symbolic engine in canonical order, `-x + y` included.
-            #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
-            // `let` bindings keep the symbolic structure visible even when used once.
-            #![allow(clippy::let_and_return)]
-            // Derivative functions return tuples of matrices and take a direction per input.
-            #![allow(clippy::type_complexity, clippy::too_many_arguments)]
-            #![allow(unused_variables)]
-
-            use #na::{SMatrix, SVector};
-            #prelude
-
-            /// Number of generalized coordinates.
-            pub const NQ: usize = #nq;
-            /// Names of the generalized coordinates, in order (links, then motors of elastic joints).
-            pub const COORDINATES: [&str; NQ] = [#(#coords),*];
-            /// Names of the symbolic parameters (the fields of [`Params`]).
-            pub const PARAMETERS: [&str; #nsym] = [#(#sym_names),*];
-            #coefficient_consts
-            #jet_consts
-
-            #types
-
-            impl #tname {
-                #accessors
-
-                #(#methods)*
-
-                #(#derivative_methods)*
-
-                #forward
-            }
-
-            #kin
-
-            #trait_impls
-            #elastic_impl
-            #sign_fn
-        }
-    };
+            };
+            Ok(tokens)
+        },
+    )?;
+    let robot = &d.robot;
+    let coords = robot.coordinate_names();
+    let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
     progress(Stage::Formatting);
     let file = splice_file(&ctx.flavor, tokens)?;
     let body = prettyplease::unparse(&file);

@@ -96,6 +96,13 @@ impl StraightLine {
         p
     }
 
+    /// The program without its lookup index, which only building needs (lowering reads the
+    /// operations): lighter to hold while many wait to be lowered.
+    pub fn without_index(mut self) -> Self {
+        self.index = HashMap::default();
+        self
+    }
+
     /// The program for `outputs` as the arena holds them (no rewriting).
     pub fn from_arena(arena: &Arena, outputs: &[Id]) -> Self {
         let mut p = StraightLine::default();
