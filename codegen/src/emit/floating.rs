@@ -350,33 +350,15 @@ pub fn module(
                         }
                     },
                     quote! {},
-                    quote! {
-                        /// `sign(x)` with `sign(0) = 0` (Coulomb friction).
-                        // Only models with Coulomb friction call it.
-                        #[allow(dead_code)]
-                        #[inline]
-                        fn sign(x: #t) -> #t { if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 } }
-                    },
+                    super::module::local_sign(&t),
                 )
             };
             let prelude = &ctx.flavor.prelude;
+            let allowances = super::module::allowances();
             let tokens = quote! {
                 #mod_doc
                 pub mod #modname {
-                    // Parameter and coordinate names follow the model file, as in textbooks.
-                    #![allow(non_snake_case)]
-                    // Geometry and inertia from data files carry all the digits they were given.
-                    #![allow(clippy::excessive_precision)]
-                    // Numeric model values such as 1.5707963 are data, not approximations of constants.
-                    #![allow(clippy::approx_constant)]
-                    // Straight-line code from a symbolic derivation: long bodies, many locals.
-                    #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
-                    // Terms come out of the symbolic engine in canonical order, `-x + y` included.
-                    #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
-                    // `let` bindings keep the symbolic structure visible even when used once.
-                    #![allow(clippy::let_and_return)]
-                    #![allow(clippy::type_complexity, clippy::too_many_arguments)]
-                    #![allow(unused_variables)]
+                    #allowances
 
                     use #na::{SMatrix, SVector};
                     #prelude

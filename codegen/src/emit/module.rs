@@ -649,37 +649,14 @@ pub fn module_with_progress(
                     quote! {},
                 )
             } else {
-                (
-                    quote! {},
-                    quote! {},
-                    quote! {
-                        /// `sign(x)` with `sign(0) = 0` (Coulomb friction).
-                        // Only models with Coulomb friction call it.
-                        #[allow(dead_code)]
-                        #[inline]
-                        fn sign(x: #t) -> #t { if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 } }
-                    },
-                )
+                (quote! {}, quote! {}, local_sign(&t))
             };
             let prelude = &ctx.flavor.prelude;
+            let allowances = allowances();
             let tokens = quote! {
                 #mod_doc
                 pub mod #modname {
-                    // Parameter and coordinate names follow the model file (I1, Im2, ...), as in textbooks.
-                    #![allow(non_snake_case)]
-                    // Geometry and inertia from data files carry all the digits they were given.
-                    #![allow(clippy::excessive_precision)]
-                    // Numeric model values such as 1.5707963 are data, not approximations of constants.
-                    #![allow(clippy::approx_constant)]
-                    // Straight-line code from a symbolic derivation: long bodies, many locals.
-                    #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
-                    // Terms come out of the symbolic engine in canonical order, `-x + y` included.
-                    #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
-                    // `let` bindings keep the symbolic structure visible even when used once.
-                    #![allow(clippy::let_and_return)]
-                    // Derivative functions return tuples of matrices and take a direction per input.
-                    #![allow(clippy::type_complexity, clippy::too_many_arguments)]
-                    #![allow(unused_variables)]
+                    #allowances
 
                     use #na::{SMatrix, SVector};
                     #prelude
@@ -728,6 +705,39 @@ pub fn module_with_progress(
         coords.join(", ")
     );
     Ok(header + &body)
+}
+
+/// The inner attributes of a generated module: the lints that straight-line code from a symbolic
+/// derivation trips by construction.
+pub(crate) fn allowances() -> TokenStream {
+    quote! {
+        // Parameter and coordinate names follow the model file (I1, Im2, ...), as in textbooks.
+        #![allow(non_snake_case)]
+        // Geometry and inertia from data files carry all the digits they were given.
+        #![allow(clippy::excessive_precision)]
+        // Numeric model values such as 1.5707963 are data, not approximations of constants.
+        #![allow(clippy::approx_constant)]
+        // Straight-line code from a symbolic derivation: long bodies, many locals.
+        #![allow(clippy::too_many_lines, clippy::many_single_char_names)]
+        // Terms come out of the symbolic engine in canonical order, `-x + y` included.
+        #![allow(clippy::neg_multiply, clippy::suspicious_operation_groupings)]
+        // `let` bindings keep the symbolic structure visible even when used once.
+        #![allow(clippy::let_and_return)]
+        // Derivative functions return tuples of matrices and take a direction per input.
+        #![allow(clippy::type_complexity, clippy::too_many_arguments)]
+        #![allow(unused_variables)]
+    }
+}
+
+/// `sign` for code without the runtime crate, in the scalar type `t`.
+pub(crate) fn local_sign(t: &TokenStream) -> TokenStream {
+    quote! {
+        /// `sign(x)` with `sign(0) = 0` (Coulomb friction).
+        // Only models with Coulomb friction call it.
+        #[allow(dead_code)]
+        #[inline]
+        fn sign(x: #t) -> #t { if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 } }
+    }
 }
 
 /// The syntax tree of a module's tokens, with the bodies that lowering kept aside (see
