@@ -112,7 +112,9 @@ impl Default for Flavor {
     }
 }
 
-/// The body of a generated function: `let` statements, then one expression per output.
+/// The body of a generated function: `let` statements, then one expression per output. With a
+/// [`Splices`] store in the flavour, the statements after the batched sines and cosines are one
+/// placeholder and each output is a placeholder (see [`super::splice`]); quote them as they are.
 pub struct Lowered {
     /// `let` statements in dependency order.
     pub stmts: Vec<TokenStream>,

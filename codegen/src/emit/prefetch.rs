@@ -129,6 +129,10 @@ fn twice_on<T, E>(
     out
 }
 
+/// At most this many threads build programs (each holds a program being optimized, several
+/// times its final size).
+const MAX_THREADS: usize = 8;
+
 /// The programs of `wanted`, in order, built by up to `cores` threads (largest first).
 fn build_all(arena: &Arena, wanted: &[Vec<Id>], cores: usize) -> Vec<StraightLine> {
     let size: Vec<usize> = wanted.iter().map(|w| reach(arena, w)).collect();
@@ -137,7 +141,7 @@ fn build_all(arena: &Arena, wanted: &[Vec<Id>], cores: usize) -> Vec<StraightLin
     let slots: Vec<Mutex<Option<StraightLine>>> = wanted.iter().map(|_| Mutex::new(None)).collect();
     let next = AtomicUsize::new(0);
     std::thread::scope(|s| {
-        for _ in 0..cores.min(wanted.len()) {
+        for _ in 0..cores.min(wanted.len()).min(MAX_THREADS) {
             s.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
