@@ -729,9 +729,9 @@ fn signed_sum(mut items: Vec<(bool, Expr)>) -> Expr {
         out = Some(match (out, neg) {
             (None, true) => negated(e),
             (None, false) => e,
-            (Some(acc), true) => match strip_minus(&e) {
-                Some(rest) => join(acc, BinOp::Add(Default::default()), rest),
-                None => join(acc, BinOp::Sub(Default::default()), e),
+            (Some(acc), true) => match strip_minus(e) {
+                Lead::Stripped(rest) => join(acc, BinOp::Add(Default::default()), rest),
+                Lead::Plain(e) => join(acc, BinOp::Sub(Default::default()), e),
             },
             (Some(acc), false) => join(acc, BinOp::Add(Default::default()), e),
         });
@@ -779,38 +779,43 @@ fn join(l: Expr, op: BinOp, r: Expr) -> Expr {
     }
 }
 
-/// The expression without the unary minus its printed form starts with, if it has one (the
-/// minus of `-a * b` binds to `a`, the leftmost operand: dropping it negates the whole product).
-fn strip_minus(e: &Expr) -> Option<Expr> {
+/// An expression whose printed form started with a unary minus, with that minus removed, or an
+/// expression that had none, unchanged.
+enum Lead {
+    Stripped(Expr),
+    Plain(Expr),
+}
+
+/// The expression without the unary minus its printed form starts with, if it has one (the minus
+/// of `-a * b` binds to `a`, the leftmost operand: dropping it negates the whole product).
+fn strip_minus(e: Expr) -> Lead {
     match e {
-        Expr::Unary(u) if matches!(u.op, syn::UnOp::Neg(_)) => Some((*u.expr).clone()),
-        Expr::Binary(b) => {
-            let left = strip_minus(&b.left)?;
-            Some(Expr::Binary(syn::ExprBinary {
-                attrs: Vec::new(),
-                left: Box::new(left),
-                op: b.op,
-                right: b.right.clone(),
-            }))
-        }
-        _ => None,
+        Expr::Unary(u) if matches!(u.op, syn::UnOp::Neg(_)) => Lead::Stripped(*u.expr),
+        Expr::Binary(mut b) => match strip_minus(*b.left) {
+            Lead::Stripped(left) => {
+                b.left = Box::new(left);
+                Lead::Stripped(Expr::Binary(b))
+            }
+            Lead::Plain(left) => {
+                b.left = Box::new(left);
+                Lead::Plain(Expr::Binary(b))
+            }
+        },
+        e => Lead::Plain(e),
     }
 }
 
 /// The expression printed with a minus in front (`-a * b` is `(-a) * b`), without a double
 /// minus when it already starts with one.
 fn negated(e: Expr) -> Expr {
-    if let Some(rest) = strip_minus(&e) {
-        return rest;
-    }
-    match e {
-        Expr::Binary(b) => Expr::Binary(syn::ExprBinary {
-            attrs: Vec::new(),
-            left: Box::new(negated(*b.left)),
-            op: b.op,
-            right: b.right,
-        }),
-        e => neg(e),
+    match strip_minus(e) {
+        Lead::Stripped(rest) => rest,
+        Lead::Plain(Expr::Binary(mut b)) => {
+            // the minus reaches the leftmost operand
+            b.left = Box::new(negated(*b.left));
+            Expr::Binary(b)
+        }
+        Lead::Plain(e) => neg(e),
     }
 }
 

@@ -66,19 +66,19 @@ pub fn module(
         dispatched: opts.dispatched(),
         floating: true,
     };
+    let robot = &d.robot;
+    let vnames = velocity_names(d);
+    let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
     let tokens = super::prefetch::twice(
         &ctx.flavor.prefetch,
         ctx.arena,
         || -> Result<TokenStream, syn::Error> {
             let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
-            let robot = &d.robot;
             let nj = robot.dof();
             let (nq, nv, njl) = (idx(nj + 7), idx(nj + 6), idx(nj));
             let modname = ident(&robot.name);
             let tname = ident(&names::camel_case(&robot.name));
-            let vnames = velocity_names(d);
             let cnames = configuration_names(d);
-            let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
             let sym_names: Vec<&str> = robot.symbols.iter().map(|s| s.name.as_str()).collect();
             let nsym = idx(sym_names.len());
 

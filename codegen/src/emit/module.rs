@@ -431,17 +431,17 @@ pub fn module_with_progress(
         dispatched: opts.dispatched(),
         floating: false,
     };
+    let robot = &d.robot;
+    let coords = robot.coordinate_names();
+    let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
     let tokens = super::prefetch::twice(
         &ctx.flavor.prefetch,
         ctx.arena,
         || -> Result<TokenStream, syn::Error> {
             let (t, na) = (ctx.flavor.t.clone(), ctx.flavor.na.clone());
-            let robot = &d.robot;
             let nq = idx(robot.dof());
             let modname = ident(&robot.name);
             let tname = ident(&names::camel_case(&robot.name));
-            let coords = robot.coordinate_names();
-            let (p_n, pm_n) = (d.dynamic.len(), d.inertial.len());
             let sym_names: Vec<&str> = robot.symbols.iter().map(|s| s.name.as_str()).collect();
             let nsym = idx(sym_names.len());
 

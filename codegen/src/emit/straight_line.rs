@@ -755,6 +755,24 @@ fn split_coef<'n>(arena: &Arena, f: &'n [Id]) -> (Number, &'n [Id]) {
     }
 }
 
+/// Counts `m` more occurrences of the pair `key` in bag `b`: its count, a heap entry once it is
+/// shared, and the bag among its holders.
+fn credit<K: Copy + Ord + Hash>(
+    counts: &mut HashMap<K, usize>,
+    heap: &mut BinaryHeap<(usize, Reverse<K>)>,
+    holders: &mut HashMap<K, Vec<usize>>,
+    key: K,
+    m: usize,
+    b: usize,
+) {
+    let c = counts.entry(key).or_insert(0);
+    *c += m;
+    if *c >= 2 {
+        heap.push((*c, Reverse(key)));
+    }
+    holders.entry(key).or_default().push(b);
+}
+
 /// Greedy extraction of element pairs that several bags (sums or products) share: the most
 /// frequent pair is replaced, in every bag that holds it, by one element computed once; counts
 /// are updated incrementally. `key` gives an order-independent key of a pair and whether the bag
@@ -880,12 +898,7 @@ fn extract_pairs<E, K>(
                     bag.push(repl);
                     distinct[b] = false;
                     for (new, m) in pairs_of(&bags[b]) {
-                        let c = counts.entry(new).or_insert(0);
-                        *c += m;
-                        if *c >= 2 {
-                            heap.push((*c, Reverse(new)));
-                        }
-                        holders.entry(new).or_default().push(b);
+                        credit(&mut counts, &mut heap, &mut holders, new, m, b);
                     }
                     continue;
                 }
@@ -895,13 +908,14 @@ fn extract_pairs<E, K>(
                     continue;
                 };
                 for other in rest {
-                    let new = key(other, last).0;
-                    let c = counts.entry(new).or_insert(0);
-                    *c += 1;
-                    if *c >= 2 {
-                        heap.push((*c, Reverse(new)));
-                    }
-                    holders.entry(new).or_default().push(b);
+                    credit(
+                        &mut counts,
+                        &mut heap,
+                        &mut holders,
+                        key(other, last).0,
+                        1,
+                        b,
+                    );
                 }
                 continue;
             }
@@ -933,12 +947,7 @@ fn extract_pairs<E, K>(
                 bag.push(repl);
             }
             for (new, m) in pairs_of(&bags[b]) {
-                let c = counts.entry(new).or_insert(0);
-                *c += m;
-                if *c >= 2 {
-                    heap.push((*c, Reverse(new)));
-                }
-                holders.entry(new).or_default().push(b);
+                credit(&mut counts, &mut heap, &mut holders, new, m, b);
             }
         }
     }
