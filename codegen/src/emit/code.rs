@@ -142,6 +142,12 @@ pub const FLAT_THRESHOLD: usize = 300;
 /// The longest chain of dependent `mul_add`s in one sum (see `fused_sum`).
 pub const FMA_CHAIN: usize = 8;
 
+/// The widest expression (in printed characters, estimated) that lowering nests inside a call's
+/// argument list or parentheses; a wider one gets its own intermediate first. Deeply nested
+/// expressions are what makes formatted source large: each level of a broken call is one more
+/// indentation on every line below it.
+pub const NEST_WIDTH: usize = 60;
+
 /// Lowers `outputs`; `leaf` spells each variable. The expressions first become an optimized
 /// [`StraightLine`] program (shared partial sums and products, shared weights and factors).
 pub fn lower(
@@ -174,6 +180,7 @@ pub fn lower(
         head: Vec::new(),
         stmts: Vec::new(),
         counter: 0,
+        flat: false,
         fns: Fns {
             sin_cos: path(&flavor.sin_cos),
             sign: path(&flavor.sign),
@@ -203,6 +210,7 @@ pub fn lower(
         .filter(|&&s| bound(s) && !matches!(prog.ops[s], Op::Sin(_) | Op::Cos(_)))
         .count();
     let flat = binds > FLAT_THRESHOLD;
+    l.flat = flat;
     // sin/cos pairs of the same argument
     let mut pairs: HashMap<Slot, (Option<Slot>, Option<Slot>)> = HashMap::default();
     for &s in &order {
@@ -235,7 +243,7 @@ pub fn lower(
                 let (si, co) = pairs.get(&x).copied().unwrap_or((None, None));
                 let trig_uses = usize::from(si.is_some()) + usize::from(co.is_some());
                 if matches!(prog.ops[x], Op::Add(_)) && uses[x] > trig_uses {
-                    l.bind(x, flat);
+                    l.bind(x);
                 }
             }
             let mut pats = Vec::new();
@@ -298,7 +306,7 @@ pub fn lower(
             l.stmts.push(stmt);
             continue;
         }
-        l.bind(s, flat);
+        l.bind(s);
     }
     let outs: Vec<Expr> = prog.outputs.iter().map(|&o| l.expr(o, Prec::Sum)).collect();
     let mut head = l.head;
@@ -368,6 +376,8 @@ struct Lowerer<'a> {
     head: Vec<TokenStream>,
     stmts: Vec<syn::Stmt>,
     counter: usize,
+    /// Intermediates live in one scratch array `x[K]` (see [`FLAT_THRESHOLD`]).
+    flat: bool,
     fns: Fns,
     /// Separator of coordinate numbers in the names of merged angles: `s23`, or `s2_3` once a
     /// coordinate number of the function has two digits.
@@ -375,43 +385,64 @@ struct Lowerer<'a> {
 }
 
 impl Lowerer<'_> {
-    /// Binds slot `s` to the next intermediate (`let xK = …;` or `x[K] = …;` when `flat`).
-    fn bind(&mut self, s: Slot, flat: bool) {
+    /// Binds slot `s` to the next intermediate (`let xK = …;` or `x[K] = …;` when flat).
+    fn bind(&mut self, s: Slot) {
         let e = self.expr_node(s, Prec::Sum);
+        let place = self.spill(e);
+        self.names.insert(s, place);
+    }
+
+    /// `e` as the next intermediate: a statement `let xK = e;` (or `x[K] = e;` when flat),
+    /// and the name that reads it.
+    fn spill(&mut self, e: Expr) -> Expr {
         let k = self.counter;
         self.counter += 1;
-        if flat {
+        if self.flat {
             let place = scratch(k);
-            self.stmts.push(syn::Stmt::Expr(
-                Expr::Assign(syn::ExprAssign {
-                    attrs: Vec::new(),
-                    left: Box::new(place.clone()),
-                    eq_token: Default::default(),
-                    right: Box::new(e),
-                }),
-                Some(Default::default()),
-            ));
-            self.names.insert(s, place);
-        } else {
-            let name = Ident::new(&format!("x{k}"), Span::call_site());
-            self.stmts.push(syn::Stmt::Local(syn::Local {
+            self.assign(place.clone(), e);
+            return place;
+        }
+        let name = Ident::new(&format!("x{k}"), Span::call_site());
+        self.stmts.push(syn::Stmt::Local(syn::Local {
+            attrs: Vec::new(),
+            let_token: Default::default(),
+            pat: syn::Pat::Ident(syn::PatIdent {
                 attrs: Vec::new(),
-                let_token: Default::default(),
-                pat: syn::Pat::Ident(syn::PatIdent {
-                    attrs: Vec::new(),
-                    by_ref: None,
-                    mutability: None,
-                    ident: name.clone(),
-                    subpat: None,
-                }),
-                init: Some(syn::LocalInit {
-                    eq_token: Default::default(),
-                    expr: Box::new(e),
-                    diverge: None,
-                }),
-                semi_token: Default::default(),
-            }));
-            self.names.insert(s, ident_expr(&name));
+                by_ref: None,
+                mutability: None,
+                ident: name.clone(),
+                subpat: None,
+            }),
+            init: Some(syn::LocalInit {
+                eq_token: Default::default(),
+                expr: Box::new(e),
+                diverge: None,
+            }),
+            semi_token: Default::default(),
+        }));
+        ident_expr(&name)
+    }
+
+    /// The statement `place = e;`.
+    fn assign(&mut self, place: Expr, e: Expr) {
+        self.stmts.push(syn::Stmt::Expr(
+            Expr::Assign(syn::ExprAssign {
+                attrs: Vec::new(),
+                left: Box::new(place),
+                eq_token: Default::default(),
+                right: Box::new(e),
+            }),
+            Some(Default::default()),
+        ));
+    }
+
+    /// `e`, or the name of a new intermediate holding it when it is wider than `room` and not
+    /// a single operand: what goes inside a call or parentheses stays shallow.
+    fn nest(&mut self, e: Expr, room: usize) -> Expr {
+        if is_operand(&e) || width(&e, room) <= room {
+            e
+        } else {
+            self.spill(e)
         }
     }
 
@@ -444,7 +475,12 @@ impl Lowerer<'_> {
 
     fn expr_node(&mut self, s: Slot, ctx: Prec) -> Expr {
         let (e, p) = self.build(s);
-        if p < ctx { paren(e) } else { e }
+        if p < ctx {
+            let e = self.nest(e, NEST_WIDTH);
+            if is_operand(&e) { e } else { paren(e) }
+        } else {
+            e
+        }
     }
 
     fn leaf(&mut self, v: Var) -> Expr {
@@ -500,6 +536,7 @@ impl Lowerer<'_> {
             }
             Op::Sqrt(x) => {
                 let a = self.expr(*x, Prec::Sum);
+                let a = self.nest(a, NEST_WIDTH);
                 (call(&self.fns.sqrt, vec![a]), Prec::Atom)
             }
             Op::Recip(x) => {
@@ -511,6 +548,7 @@ impl Lowerer<'_> {
             }
             Op::Sign(x) => {
                 let a = self.expr(*x, Prec::Sum);
+                let a = self.nest(a, NEST_WIDTH);
                 (call(&self.fns.sign, vec![a]), Prec::Atom)
             }
         }
@@ -591,7 +629,8 @@ impl Lowerer<'_> {
             } else {
                 self.pieces(&x, Prec::Sum)
             };
-            acc = call(fma, vec![x, y, acc]);
+            let (x, y) = (self.nest(x, NEST_WIDTH), self.nest(y, NEST_WIDTH));
+            acc = call(fma, vec![x, y, self.nest(acc, NEST_WIDTH)]);
         }
         acc
     }
@@ -644,7 +683,12 @@ impl Lowerer<'_> {
             });
         }
         let e = acc.unwrap_or_else(|| lit(1.0));
-        if Prec::Product < ctx { paren(e) } else { e }
+        if Prec::Product < ctx {
+            let e = self.nest(e, NEST_WIDTH);
+            if is_operand(&e) { e } else { paren(e) }
+        } else {
+            e
+        }
     }
 
     /// A term `c·x` of a sum without its sign, in product precedence: `(negative?, expression)`.
@@ -737,6 +781,72 @@ fn signed_sum(mut items: Vec<(bool, Expr)>) -> Expr {
         });
     }
     out.unwrap_or_else(|| lit(0.0))
+}
+
+/// Whether `e` is read as one operand: a name, a scratch entry, a literal, a tuple field, or
+/// one of these negated (nothing to gain from naming it).
+fn is_operand(e: &Expr) -> bool {
+    match e {
+        Expr::Path(_) | Expr::Lit(_) | Expr::Index(_) => true,
+        Expr::Field(f) => is_operand(&f.base),
+        Expr::Unary(u) => is_operand(&u.expr),
+        _ => false,
+    }
+}
+
+/// The printed width of `e` on one line (estimated from its operands' spellings and the
+/// separators), or any number above `budget` as soon as it exceeds it.
+fn width(e: &Expr, budget: usize) -> usize {
+    let mut w = 0;
+    let mut stack = vec![e];
+    while let Some(e) = stack.pop() {
+        w += match e {
+            Expr::Lit(l) => match &l.lit {
+                syn::Lit::Float(f) => f.base10_digits().len(),
+                syn::Lit::Int(i) => i.base10_digits().len(),
+                _ => 8,
+            },
+            Expr::Path(p) => p
+                .path
+                .segments
+                .iter()
+                .map(|s| s.ident.to_string().len() + 2)
+                .sum::<usize>()
+                .saturating_sub(2),
+            Expr::Index(i) => {
+                stack.push(&i.expr);
+                stack.push(&i.index);
+                2
+            }
+            Expr::Field(f) => {
+                stack.push(&f.base);
+                2
+            }
+            Expr::Unary(u) => {
+                stack.push(&u.expr);
+                1
+            }
+            Expr::Paren(p) => {
+                stack.push(&p.expr);
+                2
+            }
+            Expr::Binary(b) => {
+                stack.push(&b.left);
+                stack.push(&b.right);
+                3
+            }
+            Expr::Call(c) => {
+                stack.push(&c.func);
+                stack.extend(c.args.iter());
+                2 * c.args.len().max(1)
+            }
+            _ => 8,
+        };
+        if w > budget {
+            return w;
+        }
+    }
+    w
 }
 
 /// Binding strength of a binary operator (the ones lowering writes).
@@ -913,5 +1023,59 @@ pub fn number_lit(n: Number) -> TokenStream {
         quote! { -#l }
     } else {
         float_lit(v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Flavor, lower};
+    use crate::expr::{Arena, Var};
+    use quote::quote;
+
+    /// The formatted function `f` returning the lowered `out`.
+    fn formatted(a: &Arena, out: crate::expr::Id) -> String {
+        let leaf = |v: Var| match v {
+            Var::Q(i) => {
+                let i = proc_macro2::Literal::usize_unsuffixed(i as usize);
+                quote! { q[#i] }
+            }
+            _ => quote! { 0.0 },
+        };
+        let l = lower(a, &[out], &leaf, &Flavor::default());
+        let (s, e) = (l.stmts, l.outputs);
+        let file: syn::File =
+            syn::parse2(quote! { fn f(q: &[f64]) -> f64 { #(#s)* #(#e)* } }).expect("parses");
+        prettyplease::unparse(&file)
+    }
+
+    #[test]
+    fn a_deep_single_use_expression_is_cut_into_shallow_statements() {
+        // e_k = e_{k-1} · q_k + q_{100+k}: every partial result is used once, so lowering would
+        // inline them all into one call nested 60 deep
+        let mut a = Arena::new();
+        let mut e = a.var(Var::Q(0));
+        for k in 1..=60 {
+            let (x, y) = (a.var(Var::Q(k)), a.var(Var::Q(100 + k)));
+            let p = a.mul(vec![e, x]);
+            e = a.add(vec![p, y]);
+        }
+        let text = formatted(&a, e);
+        let deepest = text
+            .lines()
+            .map(|l| l.len() - l.trim_start().len())
+            .max()
+            .unwrap_or(0);
+        assert!(deepest <= 16, "indented {deepest} deep:\n{text}");
+        // the same 60 fused multiply-adds, none lost or repeated, in several statements
+        assert_eq!(text.matches("mul_add(").count(), 60, "{text}");
+        assert!(text.matches("let ").count() >= 10, "{text}");
+        // every operand read once
+        for k in 1..=60 {
+            assert_eq!(
+                text.matches(&format!("q[{k}]")).count(),
+                1,
+                "q[{k}] in\n{text}"
+            );
+        }
     }
 }
