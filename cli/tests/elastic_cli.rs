@@ -17,10 +17,13 @@ fn robodyn(args: &[&str]) -> Output {
         .expect("runs")
 }
 
-fn dir() -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("robodyn-elastic-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+/// A scratch directory of one test's own, removed when the returned guard is dropped (also
+/// when the test fails).
+fn dir() -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix("robodyn-elastic-cli-")
+        .tempdir()
+        .expect("temp dir")
 }
 
 /// q_i(t) = a_i sin(w_i t + p_i) + c_i and its derivatives up to the sixth.
@@ -93,7 +96,8 @@ fn the_complete_rotor_reference_satisfies_the_full_dynamics() {
 }
 
 fn reference_satisfies_the_full_dynamics(model: &str, order: usize, tag: &str) {
-    let d = dir();
+    let tmp = dir();
+    let d = tmp.path();
     let traj = d.join(format!("full-{tag}.csv"));
     let out = d.join(format!("ref-{tag}.csv"));
     write_trajectory(&traj, 50, 0.02, order);
@@ -161,7 +165,8 @@ fn reference_satisfies_the_full_dynamics(model: &str, order: usize, tag: &str) {
 
 #[test]
 fn fitted_derivatives_reproduce_the_analytic_reference() {
-    let d = dir();
+    let tmp = dir();
+    let d = tmp.path();
     let (full, pos) = (d.join("a.csv"), d.join("p.csv"));
     let (ra, rp) = (d.join("ra.csv"), d.join("rp.csv"));
     write_trajectory(&full, 1000, 1e-3, 4);
@@ -194,7 +199,8 @@ fn fitted_derivatives_reproduce_the_analytic_reference() {
 
 #[test]
 fn bad_input_is_named() {
-    let d = dir();
+    let tmp = dir();
+    let d = tmp.path();
     let out = d.join("bad-out.csv");
     let o_str = out.to_str().unwrap();
     let t = d.join("t.csv");

@@ -36,11 +36,13 @@ fn failure(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// A scratch file path unique to this test process.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("robodyn-identify-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir.join(name)
+/// A scratch directory of one test's own, removed when the returned guard is dropped (also
+/// when the test fails).
+fn scratch_dir() -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix("robodyn-identify-")
+        .tempdir()
+        .expect("scratch dir")
 }
 
 fn s(p: &std::path::Path) -> &str {
@@ -60,7 +62,11 @@ fn fixture(name: &str) -> String {
 
 #[test]
 fn panda_pinocchio_log_gives_the_model_coefficients_and_the_friction() {
-    let (fit, svg) = (scratch("panda_fit.json"), scratch("panda_fit.svg"));
+    let tmp = scratch_dir();
+    let (fit, svg) = (
+        tmp.path().join("panda_fit.json"),
+        tmp.path().join("panda_fit.svg"),
+    );
     let train = format!("{FIX}/panda_train.csv");
     let holdout = format!("{FIX}/panda_holdout.csv");
     let table = ok(&robodyn(&[
@@ -168,7 +174,8 @@ fn ok_bytes(o: &Output) -> Vec<u8> {
 
 #[test]
 fn elastic_model_without_motor_columns_is_refused_naming_them() {
-    let log = scratch("link_only.csv");
+    let tmp = scratch_dir();
+    let log = tmp.path().join("link_only.csv");
     std::fs::write(
         &log,
         "t,q.theta1,q.theta2,tau.thetam1,tau.thetam2\n0,0,0,0,0\n0.01,0,0,0,0\n",
@@ -180,7 +187,7 @@ fn elastic_model_without_motor_columns_is_refused_naming_them() {
         "--data",
         s(&log),
         "-o",
-        s(&scratch("x.json")),
+        s(&tmp.path().join("x.json")),
     ]));
     assert!(
         err.contains("missing column(s) q.thetam1, q.thetam2"),
@@ -191,7 +198,8 @@ fn elastic_model_without_motor_columns_is_refused_naming_them() {
 
 #[test]
 fn bad_logs_name_file_line_and_column() {
-    let out = scratch("bad.json");
+    let tmp = scratch_dir();
+    let out = tmp.path().join("bad.json");
     let header = "t,q.theta1,q.theta2,q.thetam1,q.thetam2,tau.thetam1,tau.thetam2\n";
     let cases = [
         (
@@ -216,7 +224,7 @@ fn bad_logs_name_file_line_and_column() {
         ),
     ];
     for (name, text, want) in cases {
-        let log = scratch(name);
+        let log = tmp.path().join(name);
         std::fs::write(&log, text).expect("write");
         let err = failure(&robodyn(&[
             "identify",
@@ -233,6 +241,7 @@ fn bad_logs_name_file_line_and_column() {
 
 #[test]
 fn unexcited_coefficients_are_named_with_the_joints_to_move() {
+    let tmp = scratch_dir();
     // the panda log with joint 7 frozen: its coefficients and friction cannot be identified
     let text = fixture("panda_train.csv");
     let mut lines = text.lines();
@@ -256,7 +265,7 @@ fn unexcited_coefficients_are_named_with_the_joints_to_move() {
         out.push_str(&f.join(","));
         out.push('\n');
     }
-    let log = scratch("frozen.csv");
+    let log = tmp.path().join("frozen.csv");
     std::fs::write(&log, out).expect("write");
     let err = failure(&robodyn(&[
         "identify",
@@ -264,7 +273,7 @@ fn unexcited_coefficients_are_named_with_the_joints_to_move() {
         "--data",
         s(&log),
         "-o",
-        s(&scratch("f.json")),
+        s(&tmp.path().join("f.json")),
         "--no-filter",
         "--viscous",
     ]));
@@ -274,7 +283,11 @@ fn unexcited_coefficients_are_named_with_the_joints_to_move() {
 
 #[test]
 fn excite_writes_a_trajectory_at_rest_at_both_ends_within_the_limits() {
-    let (csv, svg) = (scratch("ur5_traj.csv"), scratch("ur5_traj.svg"));
+    let tmp = scratch_dir();
+    let (csv, svg) = (
+        tmp.path().join("ur5_traj.csv"),
+        tmp.path().join("ur5_traj.svg"),
+    );
     let report = ok(&robodyn(&[
         "excite",
         "models/ur5.toml",
@@ -332,11 +345,12 @@ fn excite_writes_a_trajectory_at_rest_at_both_ends_within_the_limits() {
 /// starts and ends at rest. Both rotor models of the seed's 2R (jets up to q⁽⁴⁾ and q⁽⁶⁾).
 #[test]
 fn excite_elastic_models_prescribes_links_and_moves_motors_exactly() {
+    let tmp = scratch_dir();
     for (model, tag) in [
         ("tests/models/planar_2r_elastic_simplified.toml", "reduced"),
         ("models/planar_2r_elastic.toml", "complete"),
     ] {
-        let csv = scratch(&format!("elastic_{tag}.csv"));
+        let csv = tmp.path().join(format!("elastic_{tag}.csv"));
         ok(&robodyn(&[
             "excite",
             model,
@@ -395,6 +409,7 @@ fn excite_elastic_models_prescribes_links_and_moves_motors_exactly() {
 
 #[test]
 fn non_uniform_timestamps_are_refused_or_resampled_on_request() {
+    let tmp = scratch_dir();
     let text = fixture("panda_train.csv");
     let mut out = String::new();
     for (i, l) in text.lines().enumerate() {
@@ -408,9 +423,9 @@ fn non_uniform_timestamps_are_refused_or_resampled_on_request() {
             out.push('\n');
         }
     }
-    let log = scratch("jitter.csv");
+    let log = tmp.path().join("jitter.csv");
     std::fs::write(&log, out).expect("write");
-    let fit = scratch("jitter.json");
+    let fit = tmp.path().join("jitter.json");
     let args = [
         "identify",
         "models/panda.toml",
@@ -436,6 +451,7 @@ fn non_uniform_timestamps_are_refused_or_resampled_on_request() {
 
 #[test]
 fn elastic_2r_from_link_and_motor_measurements() {
+    let tmp = scratch_dir();
     // 40 states (any order: derivatives are logged, nothing is filtered), torques of all four
     // coordinates from `robodyn eval` (link-side torques logged as if an external torque acted)
     let names = ["theta1", "theta2", "thetam1", "thetam2"];
@@ -488,7 +504,10 @@ fn elastic_2r_from_link_and_motor_measurements() {
         csv.push_str(&row.join(","));
         csv.push('\n');
     }
-    let (log, fit) = (scratch("elastic.csv"), scratch("elastic.json"));
+    let (log, fit) = (
+        tmp.path().join("elastic.csv"),
+        tmp.path().join("elastic.json"),
+    );
     std::fs::write(&log, csv).expect("write");
     ok(&robodyn(&[
         "identify",
@@ -514,7 +533,7 @@ fn elastic_2r_from_link_and_motor_measurements() {
     // the seed model's links become bare parameters (`import MODEL.toml --symbolic-inertia`):
     // the rewritten model has the same dynamics, and --consistent estimates its links; the
     // truth is consistent, so the constrained fit is the unconstrained one
-    let sym = scratch("elastic_sym.toml");
+    let sym = tmp.path().join("elastic_sym.toml");
     ok(&robodyn(&[
         "import",
         "models/planar_2r_elastic.toml",
@@ -554,7 +573,7 @@ fn elastic_2r_from_link_and_motor_measurements() {
             );
         }
     }
-    let cfit = scratch("elastic_consistent.json");
+    let cfit = tmp.path().join("elastic_consistent.json");
     let table = ok(&robodyn(&[
         "identify",
         s(&sym),
@@ -595,10 +614,14 @@ fn elastic_2r_from_link_and_motor_measurements() {
 
 /// `robodyn import --symbolic-inertia` of an arm (`import` arguments), and a prior with every
 /// link's mass ×1.3, inertia ×0.7 and centre of mass moved (physical, but far from the truth).
-fn symbolic_model_and_prior(name: &str, import: &[&str]) -> (PathBuf, PathBuf) {
+fn symbolic_model_and_prior(
+    dir: &std::path::Path,
+    name: &str,
+    import: &[&str],
+) -> (PathBuf, PathBuf) {
     let (model, prior) = (
-        scratch(&format!("{name}_sym.toml")),
-        scratch(&format!("{name}_prior.toml")),
+        dir.join(format!("{name}_sym.toml")),
+        dir.join(format!("{name}_prior.toml")),
     );
     ok(&robodyn(
         &[
@@ -636,8 +659,9 @@ fn symbolic_model_and_prior(name: &str, import: &[&str]) -> (PathBuf, PathBuf) {
     (model, prior)
 }
 
-fn symbolic_ur5_and_prior() -> (PathBuf, PathBuf) {
+fn symbolic_ur5_and_prior(dir: &std::path::Path) -> (PathBuf, PathBuf) {
     symbolic_model_and_prior(
+        dir,
         "ur5",
         &[
             "tests/fixtures/urdf/ur5.urdf",
@@ -650,15 +674,16 @@ fn symbolic_ur5_and_prior() -> (PathBuf, PathBuf) {
 }
 
 /// `robodyn identify MODEL --data DATA --viscous --coulomb --offset --consistent --prior PRIOR`
-/// (and `extra` flags) into the scratch file `out`; its JSON.
+/// (and `extra` flags) into the file `out` of the scratch directory `dir`; its JSON.
 fn identify_consistent(
+    dir: &std::path::Path,
     model: &std::path::Path,
     data: &str,
     prior: &std::path::Path,
     out: &str,
     extra: &[&str],
 ) -> Value {
-    let fit = scratch(out);
+    let fit = dir.join(out);
     let mut args = vec!["identify", s(model), "--data", data];
     args.extend_from_slice(extra);
     args.extend([
@@ -690,8 +715,10 @@ const PANDA_IMPORT: [&str; 9] = [
 
 #[test]
 fn noise_free_data_of_a_consistent_truth_gives_the_unconstrained_fit() {
-    let (model, prior) = symbolic_model_and_prior("panda", &PANDA_IMPORT);
+    let tmp = scratch_dir();
+    let (model, prior) = symbolic_model_and_prior(tmp.path(), "panda", &PANDA_IMPORT);
     let v = identify_consistent(
+        tmp.path(),
         &model,
         &format!("{FIX}/panda_train.csv"),
         &prior,
@@ -720,10 +747,11 @@ fn noise_free_data_of_a_consistent_truth_gives_the_unconstrained_fit() {
 
 #[test]
 fn consistent_parameters_fit_the_data_with_positive_semidefinite_pseudo_inertias() {
-    let (model, prior) = symbolic_ur5_and_prior();
+    let tmp = scratch_dir();
+    let (model, prior) = symbolic_ur5_and_prior(tmp.path());
     let (fit, out) = (
-        scratch("ur5_consistent.json"),
-        scratch("ur5_consistent.toml"),
+        tmp.path().join("ur5_consistent.json"),
+        tmp.path().join("ur5_consistent.toml"),
     );
     let data = format!("{FIX}/ur5_positions.csv");
     let table = ok(&robodyn(&[
@@ -827,7 +855,8 @@ fn consistent_parameters_fit_the_data_with_positive_semidefinite_pseudo_inertias
 /// friction coefficient stays non-negative.
 #[test]
 fn consistent_friction_is_not_negative() {
-    let (model, prior) = symbolic_ur5_and_prior();
+    let tmp = scratch_dir();
+    let (model, prior) = symbolic_ur5_and_prior(tmp.path());
     let text = fixture("ur5_positions.csv");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
@@ -852,9 +881,16 @@ fn consistent_friction_is_not_negative() {
         );
         out.push('\n');
     }
-    let data = scratch("ur5_negative_friction.csv");
+    let data = tmp.path().join("ur5_negative_friction.csv");
     std::fs::write(&data, out).expect("write");
-    let v = identify_consistent(&model, s(&data), &prior, "ur5_negative_friction.json", &[]);
+    let v = identify_consistent(
+        tmp.path(),
+        &model,
+        s(&data),
+        &prior,
+        "ur5_negative_friction.json",
+        &[],
+    );
     let get = |list: &Value, name: &str| {
         num(&list
             .as_array()
@@ -888,13 +924,15 @@ fn consistent_friction_is_not_negative() {
 /// that `--write-model` writes, parameter by parameter.
 #[test]
 fn the_written_urdf_imports_to_the_written_model() {
-    let (model, prior) = symbolic_model_and_prior("panda_urdf", &PANDA_IMPORT);
+    let tmp = scratch_dir();
+    let (model, prior) = symbolic_model_and_prior(tmp.path(), "panda_urdf", &PANDA_IMPORT);
     let (urdf, written, again) = (
-        scratch("panda_consistent.urdf"),
-        scratch("panda_consistent_model.toml"),
-        scratch("panda_reimported.toml"),
+        tmp.path().join("panda_consistent.urdf"),
+        tmp.path().join("panda_consistent_model.toml"),
+        tmp.path().join("panda_reimported.toml"),
     );
     identify_consistent(
+        tmp.path(),
         &model,
         &format!("{FIX}/panda_train.csv"),
         &prior,
@@ -946,10 +984,11 @@ fn the_written_urdf_imports_to_the_written_model() {
 /// optimum).
 #[test]
 fn the_consistent_optimum_matches_a_convex_solver() {
-    let (model, _) = symbolic_ur5_and_prior();
+    let tmp = scratch_dir();
+    let (model, _) = symbolic_ur5_and_prior(tmp.path());
     let reference: Value =
         serde_json::from_str(&fixture("consistent_reference.json")).expect("reference JSON");
-    let fit = scratch("ur5_inconsistent.json");
+    let fit = tmp.path().join("ur5_inconsistent.json");
     ok(&robodyn(&[
         "identify",
         s(&model),
