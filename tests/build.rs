@@ -18,13 +18,22 @@ const DIRS: [&str; 2] = ["../models", "models"];
 /// Variants of shipped models with other generator choices: (model file, its name, the
 /// variant's name, the `[model]` keys added). The UR5 with the articulated-body forward
 /// dynamics puts the formulation the generator does not pick by default through every generic
-/// test, and beside the default one in the benches.
-const VARIANTS: [(&str, &str, &str, &str); 1] = [(
-    "../models/ur5.toml",
-    "ur5",
-    "ur5_articulated",
-    "forward_dynamics = \"articulated_body\"",
-)];
+/// test, and beside the default one in the benches; the UR5 with composed forward-dynamics
+/// derivatives does the same for the form that only very large models get by default.
+const VARIANTS: [(&str, &str, &str, &str); 2] = [
+    (
+        "../models/ur5.toml",
+        "ur5",
+        "ur5_articulated",
+        "forward_dynamics = \"articulated_body\"",
+    ),
+    (
+        "../models/ur5.toml",
+        "ur5",
+        "ur5_composed",
+        "forward_dynamics_derivatives = \"composed\"",
+    ),
+];
 
 fn main() {
     let variants = match write_variants() {

@@ -400,7 +400,7 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
         line(
             &mut out,
             format!(
-                "{:<28} {:>8} {:>8} {:>8}   {:>10} {:>10}",
+                "{:<40} {:>8} {:>8} {:>8}   {:>10} {:>10}",
                 "function", "mul", "add", "sin/cos", "rec. mul", "rec. add"
             ),
         );
@@ -408,7 +408,7 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
             line(
                 &mut out,
                 format!(
-                    "{name:<28} {:>8} {:>8} {:>8}   {:>10} {:>10}",
+                    "{name:<40} {:>8} {:>8} {:>8}   {:>10} {:>10}",
                     c.mul, c.add, c.trig, rc.mul, rc.add
                 ),
             );
@@ -417,7 +417,7 @@ pub fn run(args: &ShowArgs) -> Result<(), String> {
             line(
                 &mut out,
                 format!(
-                    "{name:<28} {:>8} {:>8} {:>8}   {:>10} {:>10}",
+                    "{name:<40} {:>8} {:>8} {:>8}   {:>10} {:>10}",
                     c.mul, c.add, c.trig, "-", "-"
                 ),
             );
@@ -478,12 +478,12 @@ fn show_floating(robot: &robodyn_codegen::model::Robot, args: &ShowArgs) -> Resu
         line(String::new());
         line("operation counts: generated code, and the numeric recursion it replaces on the same model (generic numbers)".into());
         line(format!(
-            "{:<28} {:>8} {:>8} {:>8}   {:>10} {:>10}",
+            "{:<40} {:>8} {:>8} {:>8}   {:>10} {:>10}",
             "function", "mul", "add", "sin/cos", "rec. mul", "rec. add"
         ));
         for (name, c, rc) in robodyn_codegen::mechanics::reference::floating_side_by_side(&d) {
             line(format!(
-                "{name:<28} {:>8} {:>8} {:>8}   {:>10} {:>10}",
+                "{name:<40} {:>8} {:>8} {:>8}   {:>10} {:>10}",
                 c.mul, c.add, c.trig, rc.mul, rc.add
             ));
         }

@@ -265,6 +265,7 @@ impl Derivation {
             &derivatives::Sources {
                 articulated: articulated.filter(|v| v.len() == 2 * nq),
                 choice: robot.forward_dynamics,
+                derivatives_choice: robot.forward_dynamics_derivatives,
                 nq,
                 tau: &inverse_dynamics,
                 tau_jacobians: (rows(dq, nq), rows(dqd, nq)),

@@ -43,6 +43,10 @@ pub struct Derivatives {
     pub forward_alternative: Option<(ForwardMethod, crate::emit::stats::OpCount)>,
     /// The pivots of the factorization that the forward-dynamics derivatives use.
     pub pivots: Vec<Id>,
+    /// Whether the generated `forward_dynamics_derivatives` composes `forward_dynamics`,
+    /// `inverse_dynamics_derivatives` and `mass_matrix_inverse` at run time instead of running
+    /// the one program of [`Self::forward_derivative_outputs`] (see [`COMPOSE_ABOVE`]).
+    pub forward_derivatives_composed: bool,
     /// `∂q̈/∂q` of the forward dynamics (`τ_i = Input(i)`).
     pub dqdd_dq: Vec<Vec<Id>>,
     /// `∂q̈/∂q̇`.
@@ -111,6 +115,16 @@ pub struct FrameDerivatives {
 /// A row-major matrix of expressions.
 pub type Matrix = Vec<Vec<Id>>;
 
+/// Under `forward_dynamics_derivatives = "auto"`, the size (expression nodes read, before
+/// optimization) above which the forward-dynamics derivatives are composed at run time rather
+/// than generated as one program. Past it the program saves few operations over the
+/// composition, since a generic chain's factorization has no zeros to fold (a random 12-joint
+/// chain: 27.8 k multiplications against 30.8 k, and the same time per call), while it is the
+/// module's largest function: a third of the source, and LLVM's register allocation, which
+/// dominates release builds of such bodies, grows faster than their length. Every bundled arm
+/// is far below it.
+pub const COMPOSE_ABOVE: usize = 30_000;
+
 /// The expressions the derivatives are taken of.
 pub struct Sources<'s> {
     /// Number of coordinates.
@@ -131,6 +145,9 @@ pub struct Sources<'s> {
     pub articulated: Option<Vec<Id>>,
     /// The model's choice between the two (`[model] forward_dynamics`).
     pub choice: crate::model::robot::ForwardDynamics,
+    /// The model's choice for the forward-dynamics derivatives
+    /// (`[model] forward_dynamics_derivatives`).
+    pub derivatives_choice: crate::model::robot::ForwardDerivatives,
     /// The frames' kinematics.
     pub frames: &'s [FrameKinematics],
 }
@@ -244,6 +261,20 @@ pub fn derive(a: &mut Arena, src: &Sources<'_>) -> Derivatives {
     let (forward_dynamics, forward_pivots) = (forward[..n].to_vec(), forward[n..].to_vec());
 
     let frames = src.frames.iter().map(|f| frame(a, f, n)).collect();
+    use crate::model::robot::ForwardDerivatives as How;
+    let forward_derivatives_composed = match src.derivatives_choice {
+        How::Program => false,
+        How::Composed => true,
+        How::Auto => {
+            let outs: Vec<Id> = [&dqdd_dq, &dqdd_dqd, &dqdd_dtau]
+                .into_iter()
+                .flat_map(|m| m.concat())
+                .chain(f.pivots.iter().copied())
+                .collect();
+            let size = crate::emit::prefetch::reach(a, &outs);
+            size > COMPOSE_ABOVE
+        }
+    };
     Derivatives {
         dtau_dq,
         dtau_dqd,
@@ -254,6 +285,7 @@ pub fn derive(a: &mut Arena, src: &Sources<'_>) -> Derivatives {
         forward_method,
         forward_alternative,
         pivots: f.pivots.clone(),
+        forward_derivatives_composed,
         dqdd_dq,
         dqdd_dqd,
         dqdd_dtau,
@@ -299,24 +331,45 @@ pub fn counts(d: &crate::derivation::Derivation) -> Vec<(String, crate::emit::st
     let x = &d.derivatives;
     let a = &d.arena;
     let cat = |ms: &[&Vec<Vec<Id>>]| -> Vec<Id> { ms.iter().flat_map(|m| m.concat()).collect() };
+    let idd = count(a, &cat(&[&x.dtau_dq, &x.dtau_dqd]));
+    let minv = count(a, &x.mass_matrix_inverse.concat());
+    let fd = count(a, &x.forward_outputs());
+    let fdd = if x.forward_derivatives_composed {
+        // the three functions it calls, and two dense n × n products
+        let n = d.robot.dof();
+        let products = crate::emit::stats::OpCount {
+            mul: 2 * n * n * n,
+            add: 2 * n * n * n.saturating_sub(1),
+            trig: 0,
+            sqrt: 0,
+        };
+        (
+            "forward_dynamics_derivatives [composed]".to_string(),
+            [idd, minv, fd, products].into_iter().fold(
+                Default::default(),
+                |s: crate::emit::stats::OpCount, c| crate::emit::stats::OpCount {
+                    mul: s.mul + c.mul,
+                    add: s.add + c.add,
+                    trig: s.trig + c.trig,
+                    sqrt: s.sqrt + c.sqrt,
+                },
+            ),
+        )
+    } else {
+        (
+            "forward_dynamics_derivatives".to_string(),
+            count(a, &x.forward_derivative_outputs()),
+        )
+    };
     let mut out = vec![
-        (
-            "inverse_dynamics_derivatives".to_string(),
-            count(a, &cat(&[&x.dtau_dq, &x.dtau_dqd])),
-        ),
+        ("inverse_dynamics_derivatives".to_string(), idd),
         ("gravity_derivative".into(), count(a, &x.dg_dq.concat())),
-        (
-            "mass_matrix_inverse".into(),
-            count(a, &x.mass_matrix_inverse.concat()),
-        ),
+        ("mass_matrix_inverse".into(), minv),
         (
             format!("forward_dynamics [{}]", x.forward_method.short()),
-            count(a, &x.forward_outputs()),
+            fd,
         ),
-        (
-            "forward_dynamics_derivatives".into(),
-            count(a, &x.forward_derivative_outputs()),
-        ),
+        fdd,
         (
             "inverse_dynamics_jvp".into(),
             count(a, &x.inverse_dynamics_jvp),

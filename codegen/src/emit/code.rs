@@ -145,8 +145,11 @@ pub const FMA_CHAIN: usize = 8;
 /// The widest expression (in printed characters, estimated) that lowering nests inside a call's
 /// argument list or parentheses; a wider one gets its own intermediate first. Deeply nested
 /// expressions are what makes formatted source large: each level of a broken call is one more
-/// indentation on every line below it.
-pub const NEST_WIDTH: usize = 60;
+/// indentation on every line below it, so a chain nested hundreds deep grows with the square
+/// of its length. The bound is loose on purpose: every extra intermediate is one more store and
+/// load for the compiler to promote (at 60 characters a random 6-joint chain's module built 20 %
+/// slower in release; at 300 as fast as without the bound, and 12 % smaller).
+pub const NEST_WIDTH: usize = 300;
 
 /// Lowers `outputs`; `leaf` spells each variable. The expressions first become an optimized
 /// [`StraightLine`] program (shared partial sums and products, shared weights and factors).
@@ -1049,7 +1052,7 @@ mod tests {
     }
 
     #[test]
-    fn a_deep_single_use_expression_is_cut_into_shallow_statements() {
+    fn a_deep_single_use_expression_is_cut_into_statements_of_bounded_depth() {
         // e_k = e_{k-1} · q_k + q_{100+k}: every partial result is used once, so lowering would
         // inline them all into one call nested 60 deep
         let mut a = Arena::new();
@@ -1065,10 +1068,11 @@ mod tests {
             .map(|l| l.len() - l.trim_start().len())
             .max()
             .unwrap_or(0);
-        assert!(deepest <= 16, "indented {deepest} deep:\n{text}");
+        // each level prints about 25 characters, so at most a dozen levels share a statement
+        assert!(deepest <= 48, "indented {deepest} deep:\n{text}");
         // the same 60 fused multiply-adds, none lost or repeated, in several statements
         assert_eq!(text.matches("mul_add(").count(), 60, "{text}");
-        assert!(text.matches("let ").count() >= 10, "{text}");
+        assert!(text.matches("let ").count() >= 4, "{text}");
         // every operand read once
         for k in 1..=60 {
             assert_eq!(

@@ -174,26 +174,47 @@ pub(crate) fn methods(
             },
         )?);
 
-        let Lowered { stmts, outputs } =
-            ctx.lower_with(&x.forward_derivative_outputs(), Coefs::Dynamic, &tau, nq);
-        let (piv, rest) = outputs.split_at(nq);
-        let ms = ctx.matrices(rest, &[(nq, nq), (nq, nq), (nq, nq)]);
-        out.push(ctx.method(
-            quote! {
+        let sig = quote! {
+            pub fn forward_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<(SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>), ::robodyn::model::DynamicsError>
+        };
+        if x.forward_derivatives_composed {
+            out.push(quote! {
                 /// Derivatives of the forward dynamics at `(q, q̇, τ)`:
                 /// `(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)` with `∂q̈/∂(q, q̇) = −M⁻¹ ∂τ/∂(q, q̇)` evaluated at
-                /// `q̈ = FD(q, q̇, τ)` and `∂q̈/∂τ = M⁻¹`, all from one program sharing the
-                /// factorization of [`Self::forward_dynamics`]. Errors as `forward_dynamics`.
-                pub fn forward_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<(SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>), ::robodyn::model::DynamicsError>
-            },
-            quote! {
-                #finite
-                #(#stmts)*
-                let pivots: [#t; NQ] = [#(#piv),*];
-                ::robodyn::model::checked_pivots(&pivots)?;
-                Ok((#(#ms),*))
-            },
-        )?);
+                /// `q̈ = FD(q, q̇, τ)` and `∂q̈/∂τ = M⁻¹`: [`Self::forward_dynamics`],
+                /// [`Self::inverse_dynamics_derivatives`] and [`Self::mass_matrix_inverse`]
+                /// combined with two dense products (this model's one-program form would be
+                /// very large; `[model] forward_dynamics_derivatives` chooses). Errors as
+                /// `forward_dynamics`.
+                #sig {
+                    let qdd = self.forward_dynamics(q, qd, tau)?;
+                    let (dtau_dq, dtau_dqd) = self.inverse_dynamics_derivatives(q, qd, &qdd);
+                    let minv = self.mass_matrix_inverse(q);
+                    Ok((-(minv * dtau_dq), -(minv * dtau_dqd), minv))
+                }
+            });
+        } else {
+            let Lowered { stmts, outputs } =
+                ctx.lower_with(&x.forward_derivative_outputs(), Coefs::Dynamic, &tau, nq);
+            let (piv, rest) = outputs.split_at(nq);
+            let ms = ctx.matrices(rest, &[(nq, nq), (nq, nq), (nq, nq)]);
+            out.push(ctx.method(
+                quote! {
+                    /// Derivatives of the forward dynamics at `(q, q̇, τ)`:
+                    /// `(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)` with `∂q̈/∂(q, q̇) = −M⁻¹ ∂τ/∂(q, q̇)` evaluated at
+                    /// `q̈ = FD(q, q̇, τ)` and `∂q̈/∂τ = M⁻¹`, all from one program sharing the
+                    /// factorization of [`Self::forward_dynamics`]. Errors as `forward_dynamics`.
+                    #sig
+                },
+                quote! {
+                    #finite
+                    #(#stmts)*
+                    let pivots: [#t; NQ] = [#(#piv),*];
+                    ::robodyn::model::checked_pivots(&pivots)?;
+                    Ok((#(#ms),*))
+                },
+            )?);
+        }
     }
     Ok(out)
 }

@@ -167,7 +167,7 @@ fn build_all(arena: &Arena, wanted: &[Vec<Id>], cores: usize) -> Vec<StraightLin
 }
 
 /// How many arena nodes `outputs` read (the size of their program before optimization).
-fn reach(arena: &Arena, outputs: &[Id]) -> usize {
+pub(crate) fn reach(arena: &Arena, outputs: &[Id]) -> usize {
     let mut seen = vec![false; arena.len()];
     let mut stack: Vec<Id> = outputs.to_vec();
     let mut n = 0;

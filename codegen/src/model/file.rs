@@ -88,6 +88,11 @@ pub struct ModelSection {
     /// recursion; chains without elastic joints or complete-model rotors).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub forward_dynamics: Option<Spanned<super::robot::ForwardDynamics>>,
+    /// How the generated `forward_dynamics_derivatives` is built: `"auto"` (default: one
+    /// straight-line program unless it would be very large), `"program"` or `"composed"` (the
+    /// generated forward dynamics, `∂τ/∂(q, q̇)` and `M⁻¹` combined at run time).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forward_dynamics_derivatives: Option<Spanned<super::robot::ForwardDerivatives>>,
 }
 
 /// A parameter: a number (numeric constant, folded into generated code), a string (a derived

@@ -267,7 +267,21 @@ impl Resolver<'_> {
                 .forward_dynamics
                 .as_ref()
                 .map_or(Default::default(), |f| *f.get_ref()),
+            forward_dynamics_derivatives: raw
+                .model
+                .forward_dynamics_derivatives
+                .as_ref()
+                .map_or(Default::default(), |f| *f.get_ref()),
         };
+        if let Some(f) = &raw.model.forward_dynamics_derivatives {
+            if *f.get_ref() == super::robot::ForwardDerivatives::Program && robot.is_floating() {
+                self.err_help(
+                    f.span(),
+                    "forward_dynamics_derivatives = \"program\" is for fixed bases: a floating base's forward-dynamics derivatives are always composed from the forward dynamics, ∂τ/∂(q, v) and M⁻¹",
+                    "remove the key, or use \"auto\" or \"composed\"",
+                );
+            }
+        }
         if let Some(f) = &raw.model.forward_dynamics {
             if *f.get_ref() == super::robot::ForwardDynamics::ArticulatedBody {
                 let elastic = robot.joints.iter().any(|j| j.stiffness.is_some());

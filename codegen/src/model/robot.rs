@@ -187,6 +187,26 @@ pub struct Robot {
     pub snapped: Vec<super::angles::NearAngle>,
     /// The formulation of the generated forward dynamics (`[model] forward_dynamics`).
     pub forward_dynamics: ForwardDynamics,
+    /// How the generated `forward_dynamics_derivatives` is built
+    /// (`[model] forward_dynamics_derivatives`).
+    pub forward_dynamics_derivatives: ForwardDerivatives,
+}
+
+/// `[model] forward_dynamics_derivatives`: one straight-line program, or the composition of
+/// three generated functions at run time.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForwardDerivatives {
+    /// The program, unless it is so large that the composition is the better deal (the
+    /// default; see `derivatives::COMPOSE_ABOVE`).
+    #[default]
+    Auto,
+    /// One straight-line program sharing the factorization with `M⁻¹` and the substituted
+    /// `∂τ/∂(q, q̇)`.
+    Program,
+    /// `forward_dynamics`, `inverse_dynamics_derivatives` and `mass_matrix_inverse` called in
+    /// turn and combined with two dense products.
+    Composed,
 }
 
 /// `[model] forward_dynamics`: how the generated `forward_dynamics` computes `q̈`.

@@ -512,6 +512,7 @@ fn build_model(
             simplified_rotors: None,
             snap_angles: options.snap_angles.then_some(true),
             forward_dynamics: None,
+            forward_dynamics_derivatives: None,
         },
         parameters: params.map(|p| p.map).unwrap_or_default(),
         joints,
