@@ -261,21 +261,7 @@ pub fn derive(a: &mut Arena, src: &Sources<'_>) -> Derivatives {
     let (forward_dynamics, forward_pivots) = (forward[..n].to_vec(), forward[n..].to_vec());
 
     let frames = src.frames.iter().map(|f| frame(a, f, n)).collect();
-    use crate::model::robot::ForwardDerivatives as How;
-    let forward_derivatives_composed = match src.derivatives_choice {
-        How::Program => false,
-        How::Composed => true,
-        How::Auto => {
-            let outs: Vec<Id> = [&dqdd_dq, &dqdd_dqd, &dqdd_dtau]
-                .into_iter()
-                .flat_map(|m| m.concat())
-                .chain(f.pivots.iter().copied())
-                .collect();
-            let size = crate::emit::prefetch::reach(a, &outs);
-            size > COMPOSE_ABOVE
-        }
-    };
-    Derivatives {
+    let mut d = Derivatives {
         dtau_dq,
         dtau_dqd,
         dg_dq,
@@ -285,13 +271,22 @@ pub fn derive(a: &mut Arena, src: &Sources<'_>) -> Derivatives {
         forward_method,
         forward_alternative,
         pivots: f.pivots.clone(),
-        forward_derivatives_composed,
+        forward_derivatives_composed: false,
         dqdd_dq,
         dqdd_dqd,
         dqdd_dtau,
         inverse_dynamics_jvp,
         frames,
-    }
+    };
+    use crate::model::robot::ForwardDerivatives as How;
+    d.forward_derivatives_composed = match src.derivatives_choice {
+        How::Program => false,
+        How::Composed => true,
+        How::Auto => {
+            crate::emit::prefetch::reach(a, &d.forward_derivative_outputs()) > COMPOSE_ABOVE
+        }
+    };
+    d
 }
 
 /// `J̇` and the acceleration derivatives of one frame.
@@ -345,15 +340,7 @@ pub fn counts(d: &crate::derivation::Derivation) -> Vec<(String, crate::emit::st
         };
         (
             "forward_dynamics_derivatives [composed]".to_string(),
-            [idd, minv, fd, products].into_iter().fold(
-                Default::default(),
-                |s: crate::emit::stats::OpCount, c| crate::emit::stats::OpCount {
-                    mul: s.mul + c.mul,
-                    add: s.add + c.add,
-                    trig: s.trig + c.trig,
-                    sqrt: s.sqrt + c.sqrt,
-                },
-            ),
+            idd + minv + fd + products,
         )
     } else {
         (

@@ -439,6 +439,12 @@ impl Lowerer<'_> {
         ));
     }
 
+    /// `(e)`, or the name of a new intermediate holding `e` when it is too wide to nest.
+    fn parenthesized(&mut self, e: Expr) -> Expr {
+        let e = self.nest(e, NEST_WIDTH);
+        if is_operand(&e) { e } else { paren(e) }
+    }
+
     /// `e`, or the name of a new intermediate holding it when it is wider than `room` and not
     /// a single operand: what goes inside a call or parentheses stays shallow.
     fn nest(&mut self, e: Expr, room: usize) -> Expr {
@@ -478,12 +484,7 @@ impl Lowerer<'_> {
 
     fn expr_node(&mut self, s: Slot, ctx: Prec) -> Expr {
         let (e, p) = self.build(s);
-        if p < ctx {
-            let e = self.nest(e, NEST_WIDTH);
-            if is_operand(&e) { e } else { paren(e) }
-        } else {
-            e
-        }
+        if p < ctx { self.parenthesized(e) } else { e }
     }
 
     fn leaf(&mut self, v: Var) -> Expr {
@@ -687,8 +688,7 @@ impl Lowerer<'_> {
         }
         let e = acc.unwrap_or_else(|| lit(1.0));
         if Prec::Product < ctx {
-            let e = self.nest(e, NEST_WIDTH);
-            if is_operand(&e) { e } else { paren(e) }
+            self.parenthesized(e)
         } else {
             e
         }

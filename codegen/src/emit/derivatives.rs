@@ -178,6 +178,7 @@ pub(crate) fn methods(
             pub fn forward_dynamics_derivatives(&self, q: &SVector<#t, NQ>, qd: &SVector<#t, NQ>, tau: &SVector<#t, NQ>) -> Result<(SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>, SMatrix<#t, NQ, NQ>), ::robodyn::model::DynamicsError>
         };
         if x.forward_derivatives_composed {
+            let composed = composed_forward_derivatives(&ident("qd"));
             out.push(quote! {
                 /// Derivatives of the forward dynamics at `(q, q̇, τ)`:
                 /// `(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)` with `∂q̈/∂(q, q̇) = −M⁻¹ ∂τ/∂(q, q̇)` evaluated at
@@ -186,12 +187,7 @@ pub(crate) fn methods(
                 /// combined with two dense products (this model's one-program form would be
                 /// very large; `[model] forward_dynamics_derivatives` chooses). Errors as
                 /// `forward_dynamics`.
-                #sig {
-                    let qdd = self.forward_dynamics(q, qd, tau)?;
-                    let (dtau_dq, dtau_dqd) = self.inverse_dynamics_derivatives(q, qd, &qdd);
-                    let minv = self.mass_matrix_inverse(q);
-                    Ok((-(minv * dtau_dq), -(minv * dtau_dqd), minv))
-                }
+                #sig { #composed }
             });
         } else {
             let Lowered { stmts, outputs } =
@@ -217,6 +213,18 @@ pub(crate) fn methods(
         }
     }
     Ok(out)
+}
+
+/// The body of a `forward_dynamics_derivatives` composed at run time, over the arguments `q`,
+/// `rate` and `tau`: `−M⁻¹ ∂τ/∂(q, rate)` at the generated forward dynamics' acceleration, and
+/// `M⁻¹`.
+pub(crate) fn composed_forward_derivatives(rate: &proc_macro2::Ident) -> TokenStream {
+    quote! {
+        let acc = self.forward_dynamics(q, #rate, tau)?;
+        let (dtau_dq, dtau_drate) = self.inverse_dynamics_derivatives(q, #rate, &acc);
+        let minv = self.mass_matrix_inverse(q);
+        Ok((-(minv * dtau_dq), -(minv * dtau_drate), minv))
+    }
 }
 
 /// Per-frame derivative methods and their `Frame` dispatchers (inside the robot's `impl`).

@@ -587,12 +587,7 @@ fn derivative_methods(
             /// dense products. Errors as [`Self::forward_dynamics`].
             pub fn forward_dynamics_derivatives(&self, q: #q_t, v: #v_t, tau: #v_t) -> Result<(#m_t, #m_t, #m_t), ::robodyn::model::DynamicsError>
         },
-        quote! {
-            let a = self.forward_dynamics(q, v, tau)?;
-            let (dtau_dq, dtau_dv) = self.inverse_dynamics_derivatives(q, v, &a);
-            let minv = self.mass_matrix_inverse(q);
-            Ok((-(minv * dtau_dq), -(minv * dtau_dv), minv))
-        },
+        super::derivatives::composed_forward_derivatives(&ident("v")),
     )?);
     Ok(out)
 }

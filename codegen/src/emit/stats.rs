@@ -18,6 +18,19 @@ pub struct OpCount {
     pub sqrt: usize,
 }
 
+impl std::ops::Add for OpCount {
+    type Output = OpCount;
+    /// The counts of two functions run one after the other.
+    fn add(self, o: OpCount) -> OpCount {
+        OpCount {
+            mul: self.mul + o.mul,
+            add: self.add + o.add,
+            trig: self.trig + o.trig,
+            sqrt: self.sqrt + o.sqrt,
+        }
+    }
+}
+
 impl OpCount {
     /// The generator's cost model for choosing between formulations: one per arithmetic
     /// operation, 10 per sine or cosine, 4 per square root.
