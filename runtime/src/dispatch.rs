@@ -5,9 +5,10 @@
 //! Generated code writes each function once, generic over its arithmetic [`Arith`], and calls
 //! [`dispatch`] with the two instances ([`Portable`] and [`Fused`]). The fused instance runs
 //! inside a function compiled with `#[target_feature(enable = "avx2,fma")]`, so its
-//! [`Fused::mul_add`] is one FMA instruction and its sines and cosines use 4-lane vectors. The
-//! CPU is queried once per process; a call then costs a relaxed atomic load, a thread-local read
-//! and a call.
+//! [`Fused::mul_add`] is one FMA instruction and its sines and cosines are computed four lanes at
+//! a time with AVX intrinsics (the operations of [`crate::math::sin_cos_n`] in the same order,
+//! so the same values bit for bit). The CPU is queried once per process; a call then costs a
+//! relaxed atomic load, a thread-local read and a call.
 //!
 //! The two paths round differently where a product and a sum are fused (one rounding instead of
 //! two); every other operation is the same in both, bit for bit.
@@ -17,8 +18,8 @@
 //! [`with_portable_path`]. When the build itself targets AVX2 and FMA (`-C target-cpu=native` on
 //! a recent CPU) there is only one copy, and both paths are that copy.
 //!
-//! This is the only module of the workspace that uses `unsafe`: one call of a
-//! `#[target_feature]` function after the run-time check that makes it sound.
+//! This is the only module of the workspace that uses `unsafe`: the AVX intrinsics, and one call
+//! of a `#[target_feature]` function, each after the run-time check that makes it sound.
 #![allow(unsafe_code)]
 
 use std::cell::Cell;
@@ -68,7 +69,123 @@ impl Arith for Fused {
     }
     #[inline(always)]
     fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
+        #[cfg(target_arch = "x86_64")]
+        if N >= 2 && fused_available() {
+            // SAFETY: `fused_available` is true only on a CPU with AVX2 (which includes AVX),
+            // or in a build that targets it.
+            return unsafe { avx::sin_cos_n(x) };
+        }
         crate::math::sin_cos_n_wide(x)
+    }
+}
+
+/// [`crate::math::sin_cos_n`] written with AVX intrinsics: the same operations in the same order
+/// on four lanes at a time, so the same values bit for bit. Spelled out rather than left to the
+/// compiler's vectorizer, whose choices inside a `#[target_feature]` function of a build for
+/// the default target (generic tuning) were measurably slower than in a build for AVX2.
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use crate::math::{
+        C1, C2, C3, C4, C5, C6, PIO2_1, PIO2_2, PIO2_3, S1, S2, S3, S4, S5, S6, TWO_OVER_PI,
+    };
+    use std::arch::x86_64::{
+        __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_NLE_UQ, _MM_FROUND_NO_EXC, _MM_FROUND_TO_NEAREST_INT,
+        _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_blendv_pd, _mm256_cmp_pd,
+        _mm256_floor_pd, _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd,
+        _mm256_round_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd,
+    };
+
+    /// `(sin xᵢ, cos xᵢ)` as [`crate::math::sin_cos_n`] computes them.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[inline(always)]
+    pub(super) unsafe fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
+        // groups of four lanes, the last one padded with zeros
+        let group = |g: usize| -> [f64; 4] {
+            std::array::from_fn(|l| x.get(4 * g + l).copied().unwrap_or(0.0))
+        };
+        let mut out = [(0.0, 0.0); N];
+        // SAFETY (all intrinsics below): AVX, by the caller's contract
+        unsafe {
+            // a NaN or an angle beyond 1e5 sends every angle through the scalar path, as in
+            // `sin_cos_n`
+            let limit = _mm256_set1_pd(1e5);
+            let abs_mask = _mm256_set1_pd(-0.0);
+            let mut bad = 0;
+            for g in 0..N.div_ceil(4) {
+                let a = _mm256_andnot_pd(abs_mask, _mm256_loadu_pd(group(g).as_ptr()));
+                bad |= _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(a, limit));
+            }
+            if bad != 0 {
+                return crate::math::one_by_one(x);
+            }
+            for g in 0..N.div_ceil(4) {
+                let (sv, cv) = lanes4(_mm256_loadu_pd(group(g).as_ptr()));
+                let (mut sl, mut cl) = ([0.0; 4], [0.0; 4]);
+                _mm256_storeu_pd(sl.as_mut_ptr(), sv);
+                _mm256_storeu_pd(cl.as_mut_ptr(), cv);
+                for (l, o) in out.iter_mut().skip(4 * g).take(4).enumerate() {
+                    *o = (sl[l], cl[l]);
+                }
+            }
+        }
+        out
+    }
+
+    /// Four lanes of `sin_cos_lanes` (reduction, kernel, quadrant), operation for operation.
+    #[inline(always)]
+    unsafe fn lanes4(x: __m256d) -> (__m256d, __m256d) {
+        // SAFETY: AVX, by the caller's contract
+        unsafe {
+            let k1 = |v: f64| _mm256_set1_pd(v);
+            let mul = |a, b| _mm256_mul_pd(a, b);
+            let add = |a, b| _mm256_add_pd(a, b);
+            let sub = |a, b| _mm256_sub_pd(a, b);
+            let k = _mm256_round_pd::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(mul(
+                x,
+                k1(TWO_OVER_PI),
+            ));
+            let r = sub(
+                sub(sub(x, mul(k, k1(PIO2_1))), mul(k, k1(PIO2_2))),
+                mul(k, k1(PIO2_3)),
+            );
+            // kernel(r)
+            let z = mul(r, r);
+            let w = mul(z, z);
+            let sp = add(
+                add(k1(S2), mul(z, k1(S3))),
+                mul(w, add(add(k1(S4), mul(z, k1(S5))), mul(w, k1(S6)))),
+            );
+            let sr = add(r, mul(mul(r, z), add(k1(S1), mul(z, sp))));
+            let cp = add(
+                add(k1(C1), mul(z, k1(C2))),
+                mul(
+                    w,
+                    add(
+                        add(k1(C3), mul(z, k1(C4))),
+                        mul(w, add(k1(C5), mul(z, k1(C6)))),
+                    ),
+                ),
+            );
+            let hz = mul(k1(0.5), z);
+            let one_minus = sub(k1(1.0), hz);
+            let cr = add(one_minus, add(sub(sub(k1(1.0), one_minus), hz), mul(w, cp)));
+            // quadrant k mod 4 in {0, 1, 2, 3}
+            let quad = sub(k, mul(k1(4.0), _mm256_floor_pd(mul(k, k1(0.25)))));
+            let is = |v: f64| _mm256_cmp_pd::<_CMP_EQ_OQ>(quad, k1(v));
+            let (q1, q2, q3) = (is(1.0), is(2.0), is(3.0));
+            let swap = _mm256_or_pd(q1, q3);
+            let a = _mm256_blendv_pd(sr, cr, swap);
+            let b = _mm256_blendv_pd(cr, sr, swap);
+            let sign = k1(-0.0);
+            let neg_s = _mm256_cmp_pd::<_CMP_GE_OQ>(quad, k1(2.0));
+            let neg_c = _mm256_or_pd(q1, q2);
+            (
+                _mm256_xor_pd(a, _mm256_and_pd(neg_s, sign)),
+                _mm256_xor_pd(b, _mm256_and_pd(neg_c, sign)),
+            )
+        }
     }
 }
 
@@ -223,6 +340,70 @@ mod tests {
         assert_eq!(probe::<Portable>() == 0.0, two_roundings);
         let k = Fused::mul_add_f32(1.0 + f32::EPSILON, 1.0 - f32::EPSILON, -1.0);
         assert_eq!(k, -f32::EPSILON * f32::EPSILON);
+    }
+
+    /// Angles over the range the vector path takes, its quadrant boundaries, and beyond it.
+    fn angles(seed: u64, n: usize) -> Vec<f64> {
+        let mut state = seed;
+        let mut out = Vec::new();
+        for i in 0..n {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            out.push(match i % 4 {
+                0 => u * 2e5,
+                1 => u * 20.0,
+                // near multiples of π/4, where the quadrant and the kernel's branch change
+                2 => (u * 64.0).round() * std::f64::consts::FRAC_PI_4 + u * 1e-12,
+                _ => u * 1e-3,
+            });
+        }
+        out
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn same_as_portable<const N: usize>(seed: u64, poison: Option<f64>) {
+        let mut x: [f64; N] = std::array::from_fn(|i| angles(seed, N)[i]);
+        if let (Some(p), Some(first)) = (poison, x.first_mut()) {
+            *first = p;
+        }
+        // SAFETY: the caller checked that the CPU has AVX
+        let got = unsafe { avx::sin_cos_n(x) };
+        let want = crate::math::sin_cos_n_wide(x);
+        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+            let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+            assert!(
+                same(g.0, w.0) && same(g.1, w.1),
+                "N = {N}, angle {i} = {:e}: AVX {g:?}, portable {w:?}",
+                x[i]
+            );
+        }
+    }
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_avx_sines_and_cosines_are_the_portable_ones_bit_for_bit() {
+        assert!(
+            std::arch::is_x86_feature_detected!("avx"),
+            "this test needs a CPU with AVX"
+        );
+        for seed in 0..400 {
+            same_as_portable::<2>(seed, None);
+            same_as_portable::<3>(seed, None);
+            same_as_portable::<4>(seed, None);
+            same_as_portable::<5>(seed, None);
+            same_as_portable::<7>(seed, None);
+            same_as_portable::<8>(seed, None);
+            same_as_portable::<9>(seed, None);
+            same_as_portable::<32>(seed, None);
+            same_as_portable::<37>(seed, None);
+        }
+        // one argument the vector path does not take sends all of them through the scalar one
+        for p in [f64::NAN, 2e5, -1e300, f64::INFINITY] {
+            same_as_portable::<6>(7, Some(p));
+            same_as_portable::<9>(8, Some(p));
+        }
     }
 
     #[test]

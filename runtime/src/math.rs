@@ -8,25 +8,25 @@
 //! arguments); larger or non-finite arguments go to `f64::sin_cos`.
 
 // π/2 split into three parts whose products with small integers are exact.
-const PIO2_1: f64 = 1.570_796_326_734_125_6; // first 33 bits of π/2
-const PIO2_2: f64 = 6.077_100_506_303_966e-11; // next 33 bits
-const PIO2_3: f64 = 2.022_266_248_711_166_5e-21; // the rest
-const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
+pub(crate) const PIO2_1: f64 = 1.570_796_326_734_125_6; // first 33 bits of π/2
+pub(crate) const PIO2_2: f64 = 6.077_100_506_303_966e-11; // next 33 bits
+pub(crate) const PIO2_3: f64 = 2.022_266_248_711_166_5e-21; // the rest
+pub(crate) const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
 
 // sin(r) ≈ r + r³(S1 + r²(S2 + …)) on |r| ≤ π/4
-const S1: f64 = -1.666_666_666_666_663_2e-1;
-const S2: f64 = 8.333_333_333_322_49e-3;
-const S3: f64 = -1.984_126_982_985_795e-4;
-const S4: f64 = 2.755_731_370_707_007e-6;
-const S5: f64 = -2.505_076_025_340_686_3e-8;
-const S6: f64 = 1.589_690_995_211_55e-10;
+pub(crate) const S1: f64 = -1.666_666_666_666_663_2e-1;
+pub(crate) const S2: f64 = 8.333_333_333_322_49e-3;
+pub(crate) const S3: f64 = -1.984_126_982_985_795e-4;
+pub(crate) const S4: f64 = 2.755_731_370_707_007e-6;
+pub(crate) const S5: f64 = -2.505_076_025_340_686_3e-8;
+pub(crate) const S6: f64 = 1.589_690_995_211_55e-10;
 // cos(r) ≈ 1 − r²/2 + r⁴(C1 + r²(C2 + …))
-const C1: f64 = 4.166_666_666_666_66e-2;
-const C2: f64 = -1.388_888_888_887_411e-3;
-const C3: f64 = 2.480_158_728_947_673e-5;
-const C4: f64 = -2.755_731_435_139_066_3e-7;
-const C5: f64 = 2.087_572_321_298_175e-9;
-const C6: f64 = -1.135_964_755_778_819_5e-11;
+pub(crate) const C1: f64 = 4.166_666_666_666_66e-2;
+pub(crate) const C2: f64 = -1.388_888_888_887_411e-3;
+pub(crate) const C3: f64 = 2.480_158_728_947_673e-5;
+pub(crate) const C4: f64 = -2.755_731_435_139_066_3e-7;
+pub(crate) const C5: f64 = 2.087_572_321_298_175e-9;
+pub(crate) const C6: f64 = -1.135_964_755_778_819_5e-11;
 
 #[inline(always)]
 fn kernel(r: f64) -> (f64, f64) {
@@ -70,8 +70,9 @@ pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
 }
 
 /// [`sin_cos_n`] shaped for 4-lane vector registers (AVX): groups of up to 4 or 8 angles are
-/// padded with zeros to fill them. Same values, bit for bit; what a build for AVX uses, and the
-/// AVX2+FMA copy of generated functions ([`crate::dispatch`]).
+/// padded with zeros to fill them. Same values, bit for bit; what a build for AVX uses (the
+/// AVX2+FMA copy of generated functions has its own spelling with intrinsics, in
+/// [`crate::dispatch`]).
 #[inline(always)]
 pub fn sin_cos_n_wide<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
     if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
@@ -90,7 +91,7 @@ pub fn sin_cos_n_wide<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
 /// The rare path of [`sin_cos_n`], kept out of the callers' code.
 #[cold]
 #[inline(never)]
-fn one_by_one<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
+pub(crate) fn one_by_one<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
     x.map(sin_cos)
 }
 
