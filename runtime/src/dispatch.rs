@@ -70,13 +70,25 @@ impl Arith for Fused {
     #[inline(always)]
     fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
         #[cfg(target_arch = "x86_64")]
-        if N >= 2 && fused_available() {
-            // SAFETY: `fused_available` is true only on a CPU with AVX2 (which includes AVX),
-            // or in a build that targets it.
-            return unsafe { avx::sin_cos_n(x) };
+        if N >= 2 {
+            if fused_available() {
+                // SAFETY: `fused_available` is true only on a CPU with AVX2 (which includes
+                // AVX), or in a build that targets it.
+                return unsafe { avx::sin_cos_n(x) };
+            }
+            // called outside the fused copy on a CPU without it: out of the copy's code
+            return wide_out_of_line(x);
         }
         crate::math::sin_cos_n_wide(x)
     }
+}
+
+/// [`crate::math::sin_cos_n_wide`] kept out of line, for [`Fused`] used where AVX is missing.
+#[cfg(target_arch = "x86_64")]
+#[cold]
+#[inline(never)]
+fn wide_out_of_line<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
+    crate::math::sin_cos_n_wide(x)
 }
 
 /// [`crate::math::sin_cos_n`] written with AVX intrinsics: the same operations in the same order
