@@ -71,24 +71,24 @@ impl Arith for Fused {
     fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
         #[cfg(target_arch = "x86_64")]
         if N >= 2 {
-            if fused_available() {
-                // SAFETY: `fused_available` is true only on a CPU with AVX2 (which includes
-                // AVX), or in a build that targets it.
-                return unsafe { avx::sin_cos_n(x) };
-            }
-            // called outside the fused copy on a CPU without it: out of the copy's code
-            return wide_out_of_line(x);
+            // SAFETY: `fused_known` is true only after the CPU check found AVX2 (which includes
+            // AVX), or in a build that targets it
+            return unsafe { avx::sin_cos_n(x, fused_known()) };
         }
         crate::math::sin_cos_n_wide(x)
     }
 }
 
-/// [`crate::math::sin_cos_n_wide`] kept out of line, for [`Fused`] used where AVX is missing.
-#[cfg(target_arch = "x86_64")]
-#[cold]
-#[inline(never)]
-fn wide_out_of_line<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
-    crate::math::sin_cos_n_wide(x)
+/// True when the fused copy is known to be runnable: the build targets AVX2 and FMA, or the CPU
+/// check has run and found them. Unlike [`fused_available`] it never runs the check itself, so
+/// inside the fused copy (entered only after the check) it is one load and compare with nothing
+/// else behind it; where it is false, [`Fused`] takes the portable spelling of its functions.
+#[inline(always)]
+fn fused_known() -> bool {
+    if !RUNTIME_CHOICE {
+        return cfg!(all(target_feature = "avx2", target_feature = "fma"));
+    }
+    CHOICE.load(Ordering::Relaxed) == FUSED
 }
 
 /// [`crate::math::sin_cos_n`] written with AVX intrinsics: the same operations in the same order
@@ -101,45 +101,53 @@ mod avx {
         C1, C2, C3, C4, C5, C6, PIO2_1, PIO2_2, PIO2_3, S1, S2, S3, S4, S5, S6, TWO_OVER_PI,
     };
     use std::arch::x86_64::{
-        __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_NLE_UQ, _MM_FROUND_NO_EXC, _MM_FROUND_TO_NEAREST_INT,
-        _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_blendv_pd, _mm256_cmp_pd,
-        _mm256_floor_pd, _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd,
-        _mm256_round_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd,
+        __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _MM_FROUND_NO_EXC, _MM_FROUND_TO_NEAREST_INT,
+        _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd, _mm256_cmp_pd, _mm256_floor_pd,
+        _mm256_loadu_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_round_pd, _mm256_set1_pd,
+        _mm256_sub_pd, _mm256_xor_pd,
     };
 
-    /// `(sin xᵢ, cos xᵢ)` as [`crate::math::sin_cos_n`] computes them.
+    /// `(sin xᵢ, cos xᵢ)` as [`crate::math::sin_cos_n`] computes them, with AVX instructions
+    /// when `avx`, else with the portable lanes; both give the same values bit for bit. Both
+    /// spellings write the same result array (returning the portable function's own array from
+    /// a second branch made the fused copy of the UR5's gravity 4 ns slower).
     ///
     /// # Safety
-    /// The CPU must support AVX.
+    /// `avx` only where the CPU supports AVX.
     #[inline(always)]
-    pub(super) unsafe fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
-        // groups of four lanes, the last one padded with zeros
+    pub(super) unsafe fn sin_cos_n<const N: usize>(x: [f64; N], avx: bool) -> [(f64, f64); N] {
+        // a NaN or an angle beyond 1e5 sends every angle through the scalar path, as in
+        // `sin_cos_n`
+        if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
+            return crate::math::one_by_one(x);
+        }
+        let mut out = [(0.0, 0.0); N];
         let group = |g: usize| -> [f64; 4] {
+            // groups of four lanes, the last one padded with zeros
             std::array::from_fn(|l| x.get(4 * g + l).copied().unwrap_or(0.0))
         };
-        let mut out = [(0.0, 0.0); N];
-        // SAFETY (all intrinsics below): AVX, by the caller's contract
-        unsafe {
-            // a NaN or an angle beyond 1e5 sends every angle through the scalar path, as in
-            // `sin_cos_n`
-            let limit = _mm256_set1_pd(1e5);
-            let abs_mask = _mm256_set1_pd(-0.0);
-            let mut bad = 0;
-            for g in 0..N.div_ceil(4) {
-                let a = _mm256_andnot_pd(abs_mask, _mm256_loadu_pd(group(g).as_ptr()));
-                bad |= _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(a, limit));
+        let mut put = |g: usize, sl: [f64; 4], cl: [f64; 4]| {
+            for (l, o) in out.iter_mut().skip(4 * g).take(4).enumerate() {
+                *o = (sl[l], cl[l]);
             }
-            if bad != 0 {
-                return crate::math::one_by_one(x);
-            }
+        };
+        if avx {
             for g in 0..N.div_ceil(4) {
-                let (sv, cv) = lanes4(_mm256_loadu_pd(group(g).as_ptr()));
-                let (mut sl, mut cl) = ([0.0; 4], [0.0; 4]);
-                _mm256_storeu_pd(sl.as_mut_ptr(), sv);
-                _mm256_storeu_pd(cl.as_mut_ptr(), cv);
-                for (l, o) in out.iter_mut().skip(4 * g).take(4).enumerate() {
-                    *o = (sl[l], cl[l]);
+                // SAFETY: AVX, by the caller's contract (`avx`); the transmutes reinterpret
+                // four lanes as four numbers
+                unsafe {
+                    let (sv, cv) = lanes4(_mm256_loadu_pd(group(g).as_ptr()));
+                    put(
+                        g,
+                        std::mem::transmute::<__m256d, [f64; 4]>(sv),
+                        std::mem::transmute::<__m256d, [f64; 4]>(cv),
+                    );
                 }
+            }
+        } else {
+            for g in 0..N.div_ceil(4) {
+                let (sl, cl) = crate::math::sin_cos_lanes(group(g));
+                put(g, sl, cl);
             }
         }
         out
@@ -380,11 +388,17 @@ mod tests {
         if let (Some(p), Some(first)) = (poison, x.first_mut()) {
             *first = p;
         }
-        // SAFETY: the caller checked that the CPU has AVX
-        let got = unsafe { avx::sin_cos_n(x) };
+        // SAFETY: the test checked that the CPU has AVX
+        let got = unsafe { avx::sin_cos_n(x, true) };
         let want = crate::math::sin_cos_n_wide(x);
-        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
-            let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        // SAFETY: no AVX asked for
+        let portable = unsafe { avx::sin_cos_n(x, false) };
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        for (i, ((g, p), w)) in got.iter().zip(&portable).zip(&want).enumerate() {
+            assert!(
+                same(p.0, w.0) && same(p.1, w.1),
+                "N = {N}, angle {i}: portable spelling {p:?}, sin_cos_n_wide {w:?}"
+            );
             assert!(
                 same(g.0, w.0) && same(g.1, w.1),
                 "N = {N}, angle {i} = {:e}: AVX {g:?}, portable {w:?}",

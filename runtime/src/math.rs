@@ -104,7 +104,7 @@ fn padded<const N: usize, const L: usize>(x: [f64; N]) -> [(f64, f64); N] {
 }
 
 #[inline(always)]
-fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
+pub(crate) fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     let mut s = [0.0; L];
     let mut c = [0.0; L];
     for i in 0..L {
