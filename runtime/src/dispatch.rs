@@ -101,10 +101,10 @@ mod avx {
         C1, C2, C3, C4, C5, C6, PIO2_1, PIO2_2, PIO2_3, S1, S2, S3, S4, S5, S6, TWO_OVER_PI,
     };
     use std::arch::x86_64::{
-        __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _MM_FROUND_NO_EXC, _MM_FROUND_TO_NEAREST_INT,
-        _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd, _mm256_cmp_pd, _mm256_floor_pd,
-        _mm256_loadu_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_round_pd, _mm256_set1_pd,
-        _mm256_sub_pd, _mm256_xor_pd,
+        __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_NLE_UQ, _MM_FROUND_NO_EXC, _MM_FROUND_TO_NEAREST_INT,
+        _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_blendv_pd, _mm256_cmp_pd,
+        _mm256_floor_pd, _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd,
+        _mm256_round_pd, _mm256_set1_pd, _mm256_sub_pd, _mm256_xor_pd,
     };
 
     /// `(sin xᵢ, cos xᵢ)` as [`crate::math::sin_cos_n`] computes them, with AVX instructions
@@ -116,11 +116,6 @@ mod avx {
     /// `avx` only where the CPU supports AVX.
     #[inline(always)]
     pub(super) unsafe fn sin_cos_n<const N: usize>(x: [f64; N], avx: bool) -> [(f64, f64); N] {
-        // a NaN or an angle beyond 1e5 sends every angle through the scalar path, as in
-        // `sin_cos_n`
-        if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
-            return crate::math::one_by_one(x);
-        }
         let mut out = [(0.0, 0.0); N];
         let group = |g: usize| -> [f64; 4] {
             // groups of four lanes, the last one padded with zeros
@@ -131,7 +126,23 @@ mod avx {
                 *o = (sl[l], cl[l]);
             }
         };
+        // a NaN or an angle beyond 1e5 sends every angle through the scalar path, as in
+        // `sin_cos_n`
         if avx {
+            // SAFETY: AVX, by the caller's contract (`avx`)
+            let bad = unsafe {
+                let limit = _mm256_set1_pd(1e5);
+                let abs_mask = _mm256_set1_pd(-0.0);
+                let mut bad = 0;
+                for g in 0..N.div_ceil(4) {
+                    let a = _mm256_andnot_pd(abs_mask, _mm256_loadu_pd(group(g).as_ptr()));
+                    bad |= _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(a, limit));
+                }
+                bad
+            };
+            if bad != 0 {
+                return crate::math::one_by_one(x);
+            }
             for g in 0..N.div_ceil(4) {
                 // SAFETY: AVX, by the caller's contract (`avx`); the transmutes reinterpret
                 // four lanes as four numbers
@@ -145,6 +156,9 @@ mod avx {
                 }
             }
         } else {
+            if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
+                return crate::math::one_by_one(x);
+            }
             for g in 0..N.div_ceil(4) {
                 let (sl, cl) = crate::math::sin_cos_lanes(group(g));
                 put(g, sl, cl);
