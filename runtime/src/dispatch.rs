@@ -156,7 +156,7 @@ mod avx {
                 }
             }
         } else {
-            if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
+            if crate::math::needs_scalar_path(&x) {
                 return crate::math::one_by_one(x);
             }
             for g in 0..N.div_ceil(4) {

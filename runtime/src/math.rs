@@ -62,7 +62,7 @@ pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
     if cfg!(target_feature = "avx") {
         return sin_cos_n_wide(x);
     }
-    if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
+    if needs_scalar_path(&x) {
         return one_by_one(x);
     }
     let (s, c) = sin_cos_lanes(x);
@@ -75,7 +75,7 @@ pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
 /// [`crate::dispatch`]).
 #[inline(always)]
 pub fn sin_cos_n_wide<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
-    if x.iter().any(|v| v.is_nan() || v.abs() > 1e5) {
+    if needs_scalar_path(&x) {
         return one_by_one(x);
     }
     if N <= 4 {
@@ -86,6 +86,13 @@ pub fn sin_cos_n_wide<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
     }
     let (s, c) = sin_cos_lanes(x);
     std::array::from_fn(|i| (s[i], c[i]))
+}
+
+/// True when some angle is NaN or beyond 1e5 in magnitude: then every angle of the call takes
+/// the scalar [`sin_cos`] path ([`one_by_one`]).
+#[inline(always)]
+pub(crate) fn needs_scalar_path(x: &[f64]) -> bool {
+    x.iter().any(|v| v.is_nan() || v.abs() > 1e5)
 }
 
 /// The rare path of [`sin_cos_n`], kept out of the callers' code.
