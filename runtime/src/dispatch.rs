@@ -33,6 +33,11 @@ pub trait Arith {
     fn mul_add_f32(a: f32, b: f32, c: f32) -> f32;
     /// [`crate::math::sin_cos_n`] shaped for this path's vector registers (same values).
     fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N];
+    /// Runs `f`, one piece of a long generated body, as a function of its own compiled for this
+    /// path (pass an `#[inline(always)]` closure, so that its body is compiled there). Long
+    /// bodies are cut into such pieces because the compiler's time on one function grows faster
+    /// than its length; the pieces pass their values on through one scratch array.
+    fn piece<F: FnOnce()>(f: F);
 }
 
 /// The build target's arithmetic: [`crate::math::mul_add`] (fused only when the build targets FMA).
@@ -56,6 +61,10 @@ impl Arith for Portable {
     fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
         crate::math::sin_cos_n(x)
     }
+    #[inline(always)]
+    fn piece<F: FnOnce()>(f: F) {
+        run_portable(f);
+    }
 }
 
 impl Arith for Fused {
@@ -76,6 +85,17 @@ impl Arith for Fused {
             return unsafe { avx::sin_cos_n(x, fused_known()) };
         }
         crate::math::sin_cos_n_wide(x)
+    }
+    #[inline(always)]
+    fn piece<F: FnOnce()>(f: F) {
+        #[cfg(target_arch = "x86_64")]
+        if RUNTIME_CHOICE && fused_known() {
+            // SAFETY: `fused_known` is true only after the CPU check found AVX2 and FMA
+            return unsafe { run_avx2_fma(f) };
+        }
+        // a build for AVX2 and FMA compiles every function for them; outside the fused copy on
+        // a CPU without them, the portable spelling (still one rounding per `mul_add`)
+        run_portable(f);
     }
 }
 
@@ -444,6 +464,25 @@ mod tests {
             same_as_portable::<6>(7, Some(p));
             same_as_portable::<9>(8, Some(p));
         }
+    }
+
+    /// [`probe`] inside a piece.
+    fn pieced<K: Arith>() -> f64 {
+        let mut r = f64::NAN;
+        K::piece(
+            #[inline(always)]
+            || r = probe::<K>(),
+        );
+        r
+    }
+
+    #[test]
+    fn a_piece_computes_what_its_path_computes_in_line() {
+        assert_eq!(pieced::<Fused>(), probe::<Fused>());
+        assert_eq!(pieced::<Portable>(), probe::<Portable>());
+        assert_eq!(dispatch(pieced::<Portable>, pieced::<Fused>), dispatched());
+        let forced = with_portable_path(|| dispatch(pieced::<Portable>, pieced::<Fused>));
+        assert_eq!(forced, with_portable_path(dispatched));
     }
 
     #[test]

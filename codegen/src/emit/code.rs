@@ -34,6 +34,10 @@ pub struct Flavor {
     pub sin_cos_n: Option<TokenStream>,
     /// A function `(a, b, c) -> a·b + c` that fuses where the target can (`None`: plain `a * b + c`).
     pub mul_add: Option<TokenStream>,
+    /// The path's `K::piece`, which runs one piece of a long body as a function of its own
+    /// (`None`: bodies stay whole; see [`super::pieces`]). Only for bodies inside a method
+    /// generic over the path's arithmetic `K`.
+    pub piece: Option<TokenStream>,
     /// `use` items that bring the runtime's elementary functions into a generated module.
     pub prelude: TokenStream,
     /// Where lowered bodies are kept as syntax trees until the module is formatted (`None`:
@@ -92,6 +96,7 @@ impl Flavor {
             sign,
             sqrt,
             mul_add,
+            piece: None,
             prelude,
             splices: None,
             prefetch: Prefetch::default(),
@@ -311,8 +316,33 @@ pub fn lower(
         }
         l.bind(s);
     }
-    let outs: Vec<Expr> = prog.outputs.iter().map(|&o| l.expr(o, Prec::Sum)).collect();
+    let mut outs: Vec<Expr> = prog.outputs.iter().map(|&o| l.expr(o, Prec::Sum)).collect();
     let mut head = l.head;
+    if let (true, Some(piece)) = (flat, &flavor.piece) {
+        // the head's statements (the batched sines and cosines, and the merged angles before
+        // them) stay in tokens ahead of the pieces, renumbered with the rest
+        let parsed: Result<Vec<syn::Stmt>, _> = head
+            .iter()
+            .map(|t| syn::parse2::<syn::Stmt>(t.clone()))
+            .collect();
+        if let Ok(mut all) = parsed {
+            let keep = all.len();
+            all.append(&mut l.stmts);
+            match super::pieces::cut(all, keep, &mut outs, piece, &flavor.t) {
+                Ok((cut, n)) => {
+                    let mut cut = cut.into_iter();
+                    head = cut
+                        .by_ref()
+                        .take(keep)
+                        .map(|s| s.to_token_stream())
+                        .collect();
+                    l.stmts = cut.collect();
+                    l.counter = n;
+                }
+                Err(mut all) => l.stmts = all.split_off(keep),
+            }
+        }
+    }
     if flat {
         let n = Literal::usize_unsuffixed(l.counter.max(1));
         let t = &flavor.t;

@@ -10,6 +10,7 @@ mod jets;
 pub mod module;
 mod multiversion;
 pub mod names;
+mod pieces;
 pub mod prefetch;
 pub mod reduced;
 pub mod splice;

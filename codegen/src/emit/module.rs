@@ -30,7 +30,11 @@ impl EmitOptions {
     }
     /// The lowering flavour.
     pub fn flavor(&self) -> code::Flavor {
-        code::Flavor::new(self.float32, self.no_std).spliced()
+        let mut f = code::Flavor::new(self.float32, self.no_std).spliced();
+        if self.dispatched() {
+            f.piece = Some(quote! { K::piece });
+        }
+        f
     }
     /// True when each generated function is compiled twice, portable and AVX2+FMA, and chosen
     /// at run time (`robodyn::dispatch`; needs the runtime crate, so not for `no_std`).
@@ -285,7 +289,12 @@ impl Ctx<'_> {
     /// The block computing the values of a coefficient set from `params` (closed forms).
     pub(crate) fn coefficient_init(&self, set: &CoefficientSet) -> TokenStream {
         let pleaf = self.params_leaf();
-        let Lowered { stmts, outputs } = code::lower(self.arena, &set.values, &pleaf, &self.flavor);
+        // not inside a method generic over the path: the body stays whole
+        let flavor = code::Flavor {
+            piece: None,
+            ..self.flavor.clone()
+        };
+        let Lowered { stmts, outputs } = code::lower(self.arena, &set.values, &pleaf, &flavor);
         quote! { { #(#stmts)* [#(#outputs),*] } }
     }
 

@@ -1,0 +1,440 @@
+//! Long flat bodies cut into separately compiled pieces.
+//!
+//! A flat body (see [`super::code::FLAT_THRESHOLD`]) is a run of assignments `x[k] = …;` to
+//! one scratch array. The optimizer's time on one function grows faster than the function's
+//! length (register allocation and scheduling of one huge block), so a body of many thousand
+//! statements compiles in minutes where the same statements in pieces of a few thousand take
+//! seconds. [`cut`] wraps each run of [`PIECE`] assignments in a call of the path's
+//! `K::piece(#[inline(always)] || { … })`, which compiles the closure as one function of its own
+//! for that path (`robodyn::dispatch::Arith::piece`). Inside a piece, a value that no other piece
+//! reads lives in the piece's own array `y`, which the compiler keeps in registers; the values
+//! that cross pieces stay in `x`, renumbered densely. The operations and their order are unchanged,
+//! so every value is the same bit for bit.
+
+use proc_macro2::{Literal, Span, TokenStream};
+use quote::quote;
+use syn::visit_mut::VisitMut;
+use syn::{Expr, Stmt};
+
+/// The most assignments in one piece. Smaller pieces compile faster but pass more values
+/// through memory: on a random 12-joint chain, pieces of 1000 made the longest functions
+/// 3–28 % faster than whole bodies, pieces of 500 14–20 % slower than pieces of 1000.
+pub const PIECE: usize = 1500;
+
+/// Bodies of at most this many assignments stay whole (the 38-coordinate humanoid's mass
+/// matrix, 1009 assignments, ran 12 % slower in two pieces).
+pub const CUT_ABOVE: usize = 2000;
+
+/// Runs of assignments shorter than this (between other statements) stay in the body.
+const SHORT_RUN: usize = 64;
+
+/// Where a statement runs: in the body itself, or in piece `k`.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Place {
+    Body,
+    Piece(usize),
+}
+
+/// `stmts` and `outputs` of a flat body with its runs of assignments in pieces, each run through
+/// `piece` (the path's `K::piece`); `t` is the scalar type. The first `keep` statements stay in
+/// the body (and come first again). Returns the statements and the new length of `x`, and
+/// renumbers `outputs` in place; `Err` with the statements unchanged when the body is too short
+/// to cut.
+pub fn cut(
+    stmts: Vec<Stmt>,
+    keep: usize,
+    outputs: &mut [Expr],
+    piece: &TokenStream,
+    t: &TokenStream,
+) -> Result<(Vec<Stmt>, usize), Vec<Stmt>> {
+    let slots: Vec<Option<usize>> = stmts.iter().map(assigned).collect();
+    if slots[keep.min(slots.len())..]
+        .iter()
+        .filter(|s| s.is_some())
+        .count()
+        <= CUT_ABOVE
+    {
+        return Err(stmts);
+    }
+    // runs of assignments, each cut into equal pieces of at most PIECE
+    let mut place = vec![Place::Body; stmts.len()];
+    let mut pieces = 0;
+    let mut i = keep.min(slots.len());
+    while i < slots.len() {
+        let len = slots[i..].iter().take_while(|s| s.is_some()).count();
+        if len >= SHORT_RUN {
+            let parts = len.div_ceil(PIECE);
+            for (j, p) in place[i..i + len].iter_mut().enumerate() {
+                *p = Place::Piece(pieces + j * parts / len);
+            }
+            pieces += parts;
+        }
+        i += len.max(1);
+    }
+    // where each slot is written and whether any other place reads it
+    let len = slots.iter().flatten().max().map_or(0, |k| k + 1);
+    let mut home: Vec<Option<Place>> = vec![None; len];
+    for (s, p) in slots.iter().zip(&place) {
+        if let Some(k) = s {
+            home[*k] = Some(*p);
+        }
+    }
+    let mut shared = vec![false; len];
+    let mut stmts = stmts;
+    let mut reads = Reads::default();
+    let mut unwritten = false;
+    let mut note = |reads: &mut Reads, at: Option<Place>| {
+        for k in reads.0.drain(..) {
+            match home.get(k).copied().flatten() {
+                Some(h) => shared[k] |= Some(h) != at,
+                None => unwritten = true,
+            }
+        }
+    };
+    for (st, p) in stmts.iter_mut().zip(&place) {
+        visit_reads(st, &mut reads);
+        note(&mut reads, Some(*p));
+    }
+    for o in outputs.iter_mut() {
+        reads.visit_expr_mut(o);
+        note(&mut reads, None);
+    }
+    if unwritten {
+        // a read of a slot no statement here writes: not a body this module cuts
+        return Err(stmts);
+    }
+    // new indices: shared values densely in `x`, the others densely in their piece's `y`
+    let mut renamed: Vec<Option<(bool, usize)>> = vec![None; len];
+    let mut n_shared = 0;
+    let mut n_local = vec![0usize; pieces];
+    for k in 0..len {
+        match home[k] {
+            Some(_) if shared[k] => {
+                renamed[k] = Some((true, n_shared));
+                n_shared += 1;
+            }
+            Some(Place::Piece(i)) => {
+                renamed[k] = Some((false, n_local[i]));
+                n_local[i] += 1;
+            }
+            _ => {}
+        }
+    }
+    let mut rename = Rename {
+        to: &renamed,
+        y: syn::Ident::new("y", Span::call_site()).into(),
+        lits: Vec::new(),
+    };
+    for st in &mut stmts {
+        rename.visit_stmt_mut(st);
+    }
+    for o in outputs.iter_mut() {
+        rename.visit_expr_mut(o);
+    }
+    // assemble
+    let mut out: Vec<Stmt> = Vec::new();
+    let mut open: Option<(usize, Vec<Stmt>)> = None;
+    let close = |open: Option<(usize, Vec<Stmt>)>, out: &mut Vec<Stmt>| {
+        if let Some((i, body)) = open {
+            let m = Literal::usize_unsuffixed(n_local[i]);
+            let local = (n_local[i] > 0).then(|| quote! { let mut y: [#t; #m] = [0.0; #m]; });
+            // the call is parsed empty and the statements moved in (parsing them back from
+            // tokens would cost more than all the rest of the lowering)
+            let mut call: Stmt = syn::parse_quote! {
+                #piece(#[inline(always)] || { #local });
+            };
+            let block = match &mut call {
+                Stmt::Expr(Expr::Call(c), _) => match c.args.first_mut() {
+                    Some(Expr::Closure(cl)) => match &mut *cl.body {
+                        Expr::Block(b) => Some(&mut b.block.stmts),
+                        _ => None,
+                    },
+                    _ => None,
+                },
+                _ => None,
+            };
+            match block {
+                Some(stmts) => stmts.extend(body),
+                None => {
+                    call = syn::parse_quote! { #piece(#[inline(always)] || { #local #(#body)* }); }
+                }
+            }
+            out.push(call);
+        }
+    };
+    for (st, p) in stmts.into_iter().zip(place) {
+        match p {
+            Place::Body => {
+                close(open.take(), &mut out);
+                out.push(st);
+            }
+            Place::Piece(i) => match &mut open {
+                Some((j, body)) if *j == i => body.push(st),
+                _ => {
+                    close(open.take(), &mut out);
+                    open = Some((i, vec![st]));
+                }
+            },
+        }
+    }
+    close(open, &mut out);
+    Ok((out, n_shared))
+}
+
+/// The index `k` of `x[k]` in an expression, if it is one.
+fn scratch_index(e: &Expr) -> Option<usize> {
+    let Expr::Index(ix) = e else { return None };
+    let Expr::Path(p) = &*ix.expr else {
+        return None;
+    };
+    if !p.path.is_ident("x") {
+        return None;
+    }
+    match &*ix.index {
+        Expr::Lit(syn::ExprLit {
+            lit: syn::Lit::Int(i),
+            ..
+        }) => i.base10_digits().parse().ok(),
+        _ => None,
+    }
+}
+
+/// The slot a statement `x[k] = …;` assigns.
+fn assigned(st: &Stmt) -> Option<usize> {
+    match st {
+        Stmt::Expr(Expr::Assign(a), Some(_)) => scratch_index(&a.left),
+        _ => None,
+    }
+}
+
+/// The slots a statement reads (its right-hand side, or the whole of any other statement).
+fn visit_reads(st: &mut Stmt, reads: &mut Reads) {
+    match st {
+        Stmt::Expr(Expr::Assign(a), Some(_)) if scratch_index(&a.left).is_some() => {
+            reads.visit_expr_mut(&mut a.right);
+        }
+        other => reads.visit_stmt_mut(other),
+    }
+}
+
+/// Collects the indices of `x[k]` reads.
+#[derive(Default)]
+struct Reads(Vec<usize>);
+
+impl VisitMut for Reads {
+    fn visit_expr_mut(&mut self, e: &mut Expr) {
+        if let Some(k) = scratch_index(e) {
+            self.0.push(k);
+            return;
+        }
+        syn::visit_mut::visit_expr_mut(self, e);
+    }
+}
+
+/// Rewrites `x[k]` to its new place: `x[j]` (shared) or `y[j]` (local to its piece).
+struct Rename<'a> {
+    to: &'a [Option<(bool, usize)>],
+    /// `y`, and the index literals made so far (cloned: cheaper than making them again).
+    y: syn::Path,
+    lits: Vec<Option<syn::Lit>>,
+}
+
+impl VisitMut for Rename<'_> {
+    fn visit_expr_mut(&mut self, e: &mut Expr) {
+        if let Some(k) = scratch_index(e) {
+            if let (Some(&Some((shared, j))), Expr::Index(ix)) = (self.to.get(k), e) {
+                if !shared {
+                    if let Expr::Path(p) = &mut *ix.expr {
+                        p.path = self.y.clone();
+                    }
+                }
+                if let Expr::Lit(l) = &mut *ix.index {
+                    if self.lits.len() <= j {
+                        self.lits.resize(j + 1, None);
+                    }
+                    l.lit = self.lits[j]
+                        .get_or_insert_with(|| {
+                            syn::Lit::Int(syn::LitInt::from(Literal::usize_unsuffixed(j)))
+                        })
+                        .clone();
+                }
+            }
+            return;
+        }
+        syn::visit_mut::visit_expr_mut(self, e);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashMap as Map;
+
+    /// Evaluates statements `x[k] = …;` / `y[k] = …;` (sums, products, literals, reads of `x`,
+    /// `y` and `q`), piece calls included, and returns the outputs' values.
+    fn run(stmts: &[Stmt], outputs: &[Expr], q: &[f64]) -> Vec<f64> {
+        fn eval(e: &Expr, mem: &Map<(String, usize), f64>, q: &[f64]) -> f64 {
+            match e {
+                Expr::Binary(b) => {
+                    let (l, r) = (eval(&b.left, mem, q), eval(&b.right, mem, q));
+                    match b.op {
+                        syn::BinOp::Add(_) => l + r,
+                        syn::BinOp::Mul(_) => l * r,
+                        _ => panic!("unexpected operator"),
+                    }
+                }
+                Expr::Lit(syn::ExprLit {
+                    lit: syn::Lit::Float(f),
+                    ..
+                }) => f.base10_parse().unwrap(),
+                Expr::Index(ix) => {
+                    let Expr::Path(p) = &*ix.expr else {
+                        panic!("index of what")
+                    };
+                    let name = p.path.get_ident().unwrap().to_string();
+                    let Expr::Lit(syn::ExprLit {
+                        lit: syn::Lit::Int(i),
+                        ..
+                    }) = &*ix.index
+                    else {
+                        panic!("index")
+                    };
+                    let i: usize = i.base10_parse().unwrap();
+                    if name == "q" {
+                        q[i]
+                    } else {
+                        *mem.get(&(name, i)).expect("read before written")
+                    }
+                }
+                _ => panic!("unexpected expression {}", quote!(#e)),
+            }
+        }
+        fn exec(stmts: &[Stmt], mem: &mut Map<(String, usize), f64>, q: &[f64]) {
+            for st in stmts {
+                match st {
+                    Stmt::Expr(Expr::Assign(a), _) => {
+                        let v = eval(&a.right, mem, q);
+                        let Expr::Index(ix) = &*a.left else {
+                            panic!("assign to what")
+                        };
+                        let Expr::Path(p) = &*ix.expr else {
+                            panic!("place")
+                        };
+                        let name = p.path.get_ident().unwrap().to_string();
+                        let Expr::Lit(syn::ExprLit {
+                            lit: syn::Lit::Int(i),
+                            ..
+                        }) = &*ix.index
+                        else {
+                            panic!("index")
+                        };
+                        mem.insert((name, i.base10_parse().unwrap()), v);
+                    }
+                    Stmt::Expr(Expr::Call(c), _) => {
+                        // `piece(|| { let mut y = …; stmts })`: a fresh `y` per piece
+                        let Some(Expr::Closure(cl)) = c.args.first() else {
+                            panic!("piece arg")
+                        };
+                        let Expr::Block(b) = &*cl.body else {
+                            panic!("closure body")
+                        };
+                        mem.retain(|(n, _), _| n != "y");
+                        let inner: Vec<Stmt> = b
+                            .block
+                            .stmts
+                            .iter()
+                            .filter(|s| !matches!(s, Stmt::Local(_)))
+                            .cloned()
+                            .collect();
+                        exec(&inner, mem, q);
+                        mem.retain(|(n, _), _| n != "y");
+                    }
+                    Stmt::Local(_) => {}
+                    other => panic!("unexpected statement {}", quote!(#other)),
+                }
+            }
+        }
+        let mut mem = Map::new();
+        exec(stmts, &mut mem, q);
+        outputs.iter().map(|o| eval(o, &mem, q)).collect()
+    }
+
+    /// A long flat body: each value a weighted sum of two earlier ones (some far back, so
+    /// that values cross pieces) and of a coordinate.
+    fn body(n: usize) -> (Vec<Stmt>, Vec<Expr>) {
+        let mut stmts: Vec<Stmt> = Vec::new();
+        let mut seed = 7u64;
+        let mut next = |m: usize| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as usize % m
+        };
+        for k in 0..n {
+            let i = Literal::usize_unsuffixed(k);
+            let qi = Literal::usize_unsuffixed(k % 3);
+            if k < 2 {
+                stmts.push(syn::parse_quote! { x[#i] = q[#qi] * 0.5; });
+                continue;
+            }
+            let a = Literal::usize_unsuffixed(k - 1);
+            let b = Literal::usize_unsuffixed(if next(4) == 0 { next(k) } else { k - 2 });
+            stmts.push(syn::parse_quote! { x[#i] = x[#a] * 0.75 + x[#b] * 0.25 + q[#qi]; });
+        }
+        let outs = [n - 1, n / 2, 3]
+            .iter()
+            .map(|&k| {
+                let k = Literal::usize_unsuffixed(k);
+                syn::parse_quote! { x[#k] }
+            })
+            .collect();
+        (stmts, outs)
+    }
+
+    #[test]
+    fn a_cut_body_computes_the_same_values_with_fewer_shared_slots() {
+        let n = 2 * CUT_ABOVE + 17;
+        let (stmts, outs) = body(n);
+        let q = [0.3, -1.1, 2.5];
+        let whole = run(&stmts, &outs, &q);
+        let mut cut_outs = outs.clone();
+        let Ok((cut, shared)) = cut(
+            stmts,
+            1,
+            &mut cut_outs,
+            &quote! { K::piece },
+            &quote! { f64 },
+        ) else {
+            panic!("a body of {n} assignments is cut");
+        };
+        let pieces = cut
+            .iter()
+            .filter(|s| matches!(s, Stmt::Expr(Expr::Call(_), _)))
+            .count();
+        assert_eq!(
+            pieces,
+            (n - 1).div_ceil(PIECE),
+            "equal pieces of at most PIECE"
+        );
+        assert!(shared < n / 4, "{shared} of {n} values in the shared array");
+        // the first statement was kept in the body, in front
+        assert!(matches!(&cut[0], Stmt::Expr(Expr::Assign(_), _)));
+        assert_eq!(run(&cut, &cut_outs, &q), whole);
+    }
+
+    #[test]
+    fn a_short_body_is_left_whole() {
+        let (stmts, outs) = body(CUT_ABOVE);
+        let mut o = outs.clone();
+        let text = |s: &[Stmt]| quote!(#(#s)*).to_string();
+        let back = cut(
+            stmts.clone(),
+            0,
+            &mut o,
+            &quote! { K::piece },
+            &quote! { f64 },
+        );
+        assert_eq!(back.err().map(|b| text(&b)), Some(text(&stmts)));
+        assert_eq!(quote!(#(#o)*).to_string(), quote!(#(#outs)*).to_string());
+    }
+}
