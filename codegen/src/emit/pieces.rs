@@ -273,6 +273,24 @@ mod tests {
     /// Evaluates statements `x[k] = …;` / `y[k] = …;` (sums, products, literals, reads of `x`,
     /// `y` and `q`), piece calls included, and returns the outputs' values.
     fn run(stmts: &[Stmt], outputs: &[Expr], q: &[f64]) -> Vec<f64> {
+        /// `("x", k)` for `x[k]`.
+        fn place(e: &Expr) -> (String, usize) {
+            let Expr::Index(ix) = e else {
+                panic!("not an indexed place: {}", quote!(#e))
+            };
+            let Expr::Path(p) = &*ix.expr else {
+                panic!("index of what")
+            };
+            let Expr::Lit(syn::ExprLit {
+                lit: syn::Lit::Int(i),
+                ..
+            }) = &*ix.index
+            else {
+                panic!("index")
+            };
+            let name = p.path.get_ident().map(ToString::to_string);
+            (name.expect("a name"), i.base10_parse().expect("an index"))
+        }
         fn eval(e: &Expr, mem: &Map<(String, usize), f64>, q: &[f64]) -> f64 {
             match e {
                 Expr::Binary(b) => {
@@ -287,19 +305,8 @@ mod tests {
                     lit: syn::Lit::Float(f),
                     ..
                 }) => f.base10_parse().unwrap(),
-                Expr::Index(ix) => {
-                    let Expr::Path(p) = &*ix.expr else {
-                        panic!("index of what")
-                    };
-                    let name = p.path.get_ident().unwrap().to_string();
-                    let Expr::Lit(syn::ExprLit {
-                        lit: syn::Lit::Int(i),
-                        ..
-                    }) = &*ix.index
-                    else {
-                        panic!("index")
-                    };
-                    let i: usize = i.base10_parse().unwrap();
+                Expr::Index(_) => {
+                    let (name, i) = place(e);
                     if name == "q" {
                         q[i]
                     } else {
@@ -314,21 +321,7 @@ mod tests {
                 match st {
                     Stmt::Expr(Expr::Assign(a), _) => {
                         let v = eval(&a.right, mem, q);
-                        let Expr::Index(ix) = &*a.left else {
-                            panic!("assign to what")
-                        };
-                        let Expr::Path(p) = &*ix.expr else {
-                            panic!("place")
-                        };
-                        let name = p.path.get_ident().unwrap().to_string();
-                        let Expr::Lit(syn::ExprLit {
-                            lit: syn::Lit::Int(i),
-                            ..
-                        }) = &*ix.index
-                        else {
-                            panic!("index")
-                        };
-                        mem.insert((name, i.base10_parse().unwrap()), v);
+                        mem.insert(place(&a.left), v);
                     }
                     Stmt::Expr(Expr::Call(c), _) => {
                         // `piece(|| { let mut y = …; stmts })`: a fresh `y` per piece
