@@ -62,6 +62,17 @@ pub enum Op {
 }
 
 impl Op {
+    /// Calls `f` on each slot this operation reads, last first (no allocation: the
+    /// traversals of whole programs call it for every operation).
+    fn each_child_rev(&self, mut f: impl FnMut(Slot)) {
+        match self {
+            Op::Num(_) | Op::Var(_) => {}
+            Op::Add(t) => t.iter().rev().for_each(|t| f(t.slot)),
+            Op::Mul(_, x) => x.iter().rev().for_each(|&k| f(k)),
+            Op::Sin(x) | Op::Cos(x) | Op::Sqrt(x) | Op::Recip(x) | Op::Sign(x) => f(*x),
+        }
+    }
+
     /// The slots this operation reads.
     pub fn children(&self) -> Vec<Slot> {
         match self {
@@ -268,11 +279,11 @@ impl StraightLine {
                 }
                 state[s] = 1;
                 stack.push((s, true));
-                for k in self.ops[s].children().into_iter().rev() {
+                self.ops[s].each_child_rev(|k| {
                     if state[k] == 0 {
                         stack.push((k, false));
                     }
-                }
+                });
             }
         }
         order
@@ -282,9 +293,7 @@ impl StraightLine {
     pub fn uses(&self, order: &[Slot]) -> Vec<usize> {
         let mut uses = vec![0; self.ops.len()];
         for &s in order {
-            for k in self.ops[s].children() {
-                uses[k] += 1;
-            }
+            self.ops[s].each_child_rev(|k| uses[k] += 1);
         }
         for &o in &self.outputs {
             uses[o] += 1;

@@ -83,8 +83,16 @@ pub fn find_basis(
     order: &[usize],
     names: &[String],
 ) -> Result<Basis, BasisError> {
-    let b1 = analyze(first, order, names)?;
-    let b2 = analyze(second, order, names)?;
+    // the two stacks on two threads (each analysis is deterministic, so the result is the same)
+    let (b1, b2) = std::thread::scope(|s| {
+        let second = s.spawn(|| analyze(second, order, names));
+        let first = analyze(first, order, names);
+        let second = second
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (first, second)
+    });
+    let (b1, b2) = (b1?, b2?);
     // the structure must agree; then the coefficients.
     let mut absorbs = Vec::with_capacity(b1.kept.len());
     for (i, deps) in b1.absorbs.iter().enumerate() {
