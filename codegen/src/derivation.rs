@@ -584,11 +584,19 @@ fn cost(a: &Arena, outputs: &[Id]) -> usize {
 
 /// Of two formulations of the same outputs, the one that costs less (the first on a tie).
 fn choose(a: &Arena, rec: Vec<Id>, exp: Vec<Id>) -> Vec<Id> {
-    if rec != exp && cost(a, &exp) < cost(a, &rec) {
-        exp
-    } else {
-        rec
+    if rec == exp {
+        return rec;
     }
+    let (c_rec, c_exp) = std::thread::scope(|s| {
+        let e = s.spawn(|| cost(a, &exp));
+        let r = cost(a, &rec);
+        (
+            r,
+            e.join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+        )
+    });
+    if c_exp < c_rec { exp } else { rec }
 }
 
 /// Runs `first`, then each of `others` within a budget of twice the arena
@@ -630,17 +638,32 @@ fn cheapest(
         // one formulation left (the others blew up or coincide): nothing to count
         return all.swap_remove(0);
     }
-    let mut best: Option<(usize, Vec<Id>)> = None;
+    // the distinct formulations counted side by side, one thread each (counting optimizes each
+    // program, the largest part of choosing); the first of the cheapest wins, as in sequence
+    let mut distinct: Vec<Vec<Id>> = Vec::new();
     for c in all {
-        if best.as_ref().is_some_and(|(_, b)| *b == c) {
-            continue;
-        }
-        let k = cost(a, &c);
-        if best.as_ref().is_none_or(|(bk, _)| k < *bk) {
-            best = Some((k, c));
+        if !distinct.contains(&c) {
+            distinct.push(c);
         }
     }
-    best.map(|(_, c)| c).unwrap_or_default()
+    let arena: &Arena = a;
+    let costs: Vec<usize> = std::thread::scope(|s| {
+        let rest: Vec<_> = distinct[1..]
+            .iter()
+            .map(|c| s.spawn(move || cost(arena, c)))
+            .collect();
+        let first = cost(arena, &distinct[0]);
+        std::iter::once(first)
+            .chain(rest.into_iter().map(|h| {
+                h.join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            }))
+            .collect()
+    });
+    let best = (0..distinct.len())
+        .min_by_key(|&i| (costs[i], i))
+        .unwrap_or(0);
+    distinct.swap_remove(best)
 }
 
 /// The outputs of one generated function under the recursive formulation (`shared`: per-body
