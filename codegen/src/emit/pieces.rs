@@ -17,12 +17,14 @@ use syn::visit_mut::VisitMut;
 use syn::{Expr, Stmt};
 
 /// The most assignments in one piece. Smaller pieces compile faster but pass more values
-/// through memory: on a random 12-joint chain, pieces of 1000 made the longest functions
-/// 3–28 % faster than whole bodies, pieces of 500 14–20 % slower than pieces of 1000.
+/// through memory: on a random 12-joint chain, pieces of 500 ran 14–20 % slower than pieces of
+/// 1000, pieces of 2000 as fast but built slower; at this bound its four cut functions ran
+/// 5–27 % faster than whole.
 pub const PIECE: usize = 1500;
 
 /// Bodies of at most this many assignments stay whole (the 38-coordinate humanoid's mass
-/// matrix, 1009 assignments, ran 12 % slower in two pieces).
+/// matrix, 1009 assignments, ran 12 % slower in two pieces; the random 24-joint chain's, 2672,
+/// as fast in two as whole).
 pub const CUT_ABOVE: usize = 2000;
 
 /// Runs of assignments shorter than this (between other statements) stay in the body.
