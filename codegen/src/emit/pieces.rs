@@ -105,21 +105,22 @@ pub fn cut(
         // a read of a slot no statement here writes: not a body this module cuts
         return Err(stmts);
     }
-    // new indices: shared values densely in `x`, the others densely in their piece's `y`
+    // new indices: values written in the body or read across places densely in `x`, the
+    // others densely in their piece's `y`
     let mut renamed: Vec<Option<(bool, usize)>> = vec![None; len];
     let mut n_shared = 0;
     let mut n_local = vec![0usize; pieces];
     for k in 0..len {
         match home[k] {
-            Some(_) if shared[k] => {
-                renamed[k] = Some((true, n_shared));
-                n_shared += 1;
-            }
-            Some(Place::Piece(i)) => {
+            Some(Place::Piece(i)) if !shared[k] => {
                 renamed[k] = Some((false, n_local[i]));
                 n_local[i] += 1;
             }
-            _ => {}
+            Some(_) => {
+                renamed[k] = Some((true, n_shared));
+                n_shared += 1;
+            }
+            None => {}
         }
     }
     let mut rename = Rename {
@@ -414,6 +415,37 @@ mod tests {
         assert!(shared < n / 4, "{shared} of {n} values in the shared array");
         // the first statement was kept in the body, in front
         assert!(matches!(&cut[0], Stmt::Expr(Expr::Assign(_), _)));
+        assert_eq!(run(&cut, &cut_outs, &q), whole);
+    }
+
+    #[test]
+    fn values_kept_in_the_body_stay_apart_from_the_renumbered_ones() {
+        // the three kept statements read each other: `x[2]` reads `x[0]`, which nothing after
+        // them reads, and `x[1]`, which the pieces read
+        let n = 2 * CUT_ABOVE + 17;
+        let mut stmts: Vec<Stmt> = vec![
+            syn::parse_quote! { x[0] = q[0] * 0.5; },
+            syn::parse_quote! { x[1] = q[1] * 0.5; },
+            syn::parse_quote! { x[2] = x[0] * 0.75 + x[1] * 0.25 + q[2]; },
+        ];
+        for k in 3..n {
+            let (i, a, b) = (k, k - 1, k - 2);
+            let (i, a, b) = (
+                Literal::usize_unsuffixed(i),
+                Literal::usize_unsuffixed(a),
+                Literal::usize_unsuffixed(b),
+            );
+            stmts.push(syn::parse_quote! { x[#i] = x[#a] * 0.75 + x[#b] * 0.25 + q[1]; });
+        }
+        let last = Literal::usize_unsuffixed(n - 1);
+        let outs: Vec<Expr> = vec![syn::parse_quote! { x[#last] }];
+        let q = [0.7, 0.2, -1.9];
+        let whole = run(&stmts, &outs, &q);
+        let mut cut_outs = outs.clone();
+        let piece = quote! { K::piece };
+        let Ok((cut, _)) = cut(stmts, 3, &mut cut_outs, &piece, &quote! { f64 }) else {
+            panic!("a body of {n} assignments is cut");
+        };
         assert_eq!(run(&cut, &cut_outs, &q), whole);
     }
 
