@@ -584,19 +584,7 @@ fn cost(a: &Arena, outputs: &[Id]) -> usize {
 
 /// Of two formulations of the same outputs, the one that costs less (the first on a tie).
 fn choose(a: &Arena, rec: Vec<Id>, exp: Vec<Id>) -> Vec<Id> {
-    if rec == exp {
-        return rec;
-    }
-    let (c_rec, c_exp) = std::thread::scope(|s| {
-        let e = s.spawn(|| cost(a, &exp));
-        let r = cost(a, &rec);
-        (
-            r,
-            e.join()
-                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
-        )
-    });
-    if c_exp < c_rec { exp } else { rec }
+    cheapest_of(a, vec![rec, exp])
 }
 
 /// Runs `first`, then each of `others` within a budget of twice the arena
@@ -633,33 +621,25 @@ fn cheapest(
     first: impl FnOnce(&mut Arena) -> Vec<Id>,
     others: &[Build<'_>],
 ) -> Vec<Id> {
-    let mut all = candidates(a, first, others);
-    if all.iter().all(|c| *c == all[0]) {
-        // one formulation left (the others blew up or coincide): nothing to count
-        return all.swap_remove(0);
-    }
-    // the distinct formulations counted side by side, one thread each (counting optimizes each
-    // program, the largest part of choosing); the first of the cheapest wins, as in sequence
+    let all = candidates(a, first, others);
+    cheapest_of(a, all)
+}
+
+/// The formulation of `all` (the same outputs) that costs least, the first on a tie; the
+/// distinct ones are counted side by side (counting optimizes each program, the largest part
+/// of choosing).
+fn cheapest_of(a: &Arena, all: Vec<Vec<Id>>) -> Vec<Id> {
     let mut distinct: Vec<Vec<Id>> = Vec::new();
     for c in all {
         if !distinct.contains(&c) {
             distinct.push(c);
         }
     }
-    let arena: &Arena = a;
-    let costs: Vec<usize> = std::thread::scope(|s| {
-        let rest: Vec<_> = distinct[1..]
-            .iter()
-            .map(|c| s.spawn(move || cost(arena, c)))
-            .collect();
-        let first = cost(arena, &distinct[0]);
-        std::iter::once(first)
-            .chain(rest.into_iter().map(|h| {
-                h.join()
-                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
-            }))
-            .collect()
-    });
+    if distinct.len() <= 1 {
+        // one formulation left (the others blew up or coincide): nothing to count
+        return distinct.pop().unwrap_or_default();
+    }
+    let costs = crate::parallel::map(&distinct, |c| cost(a, c));
     let best = (0..distinct.len())
         .min_by_key(|&i| (costs[i], i))
         .unwrap_or(0);

@@ -27,6 +27,7 @@ pub mod jets;
 pub mod mechanics;
 pub mod model;
 pub mod numeric;
+mod parallel;
 pub mod progress;
 pub mod reduction;
 pub mod regressor;

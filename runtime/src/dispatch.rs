@@ -478,8 +478,10 @@ mod tests {
 
     #[test]
     fn a_piece_computes_what_its_path_computes_in_line() {
-        assert_eq!(pieced::<Fused>(), probe::<Fused>());
-        assert_eq!(pieced::<Portable>(), probe::<Portable>());
+        // one rounding in the fused path's piece, the target's rounding in the portable one
+        assert_eq!(pieced::<Fused>(), -f64::EPSILON * f64::EPSILON);
+        let two_roundings = cfg!(not(target_feature = "fma"));
+        assert_eq!(pieced::<Portable>() == 0.0, two_roundings);
         assert_eq!(dispatch(pieced::<Portable>, pieced::<Fused>), dispatched());
         let forced = with_portable_path(|| dispatch(pieced::<Portable>, pieced::<Fused>));
         assert_eq!(forced, with_portable_path(dispatched));

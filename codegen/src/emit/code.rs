@@ -981,7 +981,7 @@ fn paren(e: Expr) -> Expr {
 }
 
 /// `f(args)`.
-fn call(f: &Expr, args: Vec<Expr>) -> Expr {
+pub(super) fn call(f: &Expr, args: Vec<Expr>) -> Expr {
     Expr::Call(syn::ExprCall {
         attrs: Vec::new(),
         func: Box::new(f.clone()),
@@ -1035,7 +1035,7 @@ fn lit(v: f64) -> Expr {
 
 /// Tokens of a variable or function path as an expression (kept verbatim if they are not one,
 /// which the emitters never produce).
-fn parse_expr(ts: TokenStream) -> Expr {
+pub(super) fn parse_expr(ts: TokenStream) -> Expr {
     match syn::parse2::<Expr>(ts.clone()) {
         Ok(e) => e,
         Err(_) => Expr::Verbatim(ts),

@@ -12,7 +12,6 @@
 //! so every value is the same bit for bit.
 
 use proc_macro2::{Literal, Span, TokenStream};
-use quote::quote;
 use syn::visit_mut::VisitMut;
 use syn::{Expr, Stmt};
 
@@ -137,32 +136,39 @@ pub fn cut(
     // assemble
     let mut out: Vec<Stmt> = Vec::new();
     let mut open: Option<(usize, Vec<Stmt>)> = None;
+    let func = super::code::parse_expr(piece.clone());
     let close = |open: Option<(usize, Vec<Stmt>)>, out: &mut Vec<Stmt>| {
         if let Some((i, body)) = open {
             let m = Literal::usize_unsuffixed(n_local[i]);
-            let local = (n_local[i] > 0).then(|| quote! { let mut y: [#t; #m] = [0.0; #m]; });
-            // the call is parsed empty and the statements moved in (parsing them back from
-            // tokens would cost more than all the rest of the lowering)
-            let mut call: Stmt = syn::parse_quote! {
-                #piece(#[inline(always)] || { #local });
-            };
-            let block = match &mut call {
-                Stmt::Expr(Expr::Call(c), _) => match c.args.first_mut() {
-                    Some(Expr::Closure(cl)) => match &mut *cl.body {
-                        Expr::Block(b) => Some(&mut b.block.stmts),
-                        _ => None,
-                    },
-                    _ => None,
-                },
-                _ => None,
-            };
-            match block {
-                Some(stmts) => stmts.extend(body),
-                None => {
-                    call = syn::parse_quote! { #piece(#[inline(always)] || { #local #(#body)* }); }
-                }
+            let mut block: Vec<Stmt> = Vec::with_capacity(body.len() + 1);
+            if n_local[i] > 0 {
+                block.push(syn::parse_quote! { let mut y: [#t; #m] = [0.0; #m]; });
             }
-            out.push(call);
+            block.extend(body);
+            // `piece(#[inline(always)] || { … })`, built around the statements (parsing them
+            // back from tokens would cost more than all the rest of the lowering)
+            let closure = Expr::Closure(syn::ExprClosure {
+                attrs: vec![syn::parse_quote! { #[inline(always)] }],
+                lifetimes: None,
+                constness: None,
+                movability: None,
+                asyncness: None,
+                capture: None,
+                or1_token: Default::default(),
+                inputs: Default::default(),
+                or2_token: Default::default(),
+                output: syn::ReturnType::Default,
+                body: Box::new(Expr::Block(syn::ExprBlock {
+                    attrs: Vec::new(),
+                    label: None,
+                    block: syn::Block {
+                        brace_token: Default::default(),
+                        stmts: block,
+                    },
+                })),
+            });
+            let call = super::code::call(&func, vec![closure]);
+            out.push(Stmt::Expr(call, Some(Default::default())));
         }
     };
     for (st, p) in stmts.into_iter().zip(place) {
@@ -271,6 +277,7 @@ impl VisitMut for Rename<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use quote::quote;
     use std::collections::HashMap as Map;
 
     /// Evaluates statements `x[k] = …;` / `y[k] = …;` (sums, products, literals, reads of `x`,

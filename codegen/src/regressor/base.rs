@@ -84,14 +84,10 @@ pub fn find_basis(
     names: &[String],
 ) -> Result<Basis, BasisError> {
     // the two stacks on two threads (each analysis is deterministic, so the result is the same)
-    let (b1, b2) = std::thread::scope(|s| {
-        let second = s.spawn(|| analyze(second, order, names));
-        let first = analyze(first, order, names);
-        let second = second
-            .join()
-            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        (first, second)
-    });
+    let (b1, b2) = crate::parallel::both(
+        || analyze(first, order, names),
+        || analyze(second, order, names),
+    );
     let (b1, b2) = (b1?, b2?);
     // the structure must agree; then the coefficients.
     let mut absorbs = Vec::with_capacity(b1.kept.len());
