@@ -157,6 +157,20 @@ impl Chain {
     pub fn keep3(&self, a: &mut Arena, v: &Vec3) -> Vec3 {
         [self.keep(a, v[0]), self.keep(a, v[1]), self.keep(a, v[2])]
     }
+    /// `v`, a vector rotated into the parent frame that the cross product `p × v` with the
+    /// joint's offset reads next, [kept](Self::keep) when all three components of `p` are
+    /// nonzero numbers. The arena distributes a number over a sum, so `p × v` with `v`
+    /// expanded takes two of the offset's numbers into each term of `v` (three products per
+    /// component instead of two, on generic geometry); with a sparse offset the expanded form
+    /// folds with the next step and costs less. Offsets of symbols are not distributed and are
+    /// left alone.
+    pub fn keep_for_offset(&self, a: &mut Arena, p: &Vec3, v: &Vec3) -> Vec3 {
+        let numbers = p
+            .iter()
+            .filter(|&&x| a.as_num(x).is_some_and(|n| !n.is_zero()))
+            .count();
+        if numbers == 3 { self.keep3(a, v) } else { *v }
+    }
     /// [`keep`](Self::keep) of each entry of a transform.
     pub fn keep_transform(&self, a: &mut Arena, t: &Transform) -> Transform {
         Transform {

@@ -109,7 +109,7 @@ fn composite(a: &mut Arena, chain: &Chain, d: &Dynamics, floating: bool) -> Vec<
         };
         let diag = project(chain.kinds[j], &f, &nn);
         add(a, &mut m, j, j, diag);
-        let root = propagate(a, chain, &steps, j, f, nn, &mut |a, i, v| {
+        let root = propagate(a, chain, &steps, floating, j, f, nn, &mut |a, i, v| {
             add(a, &mut m, i, j, v)
         });
         if floating {
@@ -138,7 +138,7 @@ fn composite(a: &mut Arena, chain: &Chain, d: &Dynamics, floating: bool) -> Vec<
         };
         let v = project(chain.kinds[k], &f, &nn);
         add(a, &mut m, k, s, v);
-        let root = propagate(a, chain, &steps, k, f, nn, &mut |a, i, v| {
+        let root = propagate(a, chain, &steps, floating, k, f, nn, &mut |a, i, v| {
             add(a, &mut m, i, s, v)
         });
         if floating {
@@ -171,6 +171,7 @@ fn to_base(
 ) -> (Vec3, Vec3) {
     let t = &steps[k];
     let rf = spatial::mat_vec(a, &t.r, &f);
+    let rf = chain.keep_for_offset(a, &t.p, &rf);
     let rn = spatial::mat_vec(a, &t.r, &n);
     let pf = spatial::cross(a, &t.p, &rf);
     let ns = spatial::add(a, &rn, &pf);
@@ -181,10 +182,12 @@ fn to_base(
 /// for every ancestor joint `i` of `from` (the other entries of the column stay structural
 /// zeros: a joint off the path to the base does not see the body); returns the root body
 /// reached and the pair in its frame.
+#[allow(clippy::too_many_arguments)]
 fn propagate(
     a: &mut Arena,
     chain: &Chain,
     steps: &[Transform],
+    floating: bool,
     from: usize,
     mut f: Vec3,
     mut n: Vec3,
@@ -193,7 +196,15 @@ fn propagate(
     let mut k = from;
     while let Some(p) = chain.parent[k] {
         let t = &steps[k];
+        // the rotated force is kept before the moment reads it: expanded into `p × R f`, its
+        // terms would each take the offset's numbers again
         let rf = spatial::mat_vec(a, &t.r, &f);
+        let onward = floating || chain.parent[p].is_some();
+        let rf = if onward {
+            chain.keep_for_offset(a, &t.p, &rf)
+        } else {
+            rf
+        };
         let rn = spatial::mat_vec(a, &t.r, &n);
         let pf = spatial::cross(a, &t.p, &rf);
         let ns = spatial::add(a, &rn, &pf);

@@ -258,7 +258,14 @@ fn recursion(
             continue;
         }
         let t = &steps[j];
+        // kept before the moment reads it (see `crba::propagate`)
         let rf = spatial::mat_vec(a, &t.r, &f[j]);
+        let onward = base_wrench.is_some() || parent.and_then(|p| chain.parent[p]).is_some();
+        let rf = if onward {
+            chain.keep_for_offset(a, &t.p, &rf)
+        } else {
+            rf
+        };
         let rn = spatial::mat_vec(a, &t.r, &nn[j]);
         let pf = spatial::cross(a, &t.p, &rf);
         let np = spatial::add(a, &rn, &pf);
