@@ -8,7 +8,6 @@
 
 use super::number::Number;
 use super::rules;
-use rustc_hash::FxHashMap as HashMap;
 use std::collections::BTreeMap;
 
 /// Index of a node in an [`Arena`].
@@ -88,11 +87,19 @@ impl Node {
     }
 }
 
+/// The hash of a node for the arena's table (rustc-hash's: fast, and no output depends on it).
+fn hash_of(node: &Node) -> u64 {
+    use std::hash::BuildHasher;
+    rustc_hash::FxBuildHasher.hash_one(node)
+}
+
 /// The arena of hash-consed nodes.
 #[derive(Debug, Default, Clone)]
 pub struct Arena {
     nodes: Vec<Node>,
-    index: HashMap<Node, Id>,
+    /// Every node's id with its hash, found by the node's value: the node itself is stored once,
+    /// in `nodes` (a map from nodes to ids would hold a second copy of every child list).
+    index: hashbrown::HashTable<(u64, Id)>,
     /// A node budget (see [`Arena::set_limit`]) and the zero returned once it is exceeded.
     limit: Option<(usize, Id)>,
     exceeded: bool,
@@ -119,7 +126,12 @@ impl Arena {
     }
     /// Looks a node up without creating it.
     pub fn lookup(&self, node: &Node) -> Option<Id> {
-        self.index.get(node).copied()
+        let hash = hash_of(node);
+        self.index
+            .find(hash, |&(h, id)| {
+                h == hash && self.nodes[id.index()] == *node
+            })
+            .map(|&(_, id)| id)
     }
     /// The total number of child links of all nodes (an operation count of the whole arena).
     pub fn weight(&self) -> usize {
@@ -137,7 +149,12 @@ impl Arena {
     }
 
     fn intern(&mut self, node: Node) -> Id {
-        if let Some(&id) = self.index.get(&node) {
+        let hash = hash_of(&node);
+        let nodes = &self.nodes;
+        if let Some(&(_, id)) = self
+            .index
+            .find(hash, |&(h, id)| h == hash && nodes[id.index()] == node)
+        {
             return id;
         }
         if let Some((n, zero)) = self.limit {
@@ -148,8 +165,8 @@ impl Arena {
         }
         self.weight += node.children().len();
         let id = Id(self.nodes.len() as u32);
-        self.nodes.push(node.clone());
-        self.index.insert(node, id);
+        self.nodes.push(node);
+        self.index.insert_unique(hash, (hash, id), |&(h, _)| h);
         id
     }
 

@@ -25,7 +25,6 @@ pub fn merge_pythagorean(
             let Node::Mul(factors) = arena.node(base) else {
                 continue;
             };
-            let factors = factors.to_vec();
             for (i, &f) in factors.iter().enumerate() {
                 let Node::Sin(u) = *arena.node(f) else {
                     continue;
@@ -36,7 +35,7 @@ pub fn merge_pythagorean(
                 let Some(cos_u) = arena.lookup(&Node::Cos(u)) else {
                     continue;
                 };
-                let mut rest: Vec<Id> = factors.clone();
+                let mut rest: Vec<Id> = factors.to_vec();
                 rest.drain(i..i + 2);
                 let mut partner = rest.clone();
                 partner.push(cos_u);
