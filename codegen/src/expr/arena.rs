@@ -8,7 +8,6 @@
 
 use super::number::Number;
 use super::rules;
-use std::collections::BTreeMap;
 
 /// Index of a node in an [`Arena`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -229,7 +228,9 @@ impl Arena {
     /// The sum of `terms`, folded and canonical.
     pub fn add(&mut self, terms: impl IntoIterator<Item = Id>) -> Id {
         let mut constant = Number::zero();
-        let mut collected: BTreeMap<Id, Number> = BTreeMap::new();
+        // (rest, coefficient) of every term in the order met, then like terms collected in that
+        // order: a stable sort by `rest` and one pass
+        let mut met: Vec<(Id, Number)> = Vec::new();
         let mut stack: Vec<Id> = terms.into_iter().collect();
         while let Some(t) = stack.pop() {
             if let Node::Add(inner) = self.node(t) {
@@ -238,13 +239,18 @@ impl Arena {
             }
             match self.split_coef(t) {
                 (c, None) => constant = constant.add(c),
-                (c, Some(rest)) => {
-                    let e = collected.entry(rest).or_insert_with(Number::zero);
-                    *e = e.add(c);
-                }
+                (c, Some(rest)) => met.push((rest, c)),
             }
         }
-        collected.retain(|_, c| !c.is_zero());
+        met.sort_by_key(|&(rest, _)| rest);
+        let mut collected: Vec<(Id, Number)> = Vec::with_capacity(met.len());
+        for (rest, c) in met {
+            match collected.last_mut() {
+                Some((last, e)) if *last == rest => *e = e.add(c),
+                _ => collected.push((rest, Number::zero().add(c))),
+            }
+        }
+        collected.retain(|(_, c)| !c.is_zero());
         rules::merge_pythagorean(self, &mut collected, &mut constant);
         let mut out: Vec<Id> = Vec::with_capacity(collected.len() + 1);
         for (rest, c) in collected {

@@ -139,6 +139,14 @@ impl Number {
     /// Sum.
     pub fn add(self, o: Number) -> Number {
         match (self, o) {
+            // the same normalized values as the general sum, without its gcd and lcm
+            (Number::Rational(a), Number::Rational(b)) if a.is_zero() => Number::Rational(b),
+            (Number::Rational(a), Number::Rational(b)) if b.is_zero() => Number::Rational(a),
+            (Number::Rational(a), Number::Rational(b)) if a.is_integer() && b.is_integer() => {
+                i128::checked_add(*a.numer(), *b.numer())
+                    .map(|n| Number::Rational(Ratio::from_integer(n)))
+                    .unwrap_or_else(|| Number::Float(self.to_f64() + o.to_f64()))
+            }
             (Number::Rational(a), Number::Rational(b)) => a
                 .checked_add(&b)
                 .map(Number::Rational)
@@ -149,6 +157,12 @@ impl Number {
     /// Product.
     pub fn mul(self, o: Number) -> Number {
         match (self, o) {
+            // the same normalized values as the general product, without its gcds
+            (Number::Rational(a), Number::Rational(b)) if a.is_integer() && b.is_integer() => {
+                i128::checked_mul(*a.numer(), *b.numer())
+                    .map(|n| Number::Rational(Ratio::from_integer(n)))
+                    .unwrap_or_else(|| Number::Float(self.to_f64() * o.to_f64()))
+            }
             (Number::Rational(a), Number::Rational(b)) => a
                 .checked_mul(&b)
                 .map(Number::Rational)

@@ -10,18 +10,15 @@
 
 use super::arena::{Arena, Id, Node};
 use super::number::Number;
-use std::collections::BTreeMap;
 
-/// Merges pairs of terms `c·R·sin²u` and `c·R·cos²u` of a sum (given as `rest → coefficient`) into
+/// Merges pairs of terms `c·R·sin²u` and `c·R·cos²u` of a sum (given as `(rest, coefficient)`
+/// pairs sorted by `rest`, each `rest` once) into
 /// `c·R`, repeatedly. Only looks nodes up (never creates a partner that does not exist).
-pub fn merge_pythagorean(
-    arena: &mut Arena,
-    terms: &mut BTreeMap<Id, Number>,
-    constant: &mut Number,
-) {
+pub fn merge_pythagorean(arena: &mut Arena, terms: &mut Vec<(Id, Number)>, constant: &mut Number) {
     loop {
         let mut found: Option<(Id, Id, Vec<Id>, Number)> = None;
-        for (&base, &c) in terms.iter() {
+        let find = |terms: &[(Id, Number)], id: Id| terms.binary_search_by_key(&id, |&(r, _)| r);
+        for &(base, c) in terms.iter() {
             let Node::Mul(factors) = arena.node(base) else {
                 continue;
             };
@@ -44,7 +41,7 @@ pub fn merge_pythagorean(
                 let Some(pid) = arena.lookup(&Node::Mul(partner.into())) else {
                     continue;
                 };
-                if terms.get(&pid) == Some(&c) {
+                if find(terms, pid).is_ok_and(|k| terms[k].1 == c) {
                     found = Some((base, pid, rest, c));
                     break;
                 }
@@ -54,8 +51,11 @@ pub fn merge_pythagorean(
             }
         }
         let Some((a, b, rest, c)) = found else { return };
-        terms.remove(&a);
-        terms.remove(&b);
+        for id in [a, b] {
+            if let Ok(k) = find(terms, id) {
+                terms.remove(k);
+            }
+        }
         if rest.is_empty() {
             *constant = constant.add(c);
         } else {
@@ -63,13 +63,20 @@ pub fn merge_pythagorean(
             let (rc, rrest) = arena.split_coef(r);
             match rrest {
                 None => *constant = constant.add(c.mul(rc)),
-                Some(rr) => {
-                    let e = terms.entry(rr).or_insert_with(Number::zero);
-                    *e = e.add(c.mul(rc));
-                    if e.is_zero() {
-                        terms.remove(&rr);
+                Some(rr) => match find(terms, rr) {
+                    Ok(k) => {
+                        terms[k].1 = terms[k].1.add(c.mul(rc));
+                        if terms[k].1.is_zero() {
+                            terms.remove(k);
+                        }
                     }
-                }
+                    Err(k) => {
+                        let e = Number::zero().add(c.mul(rc));
+                        if !e.is_zero() {
+                            terms.insert(k, (rr, e));
+                        }
+                    }
+                },
             }
         }
     }

@@ -44,8 +44,50 @@ impl Differentiator {
         if let Some(&d) = self.memo.get(&x) {
             return d;
         }
-        let node = a.node(x).clone();
+        // a sum's or product's children are read in place (the arena never changes a node), so
+        // the node is not copied
+        let node = match a.node(x) {
+            Node::Add(_) | Node::Mul(_) => None,
+            other => Some(other.clone()),
+        };
         let d = match node {
+            None => self.diff_children(a, x),
+            Some(node) => self.diff_leaf(a, x, node),
+        };
+        self.memo.insert(x, d);
+        d
+    }
+
+    /// The derivative of a sum or product `x`.
+    fn diff_children(&mut self, a: &mut Arena, x: Id) -> Id {
+        let child = |a: &Arena, k: usize| a.node(x).children()[k];
+        let n = a.node(x).children().len();
+        if matches!(a.node(x), Node::Add(_)) {
+            let mut ds: Vec<Id> = Vec::new();
+            for k in 0..n {
+                let d = self.diff(a, child(a, k));
+                if !a.is_zero(d) {
+                    ds.push(d);
+                }
+            }
+            return if ds.is_empty() { a.zero() } else { a.add(ds) };
+        }
+        let mut sum = Vec::new();
+        for i in 0..n {
+            let di = self.diff(a, child(a, i));
+            if a.is_zero(di) {
+                continue;
+            }
+            let mut prod: Vec<Id> = (0..n).filter(|&j| j != i).map(|j| child(a, j)).collect();
+            prod.push(di);
+            sum.push(a.mul(prod));
+        }
+        if sum.is_empty() { a.zero() } else { a.add(sum) }
+    }
+
+    /// The derivative of `x`, which is `node` (neither a sum nor a product).
+    fn diff_leaf(&mut self, a: &mut Arena, x: Id, node: Node) -> Id {
+        match node {
             Node::Num(_) => a.zero(),
             Node::Var(v) => match &self.seed {
                 Seed::One(var) if *var == v => a.one(),
@@ -55,28 +97,7 @@ impl Differentiator {
                     None => a.zero(),
                 },
             },
-            Node::Add(terms) => {
-                let ds: Vec<Id> = terms.iter().map(|&t| self.diff(a, t)).collect();
-                a.add(ds)
-            }
-            Node::Mul(f) => {
-                let mut sum = Vec::new();
-                for i in 0..f.len() {
-                    let di = self.diff(a, f[i]);
-                    if a.is_zero(di) {
-                        continue;
-                    }
-                    let mut prod: Vec<Id> = f
-                        .iter()
-                        .enumerate()
-                        .filter(|&(j, _)| j != i)
-                        .map(|(_, &y)| y)
-                        .collect();
-                    prod.push(di);
-                    sum.push(a.mul(prod));
-                }
-                a.add(sum)
-            }
+            Node::Add(_) | Node::Mul(_) => self.diff_children(a, x),
             Node::Sin(u) => {
                 let du = self.diff(a, u);
                 if a.is_zero(du) {
@@ -121,9 +142,7 @@ impl Differentiator {
                 let du = self.diff(a, u);
                 a.share(du)
             }
-        };
-        self.memo.insert(x, d);
-        d
+        }
     }
 }
 
