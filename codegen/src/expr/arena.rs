@@ -87,9 +87,32 @@ impl Node {
 }
 
 /// The hash of a node for the arena's table (rustc-hash's: fast, and no output depends on it).
+/// Sums and products hash their children as a slice, so that [`Arena::lookup_mul`] finds a
+/// product from borrowed factors.
 fn hash_of(node: &Node) -> u64 {
-    use std::hash::BuildHasher;
-    rustc_hash::FxBuildHasher.hash_one(node)
+    use std::hash::{Hash, Hasher};
+    let mut h = rustc_hash::FxHasher::default();
+    match node {
+        Node::Add(terms) => {
+            0u8.hash(&mut h);
+            terms[..].hash(&mut h);
+        }
+        Node::Mul(factors) => return hash_of_mul(factors),
+        other => {
+            2u8.hash(&mut h);
+            other.hash(&mut h);
+        }
+    }
+    h.finish()
+}
+
+/// [`hash_of`] a product of `factors`.
+fn hash_of_mul(factors: &[Id]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = rustc_hash::FxHasher::default();
+    1u8.hash(&mut h);
+    factors.hash(&mut h);
+    h.finish()
 }
 
 /// The arena of hash-consed nodes.
@@ -122,6 +145,16 @@ impl Arena {
     /// The node behind an id.
     pub fn node(&self, id: Id) -> &Node {
         &self.nodes[id.index()]
+    }
+    /// Looks the product of `factors` (sorted, as [`Node::Mul`] holds them) up without creating
+    /// it or copying the factors.
+    fn lookup_mul(&self, factors: &[Id]) -> Option<Id> {
+        let hash = hash_of_mul(factors);
+        self.index
+            .find(hash, |&(h, id)| {
+                h == hash && matches!(&self.nodes[id.index()], Node::Mul(g) if **g == *factors)
+            })
+            .map(|&(_, id)| id)
     }
     /// Looks a node up without creating it.
     pub fn lookup(&self, node: &Node) -> Option<Id> {
@@ -208,21 +241,19 @@ impl Arena {
 
     /// Splits a term into its constant coefficient and the rest (`3·x·y` → `(3, x·y)`).
     pub fn split_coef(&mut self, id: Id) -> (Number, Option<Id>) {
-        match self.node(id).clone() {
-            Node::Num(n) => (n, None),
+        let (c, rest) = match self.node(id) {
+            Node::Num(n) => return (*n, None),
             Node::Mul(f) => match self.as_num(f[0]) {
-                Some(c) => {
-                    let rest = if f.len() == 2 {
-                        f[1]
-                    } else {
-                        self.intern(Node::Mul(f[1..].into()))
-                    };
-                    (c, Some(rest))
-                }
-                None => (Number::one(), Some(id)),
+                Some(c) if f.len() == 2 => return (c, Some(f[1])),
+                Some(c) => match self.lookup_mul(&f[1..]) {
+                    Some(rest) => return (c, Some(rest)),
+                    None => (c, Node::Mul(f[1..].into())),
+                },
+                None => return (Number::one(), Some(id)),
             },
-            _ => (Number::one(), Some(id)),
-        }
+            _ => return (Number::one(), Some(id)),
+        };
+        (c, Some(self.intern(rest)))
     }
 
     /// The sum of `terms`, folded and canonical.
@@ -521,4 +552,36 @@ fn isqrt(n: i128) -> i128 {
         x += 1;
     }
     x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Arena, Node, Var};
+    use crate::expr::Number;
+
+    /// A product's rest after its coefficient is found by value (the hash of borrowed factors
+    /// matches the stored node's) without a new node, and a new rest is created once.
+    #[test]
+    fn split_coefficient_finds_the_rest_by_value() {
+        let mut a = Arena::new();
+        let (x, y, z) = (a.var(Var::Q(0)), a.var(Var::Q(1)), a.var(Var::Q(2)));
+        let rest = a.mul([x, y, z]);
+        let three = a.int(3);
+        let term = a.mul([three, rest]);
+        assert!(matches!(a.node(term), Node::Mul(f) if f.len() == 4));
+        let before = a.len();
+        assert_eq!(a.split_coef(term), (Number::int(3), Some(rest)));
+        assert_eq!(a.len(), before);
+        assert_eq!(a.lookup(a.node(rest)), Some(rest));
+        // a coefficient times a product that was never built alone: the rest is created once
+        let w = a.var(Var::Q(3));
+        let five = a.int(5);
+        let other = a.mul([five, x, w, y]);
+        let (c, r) = a.split_coef(other);
+        assert_eq!(c, Number::int(5));
+        let r = r.expect("a rest");
+        assert_eq!(a.node(r).children().len(), 3);
+        assert_eq!(a.split_coef(other), (Number::int(5), Some(r)));
+        assert_eq!(a.mul([x, y, w]), r);
+    }
 }
