@@ -13,6 +13,11 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// Generation allocates and frees millions of small expression and syntax nodes: mimalloc does
+/// that in a fraction of the system allocator's time (the README's Speed section).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 const DIRS: [&str; 2] = ["../models", "models"];
 
 /// Variants of shipped models with other generator choices: (model file, its name, the

@@ -22,6 +22,11 @@ mod symbolic_inertia;
 mod urdf_inertials;
 
 use clap::{Parser, Subcommand};
+
+/// Generation allocates and frees millions of small expression and syntax nodes; mimalloc does
+/// that in a fraction of the system allocator's time (the README's Speed section).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use std::process::ExitCode;
 
 /// robodyn: symbolic robot dynamics to specialized Rust code.

@@ -6,6 +6,11 @@
 //!   module and prints the generation time, the source size and the operation counts.
 use robodyn_codegen::emit::module::EmitOptions;
 
+/// Generation allocates and frees millions of small expression and syntax nodes: mimalloc does
+/// that in a fraction of the system allocator's time (the README's Speed section).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let usage = "usage: random_chain (urdf|toml|time) JOINTS SEED";

@@ -164,7 +164,7 @@ pub fn lower(
     leaf: &dyn Fn(Var) -> TokenStream,
     flavor: &Flavor,
 ) -> Lowered {
-    let prog = match flavor.prefetch.request(outputs) {
+    let prog = match flavor.prefetch.request(arena, outputs) {
         Request::Recorded => {
             // first pass of a prefetch: only the shape of the result matters
             return Lowered {

@@ -3,18 +3,21 @@
 //! Building and optimizing a function's [`StraightLine`] program is most of the emission's
 //! time, and each one depends only on the (read-only) arena and the function's outputs. A module
 //! is therefore assembled twice ([`twice`]): the first pass only records which output sets it
-//! lowers ([`super::code::lower`] returns stand-ins), the programs of all of them are then built
-//! in parallel, and the second pass lowers with them. Each program is what
-//! [`StraightLine::new`] gives, whatever thread built it, so the output does not depend on the
-//! number of cores.
+//! lowers ([`super::code::lower`] returns stand-ins); the second pass lowers while worker
+//! threads build the programs in the order it asks for them, so that building and lowering
+//! overlap (the syntax trees of the lowering cannot leave their thread, the programs can). When
+//! the lowering asks for a program no worker has started, it builds that one itself; when a
+//! worker is building it, it builds a later one meanwhile (it waits only when all are started).
+//! Each program is what [`StraightLine::new`] gives, whatever
+//! thread built it, so the output does not depend on the number of cores.
 
 use super::straight_line::StraightLine;
 use crate::expr::{Arena, Id};
 use rustc_hash::FxHashMap as HashMap;
 use std::cell::RefCell;
 use std::rc::Rc;
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 /// Where a module's lowering stands: not prefetching, recording its requests, or serving the
 /// programs built for them (shared by the clones of a [`super::code::Flavor`]).
@@ -26,8 +29,9 @@ enum State {
     #[default]
     Off,
     Record(Vec<Vec<Id>>),
-    /// Each program with the number of lowerings still to ask for it.
-    Serve(HashMap<Vec<Id>, (StraightLine, usize)>),
+    /// Each recorded output set with its position in `Shared::wanted` and the number of
+    /// lowerings still to ask for it.
+    Serve(HashMap<Vec<Id>, (usize, usize)>, Arc<Shared>),
 }
 
 impl std::fmt::Debug for Prefetch {
@@ -35,7 +39,7 @@ impl std::fmt::Debug for Prefetch {
         let state = match &*self.0.borrow() {
             State::Off => "off",
             State::Record(_) => "recording",
-            State::Serve(_) => "serving",
+            State::Serve(..) => "serving",
         };
         f.debug_tuple("Prefetch").field(&state).finish()
     }
@@ -45,15 +49,138 @@ impl std::fmt::Debug for Prefetch {
 pub(crate) enum Request {
     /// Only recorded (first pass): return a stand-in.
     Recorded,
-    /// The program, built ahead.
+    /// The program, built ahead (or just now).
     Ready(StraightLine),
     /// Not prefetched: build it now.
     Build,
 }
 
+/// Where the program of one recorded output set stands.
+enum Slot {
+    /// Nobody has started it.
+    Pending,
+    /// A thread is building it.
+    Building,
+    /// Built, waiting for the lowerings that ask for it.
+    Done(StraightLine),
+    /// Handed to its last lowering.
+    Taken,
+    /// Its builder panicked (the lowering builds it again and meets the same panic).
+    Failed,
+}
+
+/// The programs of the second pass, shared by the lowering and the workers.
+struct Shared {
+    /// The recorded output sets, in the order of their first request.
+    wanted: Vec<Vec<Id>>,
+    slots: Mutex<Vec<Slot>>,
+    /// Signalled whenever a program is stored.
+    stored: Condvar,
+    /// The next program a worker takes on.
+    next: AtomicUsize,
+}
+
+impl Shared {
+    fn slots(&self) -> MutexGuard<'_, Vec<Slot>> {
+        self.slots
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// Claims program `k` for building if nobody has started it.
+    fn claim(&self, k: usize) -> bool {
+        let mut slots = self.slots();
+        if matches!(slots[k], Slot::Pending) {
+            slots[k] = Slot::Building;
+            return true;
+        }
+        false
+    }
+
+    /// Builds program `k`, claimed by this thread, and stores it (marked failed on a panic).
+    fn build_claimed(&self, arena: &Arena, k: usize) -> StraightLine {
+        struct OnPanic<'a>(&'a Shared, usize);
+        impl Drop for OnPanic<'_> {
+            fn drop(&mut self) {
+                if std::thread::panicking() {
+                    self.0.slots()[self.1] = Slot::Failed;
+                    self.0.stored.notify_all();
+                }
+            }
+        }
+        let guard = OnPanic(self, k);
+        let line = StraightLine::new(arena, &self.wanted[k]).without_index();
+        std::mem::forget(guard);
+        line
+    }
+
+    /// A worker: builds the programs nobody has started, in order, until none is left.
+    fn work(&self, arena: &Arena) {
+        loop {
+            let k = self.next.fetch_add(1, Ordering::Relaxed);
+            if k >= self.wanted.len() {
+                return;
+            }
+            if self.claim(k) {
+                let line = self.build_claimed(arena, k);
+                self.slots()[k] = Slot::Done(line);
+                self.stored.notify_all();
+            }
+        }
+    }
+
+    /// Program `k` for a lowering, `keep` if more lowerings will ask for it: built here if
+    /// nobody has started it, waited for if a worker is building it (building later ones
+    /// meanwhile).
+    fn take(&self, arena: &Arena, k: usize, keep: bool) -> StraightLine {
+        let mut slots = self.slots();
+        loop {
+            match std::mem::replace(&mut slots[k], Slot::Taken) {
+                Slot::Done(line) => {
+                    if keep {
+                        slots[k] = Slot::Done(line.clone());
+                    }
+                    return line;
+                }
+                Slot::Pending => {
+                    slots[k] = Slot::Building;
+                    drop(slots);
+                    let line = self.build_claimed(arena, k);
+                    if keep {
+                        self.slots()[k] = Slot::Done(line.clone());
+                    }
+                    return line;
+                }
+                Slot::Building => {
+                    slots[k] = Slot::Building;
+                    // rather than wait, build the next program nobody has started
+                    let ahead = (k + 1..slots.len()).find(|&j| matches!(slots[j], Slot::Pending));
+                    if let Some(j) = ahead {
+                        slots[j] = Slot::Building;
+                        drop(slots);
+                        let line = self.build_claimed(arena, j);
+                        slots = self.slots();
+                        slots[j] = Slot::Done(line);
+                        self.stored.notify_all();
+                        continue;
+                    }
+                    slots = self
+                        .stored
+                        .wait(slots)
+                        .unwrap_or_else(std::sync::PoisonError::into_inner);
+                }
+                Slot::Taken | Slot::Failed => {
+                    drop(slots);
+                    return StraightLine::new(arena, &self.wanted[k]);
+                }
+            }
+        }
+    }
+}
+
 impl Prefetch {
     /// Records, serves or declines the program for `outputs`.
-    pub(crate) fn request(&self, outputs: &[Id]) -> Request {
+    pub(crate) fn request(&self, arena: &Arena, outputs: &[Id]) -> Request {
         let mut state = self.0.borrow_mut();
         match &mut *state {
             State::Off => Request::Build,
@@ -61,18 +188,14 @@ impl Prefetch {
                 wanted.push(outputs.to_vec());
                 Request::Recorded
             }
-            State::Serve(ready) => {
-                let Some((line, left)) = ready.get_mut(outputs) else {
+            State::Serve(index, shared) => {
+                let Some((k, left)) = index.get_mut(outputs) else {
                     return Request::Build;
                 };
-                if *left > 1 {
-                    *left -= 1;
-                    return Request::Ready(line.clone());
-                }
-                match ready.remove(outputs) {
-                    Some((line, _)) => Request::Ready(line),
-                    None => Request::Build,
-                }
+                *left = left.saturating_sub(1);
+                let (k, keep, shared) = (*k, *left > 0, Arc::clone(shared));
+                drop(state);
+                Request::Ready(shared.take(arena, k, keep))
             }
         }
     }
@@ -88,7 +211,11 @@ pub(crate) fn twice<T, E>(
     twice_on(prefetch, arena, cores, build)
 }
 
-/// [`twice`] with `cores` threads.
+/// At most this many threads build programs (each holds a program being optimized, several
+/// times its final size).
+const MAX_THREADS: usize = 8;
+
+/// [`twice`] with `cores` threads: the lowering's and `cores - 1` workers.
 fn twice_on<T, E>(
     prefetch: &Prefetch,
     arena: &Arena,
@@ -100,70 +227,42 @@ fn twice_on<T, E>(
     }
     *prefetch.0.borrow_mut() = State::Record(Vec::new());
     let first = build();
-    let wanted = match std::mem::take(&mut *prefetch.0.borrow_mut()) {
+    let recorded = match std::mem::take(&mut *prefetch.0.borrow_mut()) {
         State::Record(w) => w,
         _ => Vec::new(),
     };
     first?;
-    let mut uses: HashMap<Vec<Id>, usize> = HashMap::default();
-    let mut distinct: Vec<Vec<Id>> = Vec::new();
-    for w in wanted {
-        let n = uses.entry(w.clone()).or_insert(0);
-        if *n == 0 {
-            distinct.push(w);
+    let mut index: HashMap<Vec<Id>, (usize, usize)> = HashMap::default();
+    let mut wanted: Vec<Vec<Id>> = Vec::new();
+    for w in recorded {
+        let k = wanted.len();
+        let (_, uses) = index.entry(w.clone()).or_insert((k, 0));
+        if *uses == 0 {
+            wanted.push(w);
         }
-        *n += 1;
+        *uses += 1;
     }
-    let lines = build_all(arena, &distinct, cores);
-    let ready = distinct
-        .into_iter()
-        .zip(lines)
-        .map(|(w, line)| {
-            let n = uses.get(&w).copied().unwrap_or(1);
-            (w, (line, n))
-        })
-        .collect();
-    *prefetch.0.borrow_mut() = State::Serve(ready);
-    let out = build();
+    let slots = Mutex::new(wanted.iter().map(|_| Slot::Pending).collect());
+    let shared = Arc::new(Shared {
+        wanted,
+        slots,
+        stored: Condvar::new(),
+        next: AtomicUsize::new(0),
+    });
+    let workers = (cores - 1).min(MAX_THREADS - 1).min(shared.wanted.len());
+    let out = std::thread::scope(|s| {
+        for _ in 0..workers {
+            let shared = Arc::clone(&shared);
+            s.spawn(move || shared.work(arena));
+        }
+        *prefetch.0.borrow_mut() = State::Serve(index, Arc::clone(&shared));
+        let out = build();
+        // nothing left to start (after an error, say): the workers finish what they hold
+        shared.next.store(shared.wanted.len(), Ordering::Relaxed);
+        out
+    });
     *prefetch.0.borrow_mut() = State::Off;
     out
-}
-
-/// At most this many threads build programs (each holds a program being optimized, several
-/// times its final size).
-const MAX_THREADS: usize = 8;
-
-/// The programs of `wanted`, in order, built by up to `cores` threads (largest first).
-fn build_all(arena: &Arena, wanted: &[Vec<Id>], cores: usize) -> Vec<StraightLine> {
-    let size: Vec<usize> = wanted.iter().map(|w| reach(arena, w)).collect();
-    let mut order: Vec<usize> = (0..wanted.len()).collect();
-    order.sort_by_key(|&k| std::cmp::Reverse(size[k]));
-    let slots: Vec<Mutex<Option<StraightLine>>> = wanted.iter().map(|_| Mutex::new(None)).collect();
-    let next = AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..cores.min(wanted.len()).min(MAX_THREADS) {
-            s.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&w) = order.get(k) else { break };
-                    let line = StraightLine::new(arena, &wanted[w]).without_index();
-                    if let Ok(mut slot) = slots[w].lock() {
-                        *slot = Some(line);
-                    }
-                }
-            });
-        }
-    });
-    slots
-        .into_iter()
-        .zip(wanted)
-        .map(|(slot, w)| {
-            slot.into_inner()
-                .ok()
-                .flatten()
-                .unwrap_or_else(|| StraightLine::new(arena, w))
-        })
-        .collect()
 }
 
 /// How many arena nodes `outputs` read (the size of their program before optimization).
