@@ -417,20 +417,19 @@ pub(crate) fn coefficient_sets(
         out
     };
     let upper_len = nv * (nv + 1) / 2;
-    let dyn_basis = base::find_basis(
-        &stacks(&tau_prog, nv, 1),
-        &stacks(&tau_prog, nv, 2),
-        &order,
-        &grouped.names,
-    )
-    .map_err(err)?;
-    let m_basis = base::find_basis(
-        &stacks(&m_prog, upper_len, 3),
-        &stacks(&m_prog, upper_len, 4),
-        &order,
-        &grouped.names,
-    )
-    .map_err(err)?;
+    // the four stacks side by side (each is deterministic: the same whatever the threads)
+    let runs = [
+        (&tau_prog, nv, 1),
+        (&tau_prog, nv, 2),
+        (&m_prog, upper_len, 3),
+        (&m_prog, upper_len, 4),
+    ];
+    let mut built =
+        crate::parallel::map(&runs, |&(prog, rows, seed)| stacks(prog, rows, seed)).into_iter();
+    let mut next = || built.next().unwrap_or_default();
+    let (t1, t2, m1, m2) = (next(), next(), next(), next());
+    let dyn_basis = base::find_basis(&t1, &t2, &order, &grouped.names).map_err(err)?;
+    let m_basis = base::find_basis(&m1, &m2, &order, &grouped.names).map_err(err)?;
     let dynamic = coefficient_set(a, grouped, dyn_basis);
     let inertial = coefficient_set(a, grouped, m_basis);
     let forms = values::linear_forms(a, chain, phys, grouped);
