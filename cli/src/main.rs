@@ -27,6 +27,25 @@ use clap::{Parser, Subcommand};
 /// that in a fraction of the system allocator's time (the README's Speed section).
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+/// `mi_option_purge_delay` in mimalloc v2's `mimalloc.h` (the feature the workspace selects).
+const PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+
+/// Keeps freed memory in the process instead of returning it to the system 10 ms after it is
+/// freed: generation frees and reallocates hundreds of megabytes, and each page returned had
+/// to be faulted in and zeroed again (on TALOS 2 s of system time, 0.7 s with this). The option
+/// is set only if it holds mimalloc v2's default purge delay (10 ms), so that a renumbered
+/// option is left alone.
+#[allow(unsafe_code)]
+fn keep_freed_memory() {
+    // SAFETY: `mi_option_get` and `mi_option_set` read and write one entry of mimalloc's option
+    // table; they take plain integers, are thread-safe and may be called at any time.
+    unsafe {
+        if libmimalloc_sys::mi_option_get(PURGE_DELAY) == 10 {
+            libmimalloc_sys::mi_option_set(PURGE_DELAY, -1);
+        }
+    }
+}
 use std::process::ExitCode;
 
 /// robodyn: symbolic robot dynamics to specialized Rust code.
@@ -71,6 +90,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    keep_freed_memory();
     let cli = Cli::parse();
     let result = match &cli.command {
         None => show_cmd::run(&show_cmd::ShowArgs::default_model()),
