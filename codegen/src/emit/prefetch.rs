@@ -282,10 +282,13 @@ pub(crate) fn reach(arena: &Arena, outputs: &[Id]) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use super::twice_on;
+    use super::{Shared, Slot, twice_on};
     use crate::emit::code::{Flavor, lower};
+    use crate::emit::straight_line::StraightLine;
     use crate::expr::{Arena, Id, Var};
     use quote::quote;
+    use std::sync::atomic::AtomicUsize;
+    use std::sync::{Condvar, Mutex};
 
     /// Two functions over shared subexpressions, one of them lowered twice.
     fn arena() -> (Arena, Vec<Id>, Vec<Id>) {
@@ -328,5 +331,44 @@ mod tests {
             assert_eq!(got, Ok(want.clone()), "{cores} cores");
         }
         assert!(want.contains("sin_cos"), "{want}");
+    }
+
+    #[test]
+    fn a_lowering_that_waits_builds_the_later_programs_meanwhile() {
+        let (a, f, g) = arena();
+        let wanted = vec![f.clone(), g.clone(), vec![f[0]]];
+        let shared = Shared {
+            wanted: wanted.clone(),
+            // program 0 is a worker's, not stored yet; no worker takes on the others
+            slots: Mutex::new(vec![Slot::Building, Slot::Pending, Slot::Pending]),
+            stored: Condvar::new(),
+            next: AtomicUsize::new(3),
+        };
+        let fresh = |k: usize| format!("{:?}", StraightLine::new(&a, &wanted[k]).without_index());
+        let done = |slots: &[Slot]| slots[1..].iter().all(|s| matches!(s, Slot::Done(_)));
+        let (first, later_done) = std::thread::scope(|s| {
+            // the "worker" stores program 0 once the lowering has built both later ones (or
+            // after 20 s, and the test fails)
+            s.spawn(|| {
+                let start = std::time::Instant::now();
+                while !done(&shared.slots()) && start.elapsed().as_secs() < 20 {
+                    std::thread::yield_now();
+                }
+                let line = StraightLine::new(&a, &wanted[0]).without_index();
+                shared.slots()[0] = Slot::Done(line);
+                shared.stored.notify_all();
+            });
+            let first = shared.take(&a, 0, false);
+            (first, done(&shared.slots()))
+        });
+        assert!(later_done, "the lowering waited without building ahead");
+        assert_eq!(format!("{first:?}"), fresh(0));
+        assert!(matches!(shared.slots()[0], Slot::Taken));
+        // the programs built ahead are served as built, kept while more lowerings want them
+        assert_eq!(format!("{:?}", shared.take(&a, 1, true)), fresh(1));
+        assert!(matches!(shared.slots()[1], Slot::Done(_)));
+        assert_eq!(format!("{:?}", shared.take(&a, 1, false)), fresh(1));
+        assert_eq!(format!("{:?}", shared.take(&a, 2, false)), fresh(2));
+        assert!(matches!(shared.slots()[2], Slot::Taken));
     }
 }
