@@ -64,7 +64,7 @@ fn generated_functions_cost_at_most_the_numeric_recursion_on_every_model() {
 #[test]
 fn generated_functions_cost_at_most_the_numeric_recursion_on_random_chains() {
     // (12, 7): the longer a generic chain, the more a rotated force expanded into the next
-    // moment costs (`Chain::keep_for_offset`); before it, this chain's `c` cost more
+    // moment costs (`Chain::force_to_parent`); before it, this chain's `c` cost more
     for (n, seed) in [(3, 1), (6, 1), (6, 2), (9, 3), (12, 7)] {
         check_counts(&random_chain::robot(n, seed));
     }

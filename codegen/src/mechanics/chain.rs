@@ -157,19 +157,34 @@ impl Chain {
     pub fn keep3(&self, a: &mut Arena, v: &Vec3) -> Vec3 {
         [self.keep(a, v[0]), self.keep(a, v[1]), self.keep(a, v[2])]
     }
-    /// `v`, a vector rotated into the parent frame that the cross product `p × v` with the
-    /// joint's offset reads next, [kept](Self::keep) when all three components of `p` are
-    /// nonzero numbers. The arena distributes a number over a sum, so `p × v` with `v`
-    /// expanded takes two of the offset's numbers into each term of `v` (three products per
-    /// component instead of two, on generic geometry); with a sparse offset the expanded form
-    /// folds with the next step and costs less. Offsets of symbols are not distributed and are
-    /// left alone.
-    pub fn keep_for_offset(&self, a: &mut Arena, p: &Vec3, v: &Vec3) -> Vec3 {
-        let numbers = p
-            .iter()
-            .filter(|&&x| a.as_num(x).is_some_and(|n| !n.is_zero()))
-            .count();
-        if numbers == 3 { self.keep3(a, v) } else { *v }
+    /// A force/moment pair `(f, n)` of the child frame at `t` in the parent frame:
+    /// `(R f, R n + p × R f)`. With `onward` (the pair goes on to further steps, not only to a
+    /// projection), `R f` is [kept](Self::keep) before the moment reads it when all three
+    /// components of the offset `p` are nonzero numbers: the arena distributes a number over a
+    /// sum, so `p × R f` with `R f` expanded takes two of the offset's numbers into each of its
+    /// terms (three products per component instead of two, on generic geometry). With a sparse
+    /// offset the expanded form folds with the next step and costs less; offsets of symbols are
+    /// not distributed and are left alone.
+    pub fn force_to_parent(
+        &self,
+        a: &mut Arena,
+        t: &Transform,
+        (f, n): (&Vec3, &Vec3),
+        onward: bool,
+    ) -> (Vec3, Vec3) {
+        let rf = spatial::mat_vec(a, &t.r, f);
+        let numbers =
+            t.p.iter()
+                .filter(|&&x| a.as_num(x).is_some_and(|c| !c.is_zero()))
+                .count();
+        let rf = if onward && numbers == 3 {
+            self.keep3(a, &rf)
+        } else {
+            rf
+        };
+        let rn = spatial::mat_vec(a, &t.r, n);
+        let pf = spatial::cross(a, &t.p, &rf);
+        (rf, spatial::add(a, &rn, &pf))
     }
     /// [`keep`](Self::keep) of each entry of a transform.
     pub fn keep_transform(&self, a: &mut Arena, t: &Transform) -> Transform {

@@ -169,12 +169,7 @@ fn to_base(
     steps: &[Transform],
     (k, f, n): (usize, Vec3, Vec3),
 ) -> (Vec3, Vec3) {
-    let t = &steps[k];
-    let rf = spatial::mat_vec(a, &t.r, &f);
-    let rf = chain.keep_for_offset(a, &t.p, &rf);
-    let rn = spatial::mat_vec(a, &t.r, &n);
-    let pf = spatial::cross(a, &t.p, &rf);
-    let ns = spatial::add(a, &rn, &pf);
+    let (rf, ns) = chain.force_to_parent(a, &steps[k], (&f, &n), true);
     (chain.keep3(a, &rf), chain.keep3(a, &ns))
 }
 
@@ -195,19 +190,8 @@ fn propagate(
 ) -> (usize, Vec3, Vec3) {
     let mut k = from;
     while let Some(p) = chain.parent[k] {
-        let t = &steps[k];
-        // the rotated force is kept before the moment reads it: expanded into `p × R f`, its
-        // terms would each take the offset's numbers again
-        let rf = spatial::mat_vec(a, &t.r, &f);
         let onward = floating || chain.parent[p].is_some();
-        let rf = if onward {
-            chain.keep_for_offset(a, &t.p, &rf)
-        } else {
-            rf
-        };
-        let rn = spatial::mat_vec(a, &t.r, &n);
-        let pf = spatial::cross(a, &t.p, &rf);
-        let ns = spatial::add(a, &rn, &pf);
+        let (rf, ns) = chain.force_to_parent(a, &steps[k], (&f, &n), onward);
         n = chain.keep3(a, &ns);
         f = chain.keep3(a, &rf);
         let v = project(chain.kinds[p], &f, &n);

@@ -257,18 +257,8 @@ fn recursion(
         if parent.is_none() && base_wrench.is_none() {
             continue;
         }
-        let t = &steps[j];
-        // kept before the moment reads it (see `crba::propagate`)
-        let rf = spatial::mat_vec(a, &t.r, &f[j]);
         let onward = base_wrench.is_some() || parent.and_then(|p| chain.parent[p]).is_some();
-        let rf = if onward {
-            chain.keep_for_offset(a, &t.p, &rf)
-        } else {
-            rf
-        };
-        let rn = spatial::mat_vec(a, &t.r, &nn[j]);
-        let pf = spatial::cross(a, &t.p, &rf);
-        let np = spatial::add(a, &rn, &pf);
+        let (rf, np) = chain.force_to_parent(a, &steps[j], (&f[j], &nn[j]), onward);
         let (fp, np_) = match (parent, &base_wrench) {
             (Some(p), _) => (f[p], nn[p]),
             (None, Some(bw)) => *bw,
