@@ -164,13 +164,34 @@ pub fn lower(
     leaf: &dyn Fn(Var) -> TokenStream,
     flavor: &Flavor,
 ) -> Lowered {
+    lower_into(arena, outputs, leaf, flavor, None).0
+}
+
+/// [`lower`], storing each output in its place as soon as it is computed when the body is long
+/// (flat, see [`FLAT_THRESHOLD`]) and `places` (one place expression per output, e.g.
+/// `out.data.0[j][i]`, into storage that starts zeroed) is given; then the returned `bool` is
+/// true and [`Lowered::outputs`] is empty: the statements store every nonzero output (a value
+/// read by several outputs, such as both halves of a symmetric matrix, once into each place).
+///
+/// Why: a long body that returns its outputs in one literal at its end keeps every output alive
+/// to the end, which in a body of a thousand intermediates means a store and a load of each on
+/// the stack before its store into the result; stored where it is computed, it goes to the
+/// result once, and leaves its register at once. The operations and their order are unchanged.
+pub fn lower_into(
+    arena: &Arena,
+    outputs: &[Id],
+    leaf: &dyn Fn(Var) -> TokenStream,
+    flavor: &Flavor,
+    places: Option<&[Expr]>,
+) -> (Lowered, bool) {
     let prog = match flavor.prefetch.request(arena, outputs) {
         Request::Recorded => {
             // first pass of a prefetch: only the shape of the result matters
-            return Lowered {
+            let l = Lowered {
                 stmts: Vec::new(),
                 outputs: outputs.iter().map(|_| float_lit(0.0)).collect(),
             };
+            return (l, false);
         }
         Request::Ready(p) => p,
         Request::Build => StraightLine::new(arena, outputs),
@@ -219,6 +240,20 @@ pub fn lower(
         .count();
     let flat = binds > FLAT_THRESHOLD;
     l.flat = flat;
+    // outputs stored where they are computed: the output indices of each computed slot
+    let places = places.filter(|p| flat && p.len() == prog.outputs.len());
+    let mut at: HashMap<Slot, Vec<usize>> = HashMap::default();
+    if places.is_some() {
+        for (k, &o) in prog.outputs.iter().enumerate() {
+            if !matches!(
+                prog.ops[o],
+                Op::Num(_) | Op::Var(_) | Op::Sin(_) | Op::Cos(_)
+            ) {
+                at.entry(o).or_default().push(k);
+            }
+        }
+    }
+    let mut stored = vec![false; prog.outputs.len()];
     // sin/cos pairs of the same argument
     let mut pairs: HashMap<Slot, (Option<Slot>, Option<Slot>)> = HashMap::default();
     for &s in &order {
@@ -288,7 +323,26 @@ pub fn lower(
         }
     }
     for &s in &order {
-        if !bound(s) || l.names.contains_key(&s) {
+        let stores = at.get(&s);
+        if !(bound(s) || stores.is_some()) || l.names.contains_key(&s) {
+            continue;
+        }
+        if let (Some(places), Some(ks)) = (places, stores) {
+            if uses[s] == 1 {
+                // read by this output alone: computed into its place
+                let e = l.expr_node(s, Prec::Sum);
+                l.assign(places[ks[0]].clone(), e);
+                l.names.insert(s, places[ks[0]].clone());
+            } else {
+                l.bind(s);
+                let name = l.names[&s].clone();
+                for &k in ks {
+                    l.assign(places[k].clone(), name.clone());
+                }
+            }
+            for &k in ks {
+                stored[k] = true;
+            }
             continue;
         }
         if let Op::Sin(x) | Op::Cos(x) = prog.ops[s] {
@@ -316,7 +370,20 @@ pub fn lower(
         }
         l.bind(s);
     }
-    let mut outs: Vec<Expr> = prog.outputs.iter().map(|&o| l.expr(o, Prec::Sum)).collect();
+    let mut outs: Vec<Expr> = match places {
+        Some(places) => {
+            // the rest (constants, coordinates, sines and cosines) at the end; zeros stay
+            for (k, &o) in prog.outputs.iter().enumerate() {
+                let zero = matches!(prog.ops[o], Op::Num(c) if c.to_f64().to_bits() == 0);
+                if !stored[k] && !zero {
+                    let e = l.expr(o, Prec::Sum);
+                    l.assign(places[k].clone(), e);
+                }
+            }
+            Vec::new()
+        }
+        None => prog.outputs.iter().map(|&o| l.expr(o, Prec::Sum)).collect(),
+    };
     let mut head = l.head;
     if let (true, Some(piece)) = (flat, &flavor.piece) {
         // the head's statements (the batched sines and cosines, and the merged angles before
@@ -353,19 +420,39 @@ pub fn lower(
             if !l.stmts.is_empty() {
                 head.push(sp.stmts(l.stmts));
             }
-            Lowered {
+            let l = Lowered {
                 stmts: head,
                 outputs: outs.into_iter().map(|e| sp.expr(e)).collect(),
-            }
+            };
+            (l, places.is_some())
         }
         None => {
             head.extend(l.stmts.iter().map(ToTokens::to_token_stream));
-            Lowered {
+            let l = Lowered {
                 stmts: head,
                 outputs: outs.iter().map(ToTokens::to_token_stream).collect(),
-            }
+            };
+            (l, places.is_some())
         }
     }
+}
+
+/// The places of `n` outputs of a matrix with `ncols` columns, listed row by row, in nalgebra's
+/// column-major storage `out`: `out.data.0[j][i]` for row `i`, column `j` (a vector has one
+/// column).
+pub fn places(out: &Ident, n: usize, ncols: usize) -> Vec<Expr> {
+    let ncols = ncols.max(1);
+    (0..n)
+        .map(|k| {
+            let (i, j) = (idx_lit(k / ncols), idx_lit(k % ncols));
+            syn::parse_quote! { #out.data.0[#j][#i] }
+        })
+        .collect()
+}
+
+/// An unsuffixed index literal.
+fn idx_lit(k: usize) -> Literal {
+    Literal::usize_unsuffixed(k)
 }
 
 /// The coordinates of an angle that is one coordinate `q_i` or a sum `q_i + q_j + …` of them
@@ -1061,9 +1148,100 @@ pub fn number_lit(n: Number) -> TokenStream {
 
 #[cfg(test)]
 mod tests {
-    use super::{Flavor, lower};
-    use crate::expr::{Arena, Var};
+    use super::{FLAT_THRESHOLD, Flavor, lower, lower_into};
+    use crate::expr::{Arena, Number, Var};
     use quote::quote;
+
+    fn q_leaf(v: Var) -> proc_macro2::TokenStream {
+        match v {
+            Var::Q(i) => {
+                let i = proc_macro2::Literal::usize_unsuffixed(i as usize);
+                quote! { q[#i] }
+            }
+            _ => quote! { 0.0 },
+        }
+    }
+
+    #[test]
+    fn a_long_body_stores_each_output_right_after_computing_it() {
+        // p_k = q_k·q_{k+1000}, each read by two sums s_k = p_k + p_{k+1}: a long flat body
+        // whose outputs are the sums (each read once), one of them twice, and leaves
+        let mut a = Arena::new();
+        let n = FLAT_THRESHOLD + 100;
+        let p: Vec<_> = (0..=n as u32)
+            .map(|k| {
+                let (x, y) = (a.var(Var::Q(k)), a.var(Var::Q(k + 1000)));
+                a.mul(vec![x, y])
+            })
+            .collect();
+        let mut outputs: Vec<_> = (0..n).map(|k| a.add(vec![p[k], p[k + 1]])).collect();
+        let c = a.num(Number::float(2.5));
+        let (zero, q0) = (a.zero(), a.var(Var::Q(0)));
+        outputs.extend([outputs[7], c, zero, q0]);
+        let places: Vec<syn::Expr> = (0..outputs.len())
+            .map(|k| {
+                let k = proc_macro2::Literal::usize_unsuffixed(k);
+                syn::parse_quote! { out[#k] }
+            })
+            .collect();
+        let flavor = Flavor::default();
+        let plain = lower(&a, &outputs, &q_leaf, &flavor);
+        let (l, stored) = lower_into(&a, &outputs, &q_leaf, &flavor, Some(&places));
+        assert!(stored);
+        assert!(l.outputs.is_empty());
+        let text = |t: &proc_macro2::TokenStream| t.to_string();
+        // the statements are the plain body's with the stores put in, and each store writes
+        // what the plain body returns at that output
+        let mut rest = Vec::new();
+        let mut written = vec![0; outputs.len()];
+        for (at, st) in l.stmts.iter().enumerate() {
+            let Ok(syn::Stmt::Expr(syn::Expr::Assign(asg), _)) =
+                syn::parse2::<syn::Stmt>(st.clone())
+            else {
+                rest.push(text(st));
+                continue;
+            };
+            let left = &asg.left;
+            let left = quote!(#left).to_string();
+            let Some(k) = (0..outputs.len()).find(|k| left == format!("out [{k}]")) else {
+                rest.push(text(st));
+                continue;
+            };
+            written[k] += 1;
+            let right = &asg.right;
+            assert_eq!(
+                quote!(#right).to_string(),
+                text(&plain.outputs[k]),
+                "output {k}"
+            );
+            // a shared value is stored right after the statement that computes it
+            let reads = quote!(#right).to_string();
+            let scratch = match &*asg.right {
+                syn::Expr::Index(ix) => {
+                    matches!(&*ix.expr, syn::Expr::Path(p) if p.path.is_ident("x"))
+                }
+                _ => false,
+            };
+            if scratch {
+                let prev = l.stmts[..at]
+                    .iter()
+                    .rev()
+                    .map(text)
+                    .find(|p| !p.starts_with("out ["));
+                let prev = prev.unwrap_or_default();
+                assert!(
+                    prev.starts_with(&format!("{reads} =")),
+                    "output {k} = {reads} stored after `{prev}`"
+                );
+            }
+        }
+        let plain_stmts: Vec<String> = plain.stmts.iter().map(text).collect();
+        assert_eq!(rest, plain_stmts);
+        // every output once, but the zero (the storage starts zeroed)
+        let mut want = vec![1; outputs.len()];
+        want[n + 2] = 0;
+        assert_eq!(written, want);
+    }
 
     /// The formatted function `f` returning the lowered `out`.
     fn formatted(a: &Arena, out: crate::expr::Id) -> String {

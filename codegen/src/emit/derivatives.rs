@@ -22,6 +22,19 @@ impl Ctx<'_> {
         inputs: &Inputs<'_>,
         nq: usize,
     ) -> Lowered {
+        self.lower_into(outputs, coefs, inputs, nq, None).0
+    }
+
+    /// [`Self::lower_with`], storing the outputs into `places` when the body is long (see
+    /// [`code::lower_into`]; the `bool` tells whether it did).
+    fn lower_into(
+        &self,
+        outputs: &[Id],
+        coefs: Coefs,
+        inputs: &Inputs<'_>,
+        nq: usize,
+        places: Option<&[syn::Expr]>,
+    ) -> (Lowered, bool) {
         let base = self.leaf(coefs);
         let leaf = move |v: Var| match v {
             Var::Input(k) if nq > 0 && (k as usize) < inputs.0.len() * nq => {
@@ -31,7 +44,7 @@ impl Ctx<'_> {
             }
             other => base(other),
         };
-        code::lower(self.arena, outputs, &leaf, &self.flavor)
+        code::lower_into(self.arena, outputs, &leaf, &self.flavor, places)
     }
 
     /// `R × C` matrices from consecutive slices of lowered outputs (column-major storage).
@@ -66,7 +79,36 @@ impl Ctx<'_> {
             .iter()
             .map(|m| (m.len(), m.first().map_or(0, |r| r.len())))
             .collect();
-        let Lowered { stmts, outputs } = self.lower_with(&flat, coefs, inputs, nq);
+        // long bodies store into the matrices as they go (see `code::lower_into`)
+        let names: Vec<syn::Ident> = (0..shapes.len())
+            .map(|k| {
+                let name = if shapes.len() == 1 {
+                    "out".to_string()
+                } else {
+                    format!("out{k}")
+                };
+                syn::Ident::new(&name, proc_macro2::Span::call_site())
+            })
+            .collect();
+        let places: Vec<syn::Expr> = names
+            .iter()
+            .zip(&shapes)
+            .flat_map(|(name, &(r, c))| code::places(name, r * c, c))
+            .collect();
+        let (Lowered { stmts, outputs }, stored) =
+            self.lower_into(&flat, coefs, inputs, nq, Some(&places));
+        if stored {
+            let (t, na) = (&self.flavor.t, &self.flavor.na);
+            let decls = names.iter().zip(&shapes).map(|(name, &(r, c))| {
+                let (r, c) = (idx(r), idx(c));
+                quote! { let mut #name = #na::SMatrix::<#t, #r, #c>::zeros(); }
+            });
+            return if names.len() == 1 {
+                quote! { #(#decls)* #(#stmts)* #(#names)* }
+            } else {
+                quote! { #(#decls)* #(#stmts)* (#(#names),*) }
+            };
+        }
         let ms = self.matrices(&outputs, &shapes);
         if ms.len() == 1 {
             quote! { #(#stmts)* #(#ms)* }

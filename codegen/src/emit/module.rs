@@ -198,10 +198,21 @@ impl Ctx<'_> {
         let r = idx(rows.len());
         let c = idx(rows.first().map_or(0, |x| x.len()));
         let flat: Vec<Id> = rows.concat();
-        let Lowered { stmts, outputs } = self.body(&flat, coefs);
+        let ncols = rows.first().map_or(0, |x| x.len());
+        let out = syn::Ident::new("out", proc_macro2::Span::call_site());
+        let places = code::places(&out, flat.len(), ncols);
+        let leaf = self.leaf(coefs);
+        let (Lowered { stmts, outputs }, stored) =
+            code::lower_into(self.arena, &flat, &leaf, &self.flavor, Some(&places));
+        if stored {
+            return quote! {
+                let mut #out = #na::SMatrix::<#t, #r, #c>::zeros();
+                #(#stmts)*
+                #out
+            };
+        }
         // built in place, column by column (nalgebra's storage order), instead of copied from a
         // row-major slice
-        let ncols = rows.first().map_or(0, |x| x.len());
         let cols = (0..ncols).map(|j| {
             let col = outputs.iter().skip(j).step_by(ncols.max(1));
             quote! { [#(#col),*] }
@@ -215,7 +226,18 @@ impl Ctx<'_> {
     pub(crate) fn vector_fn(&self, v: &[Id], coefs: Coefs) -> TokenStream {
         let (t, na) = (&self.flavor.t, &self.flavor.na);
         let n = idx(v.len());
-        let Lowered { stmts, outputs } = self.body(v, coefs);
+        let out = syn::Ident::new("out", proc_macro2::Span::call_site());
+        let places = code::places(&out, v.len(), 1);
+        let leaf = self.leaf(coefs);
+        let (Lowered { stmts, outputs }, stored) =
+            code::lower_into(self.arena, v, &leaf, &self.flavor, Some(&places));
+        if stored {
+            return quote! {
+                let mut #out = #na::SVector::<#t, #n>::zeros();
+                #(#stmts)*
+                #out
+            };
+        }
         quote! {
             #(#stmts)*
             #na::SVector::<#t, #n>::from_array_storage(#na::ArrayStorage([[#(#outputs),*]]))

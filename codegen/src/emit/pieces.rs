@@ -60,9 +60,14 @@ pub fn cut(
     // runs of assignments, each cut into equal pieces of at most PIECE
     let mut place = vec![Place::Body; stmts.len()];
     let mut pieces = 0;
+    let runs: Vec<bool> = stmts
+        .iter()
+        .zip(&slots)
+        .map(|(st, s)| s.is_some() || stores_output(st))
+        .collect();
     let mut i = keep.min(slots.len());
     while i < slots.len() {
-        let len = slots[i..].iter().take_while(|s| s.is_some()).count();
+        let len = runs[i..].iter().take_while(|&&r| r).count();
         if len >= SHORT_RUN {
             let parts = len.div_ceil(PIECE);
             for (j, p) in place[i..i + len].iter_mut().enumerate() {
@@ -214,6 +219,12 @@ fn assigned(st: &Stmt) -> Option<usize> {
         Stmt::Expr(Expr::Assign(a), Some(_)) => scratch_index(&a.left),
         _ => None,
     }
+}
+
+/// Whether a statement stores an output in its place (an assignment to anything but `x[k]`,
+/// see [`super::code::lower_into`]): it belongs to the run of assignments around it.
+fn stores_output(st: &Stmt) -> bool {
+    matches!(st, Stmt::Expr(Expr::Assign(a), Some(_)) if scratch_index(&a.left).is_none())
 }
 
 /// The slots a statement reads (its right-hand side, or the whole of any other statement).
@@ -394,6 +405,22 @@ mod tests {
         (stmts, outs)
     }
 
+    /// `stmts` cut with the first statement kept in the body; panics if not cut.
+    fn cut_after_first(stmts: Vec<Stmt>, outs: &mut [Expr]) -> (Vec<Stmt>, usize) {
+        let n = stmts.len();
+        match cut(stmts, 1, outs, &quote! { K::piece }, &quote! { f64 }) {
+            Ok(c) => c,
+            Err(_) => panic!("a body of {n} statements is cut"),
+        }
+    }
+
+    /// How many piece calls a cut body makes.
+    fn piece_calls(cut: &[Stmt]) -> usize {
+        cut.iter()
+            .filter(|s| matches!(s, Stmt::Expr(Expr::Call(_), _)))
+            .count()
+    }
+
     #[test]
     fn a_cut_body_computes_the_same_values_with_fewer_shared_slots() {
         let n = 2 * CUT_ABOVE + 17;
@@ -401,19 +428,8 @@ mod tests {
         let q = [0.3, -1.1, 2.5];
         let whole = run(&stmts, &outs, &q);
         let mut cut_outs = outs.clone();
-        let Ok((cut, shared)) = cut(
-            stmts,
-            1,
-            &mut cut_outs,
-            &quote! { K::piece },
-            &quote! { f64 },
-        ) else {
-            panic!("a body of {n} assignments is cut");
-        };
-        let pieces = cut
-            .iter()
-            .filter(|s| matches!(s, Stmt::Expr(Expr::Call(_), _)))
-            .count();
+        let (cut, shared) = cut_after_first(stmts, &mut cut_outs);
+        let pieces = piece_calls(&cut);
         assert_eq!(
             pieces,
             (n - 1).div_ceil(PIECE),
@@ -423,6 +439,35 @@ mod tests {
         // the first statement was kept in the body, in front
         assert!(matches!(&cut[0], Stmt::Expr(Expr::Assign(_), _)));
         assert_eq!(run(&cut, &cut_outs, &q), whole);
+    }
+
+    #[test]
+    fn outputs_stored_between_the_assignments_go_into_the_pieces() {
+        // a store `out[m] = x[k];` after every 50th assignment (see `code::lower_into`)
+        let n = 2 * CUT_ABOVE + 17;
+        let (stmts, _) = body(n);
+        let mut with_stores: Vec<Stmt> = Vec::new();
+        let mut outs: Vec<Expr> = Vec::new();
+        for (k, st) in stmts.into_iter().enumerate() {
+            with_stores.push(st);
+            if k % 50 == 49 {
+                let (m, k) = (
+                    Literal::usize_unsuffixed(outs.len()),
+                    Literal::usize_unsuffixed(k),
+                );
+                with_stores.push(syn::parse_quote! { out[#m] = x[#k]; });
+                outs.push(syn::parse_quote! { out[#m] });
+            }
+        }
+        let q = [0.3, -1.1, 2.5];
+        let whole = run(&with_stores, &outs, &q);
+        let (cut, _) = cut_after_first(with_stores, &mut []);
+        // the stores did not break the runs: the same pieces as without them, and nothing
+        // but the kept statement outside them
+        let pieces = piece_calls(&cut);
+        assert_eq!(pieces, (n - 1).div_ceil(PIECE));
+        assert_eq!(cut.len(), pieces + 1);
+        assert_eq!(run(&cut, &outs, &q), whole);
     }
 
     #[test]
