@@ -232,10 +232,43 @@ pub(crate) fn methods(
                 #sig { #composed }
             });
         } else {
-            let Lowered { stmts, outputs } =
-                ctx.lower_with(&x.forward_derivative_outputs(), Coefs::Dynamic, &tau, nq);
-            let (piv, rest) = outputs.split_at(nq);
-            let ms = ctx.matrices(rest, &[(nq, nq), (nq, nq), (nq, nq)]);
+            // the pivots, then the three matrices; a long body stores into them as it goes
+            let pivots = syn::Ident::new("pivots", proc_macro2::Span::call_site());
+            let names: Vec<syn::Ident> = (0..3)
+                .map(|k| syn::Ident::new(&format!("out{k}"), proc_macro2::Span::call_site()))
+                .collect();
+            let mut places: Vec<syn::Expr> = (0..nq)
+                .map(|i| {
+                    let i = idx(i);
+                    syn::parse_quote! { #pivots[#i] }
+                })
+                .collect();
+            for name in &names {
+                places.extend(code::places(name, nq * nq, nq));
+            }
+            let outputs = x.forward_derivative_outputs();
+            let (Lowered { stmts, outputs }, stored) =
+                ctx.lower_into(&outputs, Coefs::Dynamic, &tau, nq, Some(&places));
+            let (decls, piv, ms) = if stored {
+                let na = &ctx.flavor.na;
+                let decls = quote! {
+                    let mut #pivots: [#t; NQ] = [0.0; NQ];
+                    #(let mut #names = #na::SMatrix::<#t, NQ, NQ>::zeros();)*
+                };
+                (
+                    decls,
+                    quote! {},
+                    names.iter().map(|n| quote! { #n }).collect(),
+                )
+            } else {
+                let (piv, rest) = outputs.split_at(nq);
+                let ms = ctx.matrices(rest, &[(nq, nq), (nq, nq), (nq, nq)]);
+                (
+                    quote! {},
+                    quote! { let #pivots: [#t; NQ] = [#(#piv),*]; },
+                    ms,
+                )
+            };
             out.push(ctx.method(
                 quote! {
                     /// Derivatives of the forward dynamics at `(q, q̇, τ)`:
@@ -246,8 +279,9 @@ pub(crate) fn methods(
                 },
                 quote! {
                     #finite
+                    #decls
                     #(#stmts)*
-                    let pivots: [#t; NQ] = [#(#piv),*];
+                    #piv
                     ::robodyn::model::checked_pivots(&pivots)?;
                     Ok((#(#ms),*))
                 },
