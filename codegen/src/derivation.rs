@@ -418,16 +418,16 @@ pub(crate) fn coefficient_sets(
     };
     let upper_len = nv * (nv + 1) / 2;
     // the four stacks side by side (each is deterministic: the same whatever the threads)
-    let runs = [
-        (&tau_prog, nv, 1),
-        (&tau_prog, nv, 2),
-        (&m_prog, upper_len, 3),
-        (&m_prog, upper_len, 4),
-    ];
-    let mut built =
-        crate::parallel::map(&runs, |&(prog, rows, seed)| stacks(prog, rows, seed)).into_iter();
-    let mut next = || built.next().unwrap_or_default();
-    let (t1, t2, m1, m2) = (next(), next(), next(), next());
+    use crate::parallel::both;
+    let ((t1, t2), (m1, m2)) = both(
+        || both(|| stacks(&tau_prog, nv, 1), || stacks(&tau_prog, nv, 2)),
+        || {
+            both(
+                || stacks(&m_prog, upper_len, 3),
+                || stacks(&m_prog, upper_len, 4),
+            )
+        },
+    );
     let dyn_basis = base::find_basis(&t1, &t2, &order, &grouped.names).map_err(err)?;
     let m_basis = base::find_basis(&m1, &m2, &order, &grouped.names).map_err(err)?;
     let dynamic = coefficient_set(a, grouped, dyn_basis);

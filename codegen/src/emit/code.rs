@@ -241,7 +241,8 @@ pub fn lower_into(
     let flat = binds > FLAT_THRESHOLD;
     l.flat = flat;
     // outputs stored where they are computed: the output indices of each computed slot
-    let places = places.filter(|p| flat && p.len() == prog.outputs.len());
+    debug_assert!(places.is_none_or(|p| p.len() == prog.outputs.len()));
+    let places = places.filter(|_| flat);
     let mut at: HashMap<Slot, Vec<usize>> = HashMap::default();
     if places.is_some() {
         for (k, &o) in prog.outputs.iter().enumerate() {

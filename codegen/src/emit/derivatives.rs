@@ -80,34 +80,11 @@ impl Ctx<'_> {
             .map(|m| (m.len(), m.first().map_or(0, |r| r.len())))
             .collect();
         // long bodies store into the matrices as they go (see `code::lower_into`)
-        let names: Vec<syn::Ident> = (0..shapes.len())
-            .map(|k| {
-                let name = if shapes.len() == 1 {
-                    "out".to_string()
-                } else {
-                    format!("out{k}")
-                };
-                syn::Ident::new(&name, proc_macro2::Span::call_site())
-            })
-            .collect();
-        let places: Vec<syn::Expr> = names
-            .iter()
-            .zip(&shapes)
-            .flat_map(|(name, &(r, c))| code::places(name, r * c, c))
-            .collect();
+        let res = self.results(&shapes);
         let (Lowered { stmts, outputs }, stored) =
-            self.lower_into(&flat, coefs, inputs, nq, Some(&places));
+            self.lower_into(&flat, coefs, inputs, nq, Some(&res.places));
         if stored {
-            let (t, na) = (&self.flavor.t, &self.flavor.na);
-            let decls = names.iter().zip(&shapes).map(|(name, &(r, c))| {
-                let (r, c) = (idx(r), idx(c));
-                quote! { let mut #name = #na::SMatrix::<#t, #r, #c>::zeros(); }
-            });
-            return if names.len() == 1 {
-                quote! { #(#decls)* #(#stmts)* #(#names)* }
-            } else {
-                quote! { #(#decls)* #(#stmts)* (#(#names),*) }
-            };
+            return res.body(&stmts);
         }
         let ms = self.matrices(&outputs, &shapes);
         if ms.len() == 1 {
@@ -233,39 +210,28 @@ pub(crate) fn methods(
             });
         } else {
             // the pivots, then the three matrices; a long body stores into them as it goes
-            let pivots = syn::Ident::new("pivots", proc_macro2::Span::call_site());
-            let names: Vec<syn::Ident> = (0..3)
-                .map(|k| syn::Ident::new(&format!("out{k}"), proc_macro2::Span::call_site()))
-                .collect();
-            let mut places: Vec<syn::Expr> = (0..nq)
+            let res = ctx.results(&[(nq, nq); 3]);
+            let places: Vec<syn::Expr> = (0..nq)
                 .map(|i| {
                     let i = idx(i);
-                    syn::parse_quote! { #pivots[#i] }
+                    syn::parse_quote! { pivots[#i] }
                 })
+                .chain(res.places.iter().cloned())
                 .collect();
-            for name in &names {
-                places.extend(code::places(name, nq * nq, nq));
-            }
             let outputs = x.forward_derivative_outputs();
             let (Lowered { stmts, outputs }, stored) =
                 ctx.lower_into(&outputs, Coefs::Dynamic, &tau, nq, Some(&places));
             let (decls, piv, ms) = if stored {
-                let na = &ctx.flavor.na;
-                let decls = quote! {
-                    let mut #pivots: [#t; NQ] = [0.0; NQ];
-                    #(let mut #names = #na::SMatrix::<#t, NQ, NQ>::zeros();)*
-                };
-                (
-                    decls,
-                    quote! {},
-                    names.iter().map(|n| quote! { #n }).collect(),
-                )
+                let decls = &res.decls;
+                let decls = quote! { let mut pivots: [#t; NQ] = [0.0; NQ]; #decls };
+                let ms = res.names.iter().map(|n| quote! { #n }).collect();
+                (decls, quote! {}, ms)
             } else {
                 let (piv, rest) = outputs.split_at(nq);
                 let ms = ctx.matrices(rest, &[(nq, nq), (nq, nq), (nq, nq)]);
                 (
                     quote! {},
-                    quote! { let #pivots: [#t; NQ] = [#(#piv),*]; },
+                    quote! { let pivots: [#t; NQ] = [#(#piv),*]; },
                     ms,
                 )
             };

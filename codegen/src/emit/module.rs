@@ -113,6 +113,28 @@ pub fn idx(i: usize) -> proc_macro2::Literal {
     proc_macro2::Literal::usize_unsuffixed(i)
 }
 
+/// The result matrices of a body that stores its outputs where it computes them (see
+/// [`Ctx::results`]): `out` for one matrix, `out0`, `out1`, … for several.
+pub(crate) struct Results {
+    /// One place per output: each matrix's entries row by row, one matrix after the other.
+    pub(crate) places: Vec<syn::Expr>,
+    /// `let mut outK = SMatrix::zeros();` for each matrix.
+    pub(crate) decls: TokenStream,
+    /// The matrices, in order.
+    pub(crate) names: Vec<Ident>,
+}
+
+impl Results {
+    /// The declarations, `stmts`, then the matrix (or the tuple of matrices).
+    pub(crate) fn body(&self, stmts: &[TokenStream]) -> TokenStream {
+        let (decls, names) = (&self.decls, &self.names);
+        match names.as_slice() {
+            [one] => quote! { #decls #(#stmts)* #one },
+            _ => quote! { #decls #(#stmts)* (#(#names),*) },
+        }
+    }
+}
+
 pub(crate) fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
 }
@@ -188,8 +210,49 @@ impl Ctx<'_> {
     }
 
     pub(crate) fn body(&self, outputs: &[Id], coefs: Coefs) -> Lowered {
+        self.body_into(outputs, coefs, None).0
+    }
+
+    /// [`Self::body`], storing the outputs into `places` when the body is long (see
+    /// [`code::lower_into`]; the `bool` tells whether it did).
+    pub(crate) fn body_into(
+        &self,
+        outputs: &[Id],
+        coefs: Coefs,
+        places: Option<&[syn::Expr]>,
+    ) -> (Lowered, bool) {
         let leaf = self.leaf(coefs);
-        code::lower(self.arena, outputs, &leaf, &self.flavor)
+        code::lower_into(self.arena, outputs, &leaf, &self.flavor, places)
+    }
+
+    /// Zeroed result matrices of `shapes` (rows, columns) for a body that stores its outputs
+    /// where it computes them ([`code::lower_into`]).
+    pub(crate) fn results(&self, shapes: &[(usize, usize)]) -> Results {
+        let (t, na) = (&self.flavor.t, &self.flavor.na);
+        let names: Vec<Ident> = (0..shapes.len())
+            .map(|k| match shapes.len() {
+                1 => ident("out"),
+                _ => ident(&format!("out{k}")),
+            })
+            .collect();
+        let places = names
+            .iter()
+            .zip(shapes)
+            .flat_map(|(name, &(r, c))| code::places(name, r * c, c))
+            .collect();
+        let decls = names.iter().zip(shapes).map(|(name, &(r, c))| {
+            let (ri, ci) = (idx(r), idx(c));
+            if c == 1 {
+                quote! { let mut #name = #na::SVector::<#t, #ri>::zeros(); }
+            } else {
+                quote! { let mut #name = #na::SMatrix::<#t, #ri, #ci>::zeros(); }
+            }
+        });
+        Results {
+            places,
+            decls: quote! { #(#decls)* },
+            names,
+        }
     }
 
     /// A function body returning an `R × C` matrix built from `rows`.
@@ -199,17 +262,10 @@ impl Ctx<'_> {
         let c = idx(rows.first().map_or(0, |x| x.len()));
         let flat: Vec<Id> = rows.concat();
         let ncols = rows.first().map_or(0, |x| x.len());
-        let out = syn::Ident::new("out", proc_macro2::Span::call_site());
-        let places = code::places(&out, flat.len(), ncols);
-        let leaf = self.leaf(coefs);
-        let (Lowered { stmts, outputs }, stored) =
-            code::lower_into(self.arena, &flat, &leaf, &self.flavor, Some(&places));
+        let res = self.results(&[(rows.len(), ncols)]);
+        let (Lowered { stmts, outputs }, stored) = self.body_into(&flat, coefs, Some(&res.places));
         if stored {
-            return quote! {
-                let mut #out = #na::SMatrix::<#t, #r, #c>::zeros();
-                #(#stmts)*
-                #out
-            };
+            return res.body(&stmts);
         }
         // built in place, column by column (nalgebra's storage order), instead of copied from a
         // row-major slice
@@ -226,17 +282,10 @@ impl Ctx<'_> {
     pub(crate) fn vector_fn(&self, v: &[Id], coefs: Coefs) -> TokenStream {
         let (t, na) = (&self.flavor.t, &self.flavor.na);
         let n = idx(v.len());
-        let out = syn::Ident::new("out", proc_macro2::Span::call_site());
-        let places = code::places(&out, v.len(), 1);
-        let leaf = self.leaf(coefs);
-        let (Lowered { stmts, outputs }, stored) =
-            code::lower_into(self.arena, v, &leaf, &self.flavor, Some(&places));
+        let res = self.results(&[(v.len(), 1)]);
+        let (Lowered { stmts, outputs }, stored) = self.body_into(v, coefs, Some(&res.places));
         if stored {
-            return quote! {
-                let mut #out = #na::SVector::<#t, #n>::zeros();
-                #(#stmts)*
-                #out
-            };
+            return res.body(&stmts);
         }
         quote! {
             #(#stmts)*
