@@ -3,7 +3,10 @@
 //! copy compiled for AVX2 and FMA, taken when the CPU has both.
 //!
 //! Generated code writes each function once, generic over its arithmetic [`Arith`], and calls
-//! [`dispatch`] with the two instances ([`Portable`] and [`Fused`]). The fused instance runs
+//! [`dispatch_in`] with the two instances (the [`PortableIn`] and [`FusedIn`] of the function's
+//! own [`copies!`](crate::copies) module, so that each copy is compiled in a codegen unit of its
+//! own: see [`Copies`]; [`dispatch`] with [`Portable`] and [`Fused`] is the same without the
+//! modules). The fused instance runs
 //! inside a function compiled with `#[target_feature(enable = "avx2,fma")]`, so its
 //! [`Fused::mul_add`] is one FMA instruction and its sines and cosines are computed four lanes at
 //! a time with AVX intrinsics (the operations of [`crate::math::sin_cos_n`] in the same order,
@@ -18,11 +21,13 @@
 //! [`with_portable_path`]. When the build itself targets AVX2 and FMA (`-C target-cpu=native` on
 //! a recent CPU) there is only one copy, and both paths are that copy.
 //!
-//! This is the only module of the workspace that uses `unsafe`: the AVX intrinsics, and one call
-//! of a `#[target_feature]` function, each after the run-time check that makes it sound.
+//! This is the only module of the workspace that uses `unsafe`: the AVX intrinsics, and the calls
+//! of the `#[target_feature]` method [`Copies::run_avx2_fma`], each after the run-time check that
+//! makes it sound. The code that [`copies!`](crate::copies) expands to has no `unsafe`.
 #![allow(unsafe_code)]
 
 use std::cell::Cell;
+use std::marker::PhantomData;
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// The arithmetic of one compiled copy of a generated function.
@@ -63,7 +68,7 @@ impl Arith for Portable {
     }
     #[inline(always)]
     fn piece<F: FnOnce()>(f: F) {
-        run_portable(f);
+        Here::run(f);
     }
 }
 
@@ -88,14 +93,7 @@ impl Arith for Fused {
     }
     #[inline(always)]
     fn piece<F: FnOnce()>(f: F) {
-        #[cfg(target_arch = "x86_64")]
-        if RUNTIME_CHOICE && fused_known() {
-            // SAFETY: `fused_known` is true only after the CPU check found AVX2 and FMA
-            return unsafe { run_avx2_fma(f) };
-        }
-        // a build for AVX2 and FMA compiles every function for them; outside the fused copy on
-        // a CPU without them, the portable spelling (still one rounding per `mul_add`)
-        run_portable(f);
+        fused_piece::<Here>(f);
     }
 }
 
@@ -331,43 +329,192 @@ pub fn with_portable_path<R>(f: impl FnOnce() -> R) -> R {
 /// that runs them.
 #[inline(always)]
 pub fn dispatch<R>(portable: impl FnOnce() -> R, fused: impl FnOnce() -> R) -> R {
+    dispatch_in::<Here, Here, R>(portable, fused)
+}
+
+/// [`dispatch`] with the portable copy compiled as an instance of `P`'s [`Copies`] methods and
+/// the fused one of `F`'s: each copy is compiled in the codegen unit of its type's module (see
+/// [`crate::copies!`]), so that separate types in separate modules spread a generated module's
+/// functions over separate units, which the compiler builds in parallel. Both copies are always
+/// called out of line, so that the caller keeps only the check and two calls.
+#[inline(always)]
+pub fn dispatch_in<P: Copies, F: Copies, R>(
+    portable: impl FnOnce() -> R,
+    fused: impl FnOnce() -> R,
+) -> R {
     #[cfg(target_arch = "x86_64")]
     {
         if !RUNTIME_CHOICE {
-            // the build targets AVX2 and FMA: the fused copy is the portable one
-            return fused();
+            // the build targets AVX2 and FMA: the fused copy is the only one
+            return F::run(fused);
         }
         if fused_available() && !FORCED_PORTABLE.with(Cell::get) {
             // SAFETY: `fused_available` is true only when the running CPU reports AVX2 and FMA
             // (`is_x86_feature_detected!`), the features `run_avx2_fma` is compiled for.
-            return unsafe { run_avx2_fma(fused) };
+            return unsafe { F::run_avx2_fma(fused) };
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
     drop(fused);
-    if RUNTIME_CHOICE {
-        // out of line too, so that the caller keeps only the check and two calls (and can
-        // inline that instead of carrying a whole copy, its stack frame and saved registers)
-        return run_portable(portable);
+    P::run(portable)
+}
+
+/// The place where the compiler builds one copy of a generated function: each instance of these
+/// two methods is compiled in the codegen unit of the module that defines the implementing type.
+/// The compiler places every instance of a generic function of this crate (such as the
+/// out-of-line call of a copy) in one unit, whatever its argument; an instance of a trait's
+/// default method goes with its `Self` type instead. Generated code declares one type per copy
+/// with [`crate::copies!`]; the methods keep their default bodies.
+pub trait Copies {
+    /// `f()` out of line, compiled for the build's target.
+    #[inline(never)]
+    fn run<R>(f: impl FnOnce() -> R) -> R {
+        f()
     }
-    portable()
+
+    /// `f()` out of line, compiled for AVX2 and FMA (an inlined `f` included).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline(never)]
+    unsafe fn run_avx2_fma<R>(f: impl FnOnce() -> R) -> R {
+        f()
+    }
 }
 
-/// `f()` out of line (the portable copy, when both are compiled).
-#[inline(never)]
-fn run_portable<R>(f: impl FnOnce() -> R) -> R {
-    f()
+/// The copies of [`dispatch`], [`Portable`] and [`Fused`]: compiled in this crate's unit.
+#[derive(Debug, Clone, Copy)]
+struct Here;
+
+impl Copies for Here {}
+
+/// [`Arith::piece`] of the fused path: the piece inside `C`'s AVX2+FMA copy, where both are
+/// compiled. Only that copy is compiled: the fused path runs inside the fused copy of its
+/// function, entered after the CPU check, so a portable fallback would be dead code as long as
+/// the piece itself. Called anywhere else on a CPU without AVX2 and FMA it panics rather than run
+/// instructions the CPU does not have.
+#[inline(always)]
+fn fused_piece<C: Copies>(f: impl FnOnce()) {
+    #[cfg(target_arch = "x86_64")]
+    if RUNTIME_CHOICE {
+        assert!(
+            fused_known() || cpu_has_avx2_fma(),
+            "robodyn::dispatch: a piece of the AVX2+FMA path called on a CPU without AVX2 and FMA"
+        );
+        // SAFETY: the assertion above holds only on a CPU with AVX2 and FMA
+        return unsafe { C::run_avx2_fma(f) };
+    }
+    C::run(f);
 }
 
-/// `f()` compiled for AVX2 and FMA (an inlined `f` included).
+/// [`Portable`] with the pieces of long bodies compiled as instances of `C`'s [`Copies`]
+/// methods (in `C`'s codegen unit); see [`dispatch_in`].
+#[derive(Debug)]
+pub struct PortableIn<C>(PhantomData<C>);
+
+/// [`Fused`] with the pieces of long bodies compiled as instances of `C`'s [`Copies`] methods.
+#[derive(Debug)]
+pub struct FusedIn<C>(PhantomData<C>);
+
+impl<C: Copies> Arith for PortableIn<C> {
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        Portable::mul_add(a, b, c)
+    }
+    #[inline(always)]
+    fn mul_add_f32(a: f32, b: f32, c: f32) -> f32 {
+        Portable::mul_add_f32(a, b, c)
+    }
+    #[inline(always)]
+    fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
+        Portable::sin_cos_n(x)
+    }
+    #[inline(always)]
+    fn piece<F: FnOnce()>(f: F) {
+        C::run(f);
+    }
+}
+
+impl<C: Copies> Arith for FusedIn<C> {
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        Fused::mul_add(a, b, c)
+    }
+    #[inline(always)]
+    fn mul_add_f32(a: f32, b: f32, c: f32) -> f32 {
+        Fused::mul_add_f32(a, b, c)
+    }
+    #[inline(always)]
+    fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
+        Fused::sin_cos_n(x)
+    }
+    #[inline(always)]
+    fn piece<F: FnOnce()>(f: F) {
+        fused_piece::<C>(f);
+    }
+}
+
+/// Declares, for each name, a module of that name holding the two compiled copies of one
+/// generated function: `NAME::Portable` and `NAME::Fused` (the arithmetic of each copy, whose
+/// pieces are compiled with it) and `NAME::dispatch(portable, fused)` ([`dispatch_in`] with the
+/// two). Each copy has its own module, so its own codegen unit: the compiler builds the
+/// functions of a long generated module in parallel instead of one after the other.
 ///
-/// # Safety
-/// The CPU must support AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline(never)]
-unsafe fn run_avx2_fma<R>(f: impl FnOnce() -> R) -> R {
-    f()
+/// ```
+/// mod copies {
+///     robodyn::copies!(double);
+/// }
+/// use robodyn::dispatch::Arith;
+/// fn double_with<K: Arith>(x: f64) -> f64 {
+///     K::mul_add(x, 2.0, 0.0)
+/// }
+/// fn double(x: f64) -> f64 {
+///     copies::double::dispatch(
+///         #[inline(always)]
+///         || double_with::<copies::double::Portable>(x),
+///         #[inline(always)]
+///         || double_with::<copies::double::Fused>(x),
+///     )
+/// }
+/// assert_eq!(double(1.5), 3.0);
+/// ```
+#[macro_export]
+macro_rules! copies {
+    ($($name:ident),* $(,)?) => {
+        $(
+            #[doc = concat!("The compiled copies of `", stringify!($name), "`.")]
+            pub mod $name {
+                /// The portable copy's unit.
+                pub mod portable {
+                    /// Its instances are compiled in this module's codegen unit.
+                    #[derive(Debug)]
+                    pub struct Unit;
+                    impl $crate::dispatch::Copies for Unit {}
+                }
+                /// The AVX2+FMA copy's unit.
+                pub mod fused {
+                    /// Its instances are compiled in this module's codegen unit.
+                    #[derive(Debug)]
+                    pub struct Unit;
+                    impl $crate::dispatch::Copies for Unit {}
+                }
+                /// The portable arithmetic, pieces compiled in [`portable`].
+                pub type Portable = $crate::dispatch::PortableIn<portable::Unit>;
+                /// The fused arithmetic, pieces compiled in [`fused`].
+                pub type Fused = $crate::dispatch::FusedIn<fused::Unit>;
+                /// `robodyn::dispatch::dispatch_in` with the two copies of this function.
+                #[inline(always)]
+                pub fn dispatch<R>(
+                    portable: impl FnOnce() -> R,
+                    fused: impl FnOnce() -> R,
+                ) -> R {
+                    $crate::dispatch::dispatch_in::<portable::Unit, fused::Unit, R>(portable, fused)
+                }
+            }
+        )*
+    };
 }
 
 #[cfg(test)]
@@ -484,6 +631,22 @@ mod tests {
         assert_eq!(pieced::<Portable>() == 0.0, two_roundings);
         assert_eq!(dispatch(pieced::<Portable>, pieced::<Fused>), dispatched());
         let forced = with_portable_path(|| dispatch(pieced::<Portable>, pieced::<Fused>));
+        assert_eq!(forced, with_portable_path(dispatched));
+    }
+
+    mod copies {
+        crate::copies!(probe);
+    }
+
+    #[test]
+    fn the_copies_of_a_function_module_round_as_their_paths() {
+        use copies::probe::{Fused as F, Portable as P, dispatch as dispatch_here};
+        assert_eq!(probe::<F>(), -f64::EPSILON * f64::EPSILON);
+        assert_eq!(pieced::<F>(), -f64::EPSILON * f64::EPSILON);
+        let two_roundings = cfg!(not(target_feature = "fma"));
+        assert_eq!(pieced::<P>() == 0.0, two_roundings);
+        assert_eq!(dispatch_here(pieced::<P>, pieced::<F>), dispatched());
+        let forced = with_portable_path(|| dispatch_here(pieced::<P>, pieced::<F>));
         assert_eq!(forced, with_portable_path(dispatched));
     }
 

@@ -65,6 +65,7 @@ pub fn module(
         flavor: opts.flavor(),
         dispatched: opts.dispatched(),
         floating: true,
+        copies: Default::default(),
     };
     let robot = &d.robot;
     let vnames = velocity_names(d);
@@ -355,6 +356,7 @@ pub fn module(
             };
             let prelude = &ctx.flavor.prelude;
             let allowances = super::module::allowances();
+            let copies = ctx.take_copies();
             let tokens = quote! {
                 #mod_doc
                 pub mod #modname {
@@ -362,6 +364,7 @@ pub fn module(
 
                     use #na::{SMatrix, SVector};
                     #prelude
+                    #copies
                     #sign_fn
 
                     /// Number of configuration entries (7 for the base, then the joints).

@@ -63,6 +63,8 @@ pub(crate) struct Ctx<'d> {
     /// A floating-base model: coordinates are read from `q` (position, quaternion, joints), `v`
     /// and `a` (base then joints) instead of `q`, `qd`, `qdd`.
     pub(crate) floating: bool,
+    /// The dispatched methods made so far, sorted (their `copies` modules).
+    pub(crate) copies: std::cell::RefCell<std::collections::BTreeSet<Ident>>,
 }
 
 /// Doc attributes for `text`: one `#[doc]` per line, wrapped at 96 columns (prettyplease prints
@@ -143,7 +145,18 @@ impl Ctx<'_> {
     /// A generated method from its signature (with docs) and body, in two copies when dispatched
     /// ([`super::multiversion`]).
     pub(crate) fn method(&self, sig: TokenStream, body: TokenStream) -> syn::Result<TokenStream> {
-        super::multiversion::method(sig, body, &self.flavor, self.dispatched)
+        let (method, name) = super::multiversion::method(sig, body, &self.flavor, self.dispatched)?;
+        self.copies.borrow_mut().extend(name);
+        Ok(method)
+    }
+
+    /// The `copies` module of the methods made so far (see [`super::multiversion::copies`]),
+    /// which starts a new list.
+    pub(crate) fn take_copies(&self) -> TokenStream {
+        let names: Vec<Ident> = std::mem::take(&mut *self.copies.borrow_mut())
+            .into_iter()
+            .collect();
+        super::multiversion::copies(&names)
     }
 
     pub(crate) fn leaf(&self, coefs: Coefs) -> impl Fn(Var) -> TokenStream + '_ {
@@ -510,6 +523,7 @@ pub fn module_with_progress(
         flavor: opts.flavor(),
         dispatched: opts.dispatched(),
         floating: false,
+        copies: Default::default(),
     };
     let robot = &d.robot;
     let coords = robot.coordinate_names();
@@ -733,6 +747,7 @@ pub fn module_with_progress(
             };
             let prelude = &ctx.flavor.prelude;
             let allowances = allowances();
+            let copies = ctx.take_copies();
             let tokens = quote! {
                 #mod_doc
                 pub mod #modname {
@@ -740,6 +755,7 @@ pub fn module_with_progress(
 
                     use #na::{SMatrix, SVector};
                     #prelude
+                    #copies
 
                     /// Number of generalized coordinates.
                     pub const NQ: usize = #nq;

@@ -1,13 +1,15 @@
 //! One generated method as two compiled copies chosen at run time: the public method calls
-//! `::robodyn::dispatch::dispatch` with two instances of a private `#[inline(always)]` method
+//! `copies::<name>::dispatch` with two instances of a private `#[inline(always)]` method
 //! `<name>_with::<K>`, generic over the arithmetic `K` (portable, or fused inside an AVX2+FMA
-//! function). The body itself is emitted once, unchanged: a local `let mul_add = K::mul_add;`
+//! function). The module `copies::<name>` is declared once per generated module by
+//! [`copies`] (`robodyn::copies!`): each copy of each function is compiled in a codegen unit of
+//! its own, so the compiler builds them in parallel. The body itself is emitted once, unchanged: a local `let mul_add = K::mul_add;`
 //! shadows the module's `mul_add` import (and `sin_cos_n` likewise), so the same source takes
 //! each path's multiply-add and vector shape.
 //! Code without the runtime crate (`no_std`) keeps the plain method.
 
 use super::code::Flavor;
-use proc_macro2::TokenStream;
+use proc_macro2::{Ident, TokenStream};
 use quote::{format_ident, quote};
 
 /// The method with attributes, visibility and signature `sig` (a `&self` receiver and plain
@@ -17,9 +19,9 @@ pub(crate) fn method(
     body: TokenStream,
     flavor: &Flavor,
     dispatched: bool,
-) -> syn::Result<TokenStream> {
+) -> syn::Result<(TokenStream, Option<Ident>)> {
     if !dispatched {
-        return Ok(quote! { #sig { #body } });
+        return Ok((quote! { #sig { #body } }, None));
     }
     // the signature alone is parsed (the body can be thousands of lines)
     let item: syn::ImplItemFn = syn::parse2(quote! { #sig {} })?;
@@ -34,6 +36,7 @@ pub(crate) fn method(
             },
         }
     }
+    let name = &sig.ident;
     let with = format_ident!("{}_with", sig.ident);
     let mut inner = sig.clone();
     inner.ident = with.clone();
@@ -53,14 +56,14 @@ pub(crate) fn method(
         " [`Self::{}`] with the arithmetic `K`: one compiled copy per path.",
         sig.ident
     );
-    Ok(quote! {
+    let method = quote! {
         #(#attrs)*
         #vis #sig {
-            ::robodyn::dispatch::dispatch(
+            copies::#name::dispatch(
                 #[inline(always)]
-                || self.#with::<::robodyn::dispatch::Portable>(#(#args),*),
+                || self.#with::<copies::#name::Portable>(#(#args),*),
                 #[inline(always)]
-                || self.#with::<::robodyn::dispatch::Fused>(#(#args),*),
+                || self.#with::<copies::#name::Fused>(#(#args),*),
             )
         }
 
@@ -70,7 +73,8 @@ pub(crate) fn method(
             #shadow
             #body
         }
-    })
+    };
+    Ok((method, Some(name.clone())))
 }
 
 /// True when `ts` contains the identifier `name` (at any depth).
@@ -80,4 +84,19 @@ fn mentions(ts: &TokenStream, name: &str) -> bool {
         proc_macro2::TokenTree::Group(g) => mentions(&g.stream(), name),
         _ => false,
     })
+}
+
+/// The module `copies` of a generated module whose dispatched methods are `names`: one
+/// `robodyn::copies!` module per method (empty when nothing is dispatched).
+pub(crate) fn copies(names: &[Ident]) -> TokenStream {
+    if names.is_empty() {
+        return quote! {};
+    }
+    quote! {
+        /// The two compiled copies of each generated function, one module (and so one codegen
+        /// unit, built in parallel with the others) per copy: see `robodyn::dispatch::Copies`.
+        mod copies {
+            ::robodyn::copies!(#(#names),*);
+        }
+    }
 }

@@ -75,6 +75,7 @@ fn render(d: &Parts<'_>, r: &Reduction, opts: &EmitOptions) -> Result<String, sy
         flavor: opts.flavor(),
         dispatched: opts.dispatched(),
         floating: d.floating,
+        copies: Default::default(),
     };
     let names_all = d.robot.coordinate_names();
     let free: Vec<&str> = d.free_names.iter().map(String::as_str).collect();
@@ -156,6 +157,7 @@ fn render(d: &Parts<'_>, r: &Reduction, opts: &EmitOptions) -> Result<String, sy
     );
     let doc = doc_attrs(&doc);
     let prelude = &ctx.flavor.prelude;
+    let copies = ctx.take_copies();
     let tokens = quote! {
         #doc
         pub mod #modname {
@@ -171,6 +173,7 @@ fn render(d: &Parts<'_>, r: &Reduction, opts: &EmitOptions) -> Result<String, sy
 
             use ::robodyn::nalgebra::{SMatrix, SVector};
             #prelude
+            #copies
 
             /// Number of free (velocity) coordinates.
             pub const NA: usize = #na;
