@@ -396,7 +396,7 @@ pub fn lower_into(
         if let Ok(mut all) = parsed {
             let keep = all.len();
             all.append(&mut l.stmts);
-            match super::pieces::cut(all, keep, &mut outs, piece, &flavor.t) {
+            match super::pieces::cut(all, keep, &mut outs, piece) {
                 Ok((cut, n)) => {
                     let mut cut = cut.into_iter();
                     head = cut

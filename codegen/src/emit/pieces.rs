@@ -7,8 +7,10 @@
 //! seconds. [`cut`] wraps each run of [`PIECE`] assignments in a call of the path's
 //! `K::piece(#[inline(always)] || { … })`, which compiles the closure as one function of its own
 //! for that path (`robodyn::dispatch::Arith::piece`). Inside a piece, a value that no other piece
-//! reads lives in the piece's own array `y`, which the compiler keeps in registers; the values
-//! that cross pieces stay in `x`, renumbered densely. The operations and their order are unchanged,
+//! reads is a local `let yj = …;` of the piece; the values that cross pieces stay in `x`,
+//! renumbered densely. Locals rather than a second array because the compiler's type check
+//! spends far longer on an indexing expression than on a local (about ten times, on long
+//! straight-line bodies), and a piece is short enough for its nested `let` scopes. The operations and their order are unchanged,
 //! so every value is the same bit for bit.
 
 use proc_macro2::{Literal, Span, TokenStream};
@@ -37,7 +39,7 @@ enum Place {
 }
 
 /// `stmts` and `outputs` of a flat body with its runs of assignments in pieces, each run through
-/// `piece` (the path's `K::piece`); `t` is the scalar type. The first `keep` statements stay in
+/// `piece` (the path's `K::piece`). The first `keep` statements stay in
 /// the body (and come first again). Returns the statements and the new length of `x`, and
 /// renumbers `outputs` in place; `Err` with the statements unchanged when the body is too short
 /// to cut.
@@ -46,7 +48,6 @@ pub fn cut(
     keep: usize,
     outputs: &mut [Expr],
     piece: &TokenStream,
-    t: &TokenStream,
 ) -> Result<(Vec<Stmt>, usize), Vec<Stmt>> {
     let slots: Vec<Option<usize>> = stmts.iter().map(assigned).collect();
     if slots[keep.min(slots.len())..]
@@ -110,7 +111,7 @@ pub fn cut(
         return Err(stmts);
     }
     // new indices: values written in the body or read across places densely in `x`, the
-    // others densely in their piece's `y`
+    // others densely as their piece's locals `yj`
     let mut renamed: Vec<Option<(bool, usize)>> = vec![None; len];
     let mut n_shared = 0;
     let mut n_local = vec![0usize; pieces];
@@ -129,8 +130,8 @@ pub fn cut(
     }
     let mut rename = Rename {
         to: &renamed,
-        y: syn::Ident::new("y", Span::call_site()).into(),
         lits: Vec::new(),
+        locals: Vec::new(),
     };
     for st in &mut stmts {
         rename.visit_stmt_mut(st);
@@ -143,13 +144,8 @@ pub fn cut(
     let mut open: Option<(usize, Vec<Stmt>)> = None;
     let func = super::code::parse_expr(piece.clone());
     let close = |open: Option<(usize, Vec<Stmt>)>, out: &mut Vec<Stmt>| {
-        if let Some((i, body)) = open {
-            let m = Literal::usize_unsuffixed(n_local[i]);
-            let mut block: Vec<Stmt> = Vec::with_capacity(body.len() + 1);
-            if n_local[i] > 0 {
-                block.push(syn::parse_quote! { let mut y: [#t; #m] = [0.0; #m]; });
-            }
-            block.extend(body);
+        if let Some((_, body)) = open {
+            let block: Vec<Stmt> = body.into_iter().map(bind_local).collect();
             // `piece(#[inline(always)] || { … })`, built around the statements (parsing them
             // back from tokens would cost more than all the rest of the lowering)
             let closure = Expr::Closure(syn::ExprClosure {
@@ -251,37 +247,91 @@ impl VisitMut for Reads {
     }
 }
 
-/// Rewrites `x[k]` to its new place: `x[j]` (shared) or `y[j]` (local to its piece).
+/// Rewrites `x[k]` to its new place: `x[j]` (shared) or the local `yj` of its piece.
 struct Rename<'a> {
     to: &'a [Option<(bool, usize)>],
-    /// `y`, and the index literals made so far (cloned: cheaper than making them again).
-    y: syn::Path,
+    /// The index literals and the locals' names made so far (cloned: cheaper than making them
+    /// again).
     lits: Vec<Option<syn::Lit>>,
+    locals: Vec<Option<Expr>>,
+}
+
+impl Rename<'_> {
+    /// `yj`, the local of piece-local value `j`.
+    fn local(&mut self, j: usize) -> Expr {
+        if self.locals.len() <= j {
+            self.locals.resize(j + 1, None);
+        }
+        self.locals[j]
+            .get_or_insert_with(|| {
+                let name = syn::Ident::new(&format!("y{j}"), Span::call_site());
+                syn::parse_quote! { #name }
+            })
+            .clone()
+    }
 }
 
 impl VisitMut for Rename<'_> {
     fn visit_expr_mut(&mut self, e: &mut Expr) {
         if let Some(k) = scratch_index(e) {
-            if let (Some(&Some((shared, j))), Expr::Index(ix)) = (self.to.get(k), e) {
+            if let Some(&Some((shared, j))) = self.to.get(k) {
                 if !shared {
-                    if let Expr::Path(p) = &mut *ix.expr {
-                        p.path = self.y.clone();
+                    *e = self.local(j);
+                } else if let Expr::Index(ix) = e {
+                    if let Expr::Lit(l) = &mut *ix.index {
+                        if self.lits.len() <= j {
+                            self.lits.resize(j + 1, None);
+                        }
+                        l.lit = self.lits[j]
+                            .get_or_insert_with(|| {
+                                syn::Lit::Int(syn::LitInt::from(Literal::usize_unsuffixed(j)))
+                            })
+                            .clone();
                     }
-                }
-                if let Expr::Lit(l) = &mut *ix.index {
-                    if self.lits.len() <= j {
-                        self.lits.resize(j + 1, None);
-                    }
-                    l.lit = self.lits[j]
-                        .get_or_insert_with(|| {
-                            syn::Lit::Int(syn::LitInt::from(Literal::usize_unsuffixed(j)))
-                        })
-                        .clone();
                 }
             }
             return;
         }
         syn::visit_mut::visit_expr_mut(self, e);
+    }
+}
+
+/// `let yj = …;` for a renamed assignment `yj = …;` of a piece-local value (any other statement
+/// unchanged).
+fn bind_local(st: Stmt) -> Stmt {
+    match st {
+        Stmt::Expr(Expr::Assign(a), Some(semi)) if matches!(&*a.left, Expr::Path(_)) => {
+            let Expr::Path(p) = *a.left else {
+                unreachable!("matched a path")
+            };
+            match p.path.get_ident() {
+                Some(name) => Stmt::Local(syn::Local {
+                    attrs: Vec::new(),
+                    let_token: Default::default(),
+                    pat: syn::Pat::Ident(syn::PatIdent {
+                        attrs: Vec::new(),
+                        by_ref: None,
+                        mutability: None,
+                        ident: name.clone(),
+                        subpat: None,
+                    }),
+                    init: Some(syn::LocalInit {
+                        eq_token: Default::default(),
+                        expr: a.right,
+                        diverge: None,
+                    }),
+                    semi_token: semi,
+                }),
+                None => Stmt::Expr(
+                    Expr::Assign(syn::ExprAssign {
+                        left: Box::new(Expr::Path(p)),
+                        ..a
+                    }),
+                    Some(semi),
+                ),
+            }
+        }
+        other => other,
     }
 }
 
@@ -291,8 +341,8 @@ mod tests {
     use quote::quote;
     use std::collections::HashMap as Map;
 
-    /// Evaluates statements `x[k] = …;` / `y[k] = …;` (sums, products, literals, reads of `x`,
-    /// `y` and `q`), piece calls included, and returns the outputs' values.
+    /// Evaluates statements `x[k] = …;` / `let yk = …;` (sums, products, literals, reads of
+    /// `x`, `yk` and `q`), piece calls included, and returns the outputs' values.
     fn run(stmts: &[Stmt], outputs: &[Expr], q: &[f64]) -> Vec<f64> {
         /// `("x", k)` for `x[k]`.
         fn place(e: &Expr) -> (String, usize) {
@@ -326,6 +376,10 @@ mod tests {
                     lit: syn::Lit::Float(f),
                     ..
                 }) => f.base10_parse().unwrap(),
+                Expr::Path(p) => {
+                    let name = p.path.get_ident().expect("a local").to_string();
+                    *mem.get(&(name, 0)).expect("local read before bound")
+                }
                 Expr::Index(_) => {
                     let (name, i) = place(e);
                     if name == "q" {
@@ -345,25 +399,26 @@ mod tests {
                         mem.insert(place(&a.left), v);
                     }
                     Stmt::Expr(Expr::Call(c), _) => {
-                        // `piece(|| { let mut y = …; stmts })`: a fresh `y` per piece
+                        // `piece(|| { stmts })`: the locals `yk` are the piece's own
                         let Some(Expr::Closure(cl)) = c.args.first() else {
                             panic!("piece arg")
                         };
                         let Expr::Block(b) = &*cl.body else {
                             panic!("closure body")
                         };
-                        mem.retain(|(n, _), _| n != "y");
-                        let inner: Vec<Stmt> = b
-                            .block
-                            .stmts
-                            .iter()
-                            .filter(|s| !matches!(s, Stmt::Local(_)))
-                            .cloned()
-                            .collect();
-                        exec(&inner, mem, q);
-                        mem.retain(|(n, _), _| n != "y");
+                        let is_local = |n: &str| n.starts_with('y');
+                        mem.retain(|(n, _), _| !is_local(n));
+                        exec(&b.block.stmts, mem, q);
+                        mem.retain(|(n, _), _| !is_local(n));
                     }
-                    Stmt::Local(_) => {}
+                    Stmt::Local(l) => {
+                        let syn::Pat::Ident(p) = &l.pat else {
+                            panic!("a local's name")
+                        };
+                        let init = l.init.as_ref().expect("an initialized local");
+                        let v = eval(&init.expr, mem, q);
+                        mem.insert((p.ident.to_string(), 0), v);
+                    }
                     other => panic!("unexpected statement {}", quote!(#other)),
                 }
             }
@@ -408,7 +463,7 @@ mod tests {
     /// `stmts` cut with the first statement kept in the body; panics if not cut.
     fn cut_after_first(stmts: Vec<Stmt>, outs: &mut [Expr]) -> (Vec<Stmt>, usize) {
         let n = stmts.len();
-        match cut(stmts, 1, outs, &quote! { K::piece }, &quote! { f64 }) {
+        match cut(stmts, 1, outs, &quote! { K::piece }) {
             Ok(c) => c,
             Err(_) => panic!("a body of {n} statements is cut"),
         }
@@ -436,6 +491,15 @@ mod tests {
             "equal pieces of at most PIECE"
         );
         assert!(shared < n / 4, "{shared} of {n} values in the shared array");
+        // the others are locals of their pieces
+        let text = quote!(#(#cut)*).to_string();
+        assert!(!text.contains("y ["), "no second array");
+        let locals = text.matches("let y").count();
+        assert_eq!(
+            locals + shared,
+            n,
+            "each value a local or in the shared array"
+        );
         // the first statement was kept in the body, in front
         assert!(matches!(&cut[0], Stmt::Expr(Expr::Assign(_), _)));
         assert_eq!(run(&cut, &cut_outs, &q), whole);
@@ -495,7 +559,7 @@ mod tests {
         let whole = run(&stmts, &outs, &q);
         let mut cut_outs = outs.clone();
         let piece = quote! { K::piece };
-        let Ok((cut, _)) = cut(stmts, 3, &mut cut_outs, &piece, &quote! { f64 }) else {
+        let Ok((cut, _)) = cut(stmts, 3, &mut cut_outs, &piece) else {
             panic!("a body of {n} assignments is cut");
         };
         assert_eq!(run(&cut, &cut_outs, &q), whole);
@@ -506,13 +570,7 @@ mod tests {
         let (stmts, outs) = body(CUT_ABOVE);
         let mut o = outs.clone();
         let text = |s: &[Stmt]| quote!(#(#s)*).to_string();
-        let back = cut(
-            stmts.clone(),
-            0,
-            &mut o,
-            &quote! { K::piece },
-            &quote! { f64 },
-        );
+        let back = cut(stmts.clone(), 0, &mut o, &quote! { K::piece });
         assert_eq!(back.err().map(|b| text(&b)), Some(text(&stmts)));
         assert_eq!(quote!(#(#o)*).to_string(), quote!(#(#outs)*).to_string());
     }
