@@ -156,6 +156,27 @@ pub const FMA_CHAIN: usize = 8;
 /// slower in release; at 300 as fast as without the bound, and 12 % smaller).
 pub const NEST_WIDTH: usize = 300;
 
+/// The statement `let name = e;`, built directly (parsing it from tokens costs more).
+pub(crate) fn let_stmt(name: Ident, e: Box<Expr>) -> syn::Stmt {
+    syn::Stmt::Local(syn::Local {
+        attrs: Vec::new(),
+        let_token: Default::default(),
+        pat: syn::Pat::Ident(syn::PatIdent {
+            attrs: Vec::new(),
+            by_ref: None,
+            mutability: None,
+            ident: name,
+            subpat: None,
+        }),
+        init: Some(syn::LocalInit {
+            eq_token: Default::default(),
+            expr: e,
+            diverge: None,
+        }),
+        semi_token: Default::default(),
+    })
+}
+
 /// Lowers `outputs`; `leaf` spells each variable. The expressions first become an optimized
 /// [`StraightLine`] program (shared partial sums and products, shared weights and factors).
 pub fn lower(
@@ -524,23 +545,7 @@ impl Lowerer<'_> {
             return place;
         }
         let name = Ident::new(&format!("x{k}"), Span::call_site());
-        self.stmts.push(syn::Stmt::Local(syn::Local {
-            attrs: Vec::new(),
-            let_token: Default::default(),
-            pat: syn::Pat::Ident(syn::PatIdent {
-                attrs: Vec::new(),
-                by_ref: None,
-                mutability: None,
-                ident: name.clone(),
-                subpat: None,
-            }),
-            init: Some(syn::LocalInit {
-                eq_token: Default::default(),
-                expr: Box::new(e),
-                diverge: None,
-            }),
-            semi_token: Default::default(),
-        }));
+        self.stmts.push(let_stmt(name.clone(), Box::new(e)));
         ident_expr(&name)
     }
 

@@ -300,35 +300,14 @@ impl VisitMut for Rename<'_> {
 /// unchanged).
 fn bind_local(st: Stmt) -> Stmt {
     match st {
-        Stmt::Expr(Expr::Assign(a), Some(semi)) if matches!(&*a.left, Expr::Path(_)) => {
-            let Expr::Path(p) = *a.left else {
-                unreachable!("matched a path")
+        Stmt::Expr(Expr::Assign(a), Some(semi)) => {
+            let name = match &*a.left {
+                Expr::Path(p) => p.path.get_ident().cloned(),
+                _ => None,
             };
-            match p.path.get_ident() {
-                Some(name) => Stmt::Local(syn::Local {
-                    attrs: Vec::new(),
-                    let_token: Default::default(),
-                    pat: syn::Pat::Ident(syn::PatIdent {
-                        attrs: Vec::new(),
-                        by_ref: None,
-                        mutability: None,
-                        ident: name.clone(),
-                        subpat: None,
-                    }),
-                    init: Some(syn::LocalInit {
-                        eq_token: Default::default(),
-                        expr: a.right,
-                        diverge: None,
-                    }),
-                    semi_token: semi,
-                }),
-                None => Stmt::Expr(
-                    Expr::Assign(syn::ExprAssign {
-                        left: Box::new(Expr::Path(p)),
-                        ..a
-                    }),
-                    Some(semi),
-                ),
+            match name {
+                Some(name) => super::code::let_stmt(name, a.right),
+                None => Stmt::Expr(Expr::Assign(a), Some(semi)),
             }
         }
         other => other,
