@@ -7,6 +7,13 @@
 //! Panda with free fingers (a tree) with its left finger held fixed, and of solo12 (a floating
 //! base) with its front-left leg held fixed.
 //!
+//! With `ROBODYN_BENCH_RANDOM_CHAINS=1` in the environment (set by `benches/pinocchio/run.sh`
+//! when it times the random chains) it also generates the seeded random chains of 6, 12 and 24
+//! generic revolute joints of [`RANDOM_CHAINS`] (`robodyn_tests::random_6_1`, ...) and sets the
+//! cfg `robodyn_random_chains` for the `compare` bench. They stay out of the registry (no test
+//! runs them), and without the variable they are not generated: the 24-joint chain alone is
+//! 37 MB of source.
+//!
 //! The registry reads only the model files (`robodyn_codegen::model::load`: names and parameter
 //! order), never the derivation.
 
@@ -19,6 +26,18 @@ use std::path::{Path, PathBuf};
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 const DIRS: [&str; 2] = ["../models", "models"];
+
+/// The seeded chains for the Pinocchio harness: `src/random_chain.rs`, compiled into this build
+/// script too, so that the chain generated here is the URDF the harness gives Pinocchio.
+#[path = "src/random_chain.rs"]
+#[allow(dead_code)]
+mod random_chain;
+
+/// The environment variable that adds [`RANDOM_CHAINS`] to the generated models.
+const RANDOM_ENV: &str = "ROBODYN_BENCH_RANDOM_CHAINS";
+
+/// (joints, seed) of the random chains generated under [`RANDOM_ENV`]: modules `random_{joints}_{seed}`.
+const RANDOM_CHAINS: [(usize, u64); 3] = [(6, 1), (12, 1), (24, 1)];
 
 /// Variants of shipped models with other generator choices: (model file, its name, the
 /// variant's name, the `[model]` keys added). The UR5 with the articulated-body forward
@@ -48,10 +67,25 @@ fn main() {
             std::process::exit(1);
         }
     };
+    println!("cargo::rustc-check-cfg=cfg(robodyn_random_chains)");
+    println!("cargo::rerun-if-env-changed={RANDOM_ENV}");
+    let random = match std::env::var_os(RANDOM_ENV) {
+        Some(v) if !v.is_empty() && v != "0" => match write_random_chains() {
+            Ok(paths) => {
+                println!("cargo::rustc-cfg=robodyn_random_chains");
+                paths
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::exit(1);
+            }
+        },
+        _ => Vec::new(),
+    };
     let mut builder = robodyn_codegen::Builder::new()
         .model_dir(DIRS[0])
         .model_dir(DIRS[1]);
-    for v in &variants {
+    for v in variants.iter().chain(&random) {
         builder = builder.model(v);
     }
     builder
@@ -93,19 +127,42 @@ fn write_variants() -> Result<Vec<PathBuf>, String> {
         }
         let text = text.replacen(&old, &format!("name = \"{variant}\"\n{keys}\n"), 1);
         let target = dir.join(format!("{variant}.toml"));
-        if std::fs::read_to_string(&target).ok().as_deref() != Some(text.as_str()) {
-            std::fs::write(&target, &text).map_err(|e| format!("{}: {e}", target.display()))?;
-            // dated like its source: a file written during this run would look changed to
-            // the next build (Cargo compares with the run's start)
-            let modified = std::fs::metadata(&path)
-                .and_then(|m| m.modified())
-                .map_err(|e| format!("{}: {e}", path.display()))?;
-            std::fs::File::options()
-                .write(true)
-                .open(&target)
-                .and_then(|f| f.set_modified(modified))
-                .map_err(|e| format!("{}: {e}", target.display()))?;
-        }
+        write_dated(&target, &text, &path)?;
+        out.push(target);
+    }
+    Ok(out)
+}
+
+/// Writes `text` to `target` when it differs from what is there, dated like `source` (the file
+/// it is derived from): a file written during this run would look changed to the next build
+/// (Cargo compares with the run's start) and the generator's `rerun-if-changed` on it would loop.
+fn write_dated(target: &Path, text: &str, source: &Path) -> Result<(), String> {
+    if std::fs::read_to_string(target).ok().as_deref() == Some(text) {
+        return Ok(());
+    }
+    std::fs::write(target, text).map_err(|e| format!("{}: {e}", target.display()))?;
+    let modified = std::fs::metadata(source)
+        .and_then(|m| m.modified())
+        .map_err(|e| format!("{}: {e}", source.display()))?;
+    std::fs::File::options()
+        .write(true)
+        .open(target)
+        .and_then(|f| f.set_modified(modified))
+        .map_err(|e| format!("{}: {e}", target.display()))
+}
+
+/// Writes the model file of each of [`RANDOM_CHAINS`] into `OUT_DIR/random/`, dated like
+/// `src/random_chain.rs` that draws them.
+fn write_random_chains() -> Result<Vec<PathBuf>, String> {
+    let manifest = std::env::var("CARGO_MANIFEST_DIR").map_err(|e| e.to_string())?;
+    let out_dir = std::env::var("OUT_DIR").map_err(|e| e.to_string())?;
+    let source = Path::new(&manifest).join("src/random_chain.rs");
+    let dir = Path::new(&out_dir).join("random");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut out = Vec::new();
+    for (joints, seed) in RANDOM_CHAINS {
+        let target = dir.join(format!("random_{joints}_{seed}.toml"));
+        write_dated(&target, &random_chain::toml(joints, seed), &source)?;
         out.push(target);
     }
     Ok(out)

@@ -16,14 +16,17 @@ next to this file. Steps:
    [-2, 2], a in [-3, 3]; fixed seeds) to WORK/states/<robot>.txt.
 2. Build the Rust bench `compare` of the tests crate twice: with `-C target-cpu=native` (own
    target dir, the like-for-like build against g++ -march=native) and with the default target
-   (the repository's target dir).
+   (the repository's target dir). With a random chain among the robots, both builds generate
+   the random chains too (ROBODYN_BENCH_RANDOM_CHAINS=1); the native bench then writes their
+   URDF, model file and module into WORK/random/, and step 1 runs on them.
 3. For each round: run the C++ driver for each robot, then both Rust builds, all on the same
    states files; each writes a JSON file with its timings and the values at every state.
 4. Check the values (relative Frobenius error per state, max over states, against 1e-9):
    M, tau, g, the frame's J and classical J̇v, aba, dtau/dq and dqdd/dq between the two sides,
    for a floating base also A_g and C; robodyn's Y a and Pinocchio's Y_std pi against
    Pinocchio's rnea tau (robodyn's regressor is minimal, so Y itself is not compared entry-wise).
-5. Time the release build of the generated Panda module alone in a scratch crate under WORK.
+5. Time the release build of the generated Panda module alone in a scratch crate under WORK
+   (and of the largest random chain's, when random chains run).
 6. Print one table: min ns/call over all samples of all rounds, the median of the per-round
    medians, and the ratio Pinocchio / robodyn (of the minima).
 
@@ -150,6 +153,15 @@ ROBOTS = [
         locks={},
         seed=2008,
     ),
+    # Generic geometry at its worst: seeded random chains of 6, 12 and 24 revolute joints about
+    # random axes, at random origins, with random inertias (tests/src/random_chain.rs; no angle a
+    # multiple of pi/2, no zero in any transform). Not in the default set (their modules make a
+    # long release build): name them with --robots. The URDF and the model file are written by
+    # the compare bench itself (ROBODYN_COMPARE_RANDOM_OUT) into WORK/random/ after it is built
+    # with ROBODYN_BENCH_RANDOM_CHAINS=1, so Pinocchio gets the chain the bench was generated from.
+    dict(key="random_6_1", random=(6, 1), base="base", tip="l6", locks={}, seed=2009),
+    dict(key="random_12_1", random=(12, 1), base="base", tip="l12", locks={}, seed=2010),
+    dict(key="random_24_1", random=(24, 1), base="base", tip="l24", locks={}, seed=2011),
 ]
 
 # Words robodyn's URDF import cannot use as identifiers (codegen/src/model/urdf/names.rs).
@@ -479,20 +491,41 @@ def cargo_bench_executable(root, env, log):
     return exe
 
 
-def build_rust(root, work, portable):
+def is_random(robot):
+    return "random" in robot
+
+
+def build_rust(root, work, portable, random):
     """The compare bench built with target-cpu=native (own target dir) and, unless portable is
-    false, with the default target: {build name: executable}."""
+    false, with the default target: {build name: executable}. With random, both builds generate
+    the random chains too (ROBODYN_BENCH_RANDOM_CHAINS=1)."""
     print("building the Rust bench (target-cpu=native, then default target)...", flush=True)
     builds = {}
-    env = dict(os.environ)
+    base = dict(os.environ)
+    if random:
+        base["ROBODYN_BENCH_RANDOM_CHAINS"] = "1"
+    env = dict(base)
     env["RUSTFLAGS"] = (env.get("RUSTFLAGS", "") + " -C target-cpu=native").strip()
     env["CARGO_TARGET_DIR"] = str(work / "cargo-native")
     builds["native"] = cargo_bench_executable(root, env, work / "cargo-native.log")
     if portable:
-        env = dict(os.environ)
+        env = dict(base)
         env.pop("RUSTFLAGS", None)
         builds["default"] = cargo_bench_executable(root, env, work / "cargo-default.log")
     return builds
+
+
+def write_random_chains(robots, exe, work):
+    """Has the bench write the random chains' URDF, model file and module into WORK/random/ and
+    points each random robot at them; returns their generation times and sizes (by key)."""
+    out = work / "random"
+    env = dict(os.environ)
+    env["ROBODYN_COMPARE_RANDOM_OUT"] = str(out)
+    run([exe], work / "random-chains.log", env)
+    for robot in robots:
+        robot["urdf"] = str(out / f"{robot['key']}.urdf")
+        robot["model"] = str(out / f"{robot['key']}.toml")
+    return json.loads((out / "random_chains.json").read_text())
 
 
 def run_driver(args, robot, work, rnd):
@@ -719,15 +752,16 @@ def generation_lines(rd_runs, compile_s):
     ]
 
 
-def compile_time(root, work, panda_rs, runs):
-    """Release build time of the generated Panda module alone (deps built beforehand)."""
-    crate = work / "panda-compile"
+def compile_time(root, work, name, module_rs, runs):
+    """Release build time of one generated module alone (deps built beforehand), in the scratch
+    crate WORK/<name>-compile."""
+    crate = work / f"{name}-compile"
     (crate / "src").mkdir(parents=True, exist_ok=True)
     runtime = (root / "runtime").resolve()
     (crate / "Cargo.toml").write_text(
-        "# Scratch crate of benches/pinocchio/harness.py: the generated Panda module alone.\n"
-        "[package]\nname = \"panda-compile-time\"\nversion = \"0.0.0\"\nedition = \"2024\"\n"
-        "publish = false\n\n[dependencies]\n"
+        f"# Scratch crate of benches/pinocchio/harness.py: the generated {name} module alone.\n"
+        f"[package]\nname = \"{name.replace('_', '-')}-compile-time\"\nversion = \"0.0.0\"\n"
+        "edition = \"2024\"\npublish = false\n\n[dependencies]\n"
         f"robodyn = {{ path = {json.dumps(str(runtime))} }}\n\n[workspace]\n"
     )
     env = dict(os.environ)
@@ -735,16 +769,33 @@ def compile_time(root, work, panda_rs, runs):
     env["CARGO_TARGET_DIR"] = str(crate / "target")
     lib = crate / "src" / "lib.rs"
     lib.write_text("//! Placeholder while the dependencies build.\n")
-    run(["cargo", "build", "--release", "--quiet"], work / "panda-compile-deps.log", env, crate)
-    source = panda_rs.read_text()
+    run(["cargo", "build", "--release", "--quiet"], work / f"{name}-compile-deps.log", env, crate)
+    source = pathlib.Path(module_rs).read_text()
     seconds = []
     for k in range(runs):
         # A different trailing comment each run so cargo rebuilds the crate and nothing else.
         lib.write_text(source + f"\n// run {k} {time.time()}\n")
         t0 = time.perf_counter()
-        run(["cargo", "build", "--release", "--quiet"], work / f"panda-compile-{k}.log", env, crate)
+        run(["cargo", "build", "--release", "--quiet"], work / f"{name}-compile-{k}.log", env,
+            crate)
         seconds.append(time.perf_counter() - t0)
     return seconds
+
+
+def random_lines(generated, compile_s):
+    """Generation time, size and (for the largest) release build of the random chains."""
+    lines = ["", "== Random chains (tests/src/random_chain.rs, generated by the bench) =="]
+    for key, g in generated.items():
+        lines.append(
+            f"{key}: {g['joints']} joints, generated in {g['generation_s']:.2f} s, "
+            f"{g['source_bytes']} bytes, {g['source_lines']} lines"
+        )
+    for key, seconds in compile_s.items():
+        lines.append(
+            f"release build of the generated {key} module alone (scratch crate, deps prebuilt, "
+            "default target): " + ", ".join(f"{s:.1f} s" for s in seconds)
+        )
+    return lines
 
 
 def tool_version(cmd):
@@ -784,19 +835,23 @@ def parse_args():
     ap.add_argument("--warmup", type=int, default=200, help="untimed sweeps first")
     ap.add_argument("--rounds", type=int, default=3, help="runs of each side, interleaved")
     ap.add_argument("--compile-runs", type=int, default=2, help="builds of the Panda module")
+    ap.add_argument("--random-compile-runs", type=int, default=1,
+                    help="builds of the largest random chain's module (0: none)")
     ap.add_argument("--no-portable", action="store_true", help="skip the default-target Rust build")
     ap.add_argument(
         "--robots",
         help="comma-separated robot keys to run (default: all of "
-        + ", ".join(r["key"] for r in ROBOTS) + ")",
+        + ", ".join(r["key"] for r in ROBOTS if not is_random(r)) + "; also "
+        + ", ".join(r["key"] for r in ROBOTS if is_random(r)) + ")",
     )
     return ap.parse_args()
 
 
 def selected_robots(spec):
-    """The robots named in spec (comma-separated keys), in ROBOTS order; all without spec."""
+    """The robots named in spec (comma-separated keys), in ROBOTS order; without spec all but
+    the random chains."""
     if not spec:
-        return list(ROBOTS)
+        return [r for r in ROBOTS if not is_random(r)]
     keys = {k.strip() for k in spec.split(",") if k.strip()}
     known = {r["key"] for r in ROBOTS}
     if not keys or keys - known:
@@ -812,17 +867,31 @@ def main():
     states_dir.mkdir(parents=True, exist_ok=True)
     (work / "out").mkdir(parents=True, exist_ok=True)
 
-    models, mimics = prepare(robots, root, states_dir)
-    builds = build_rust(root, work, not args.no_portable)
+    random = [r for r in robots if is_random(r)]
+    models, mimics = prepare([r for r in robots if not is_random(r)], root, states_dir)
+    builds = build_rust(root, work, not args.no_portable, bool(random))
+    generated, random_compile_s = {}, {}
+    if random:
+        generated = write_random_chains(random, builds["native"], work)
+        more_models, more_mimics = prepare(random, root, states_dir)
+        models.update(more_models)
+        mimics.update(more_mimics)
     pin_runs, rd_runs = run_rounds(args, robots, builds, root, work)
     print("timing the release build of the generated Panda module...", flush=True)
-    compile_s = compile_time(root, work, work / "panda.rs", args.compile_runs)
+    compile_s = compile_time(root, work, "panda", work / "panda.rs", args.compile_runs)
+    if random and args.random_compile_runs > 0:
+        largest = max(random, key=lambda r: r["random"][0])["key"]
+        print(f"timing the release build of the generated {largest} module...", flush=True)
+        random_compile_s[largest] = compile_time(
+            root, work, largest, work / "random" / f"{largest}.rs", args.random_compile_runs)
 
     lines, failed = value_lines(robots, pin_runs, rd_runs)
     table, misses = timing_lines(args, robots, pin_runs, rd_runs)
     lines += table
     lines += note_lines(robots, models, mimics, pin_runs, rd_runs)
     lines += generation_lines(rd_runs, compile_s)
+    if random:
+        lines += random_lines(generated, random_compile_s)
     lines += setup_lines(pin_runs[robots[0]["key"]][0], work)
 
     report = "\n".join(lines)

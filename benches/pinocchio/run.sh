@@ -12,7 +12,8 @@
 # Environment: ROBODYN_BENCH_DIR (scratch directory, default target/pinocchio-bench),
 # SAMPLES (timed sweeps per function, default 2000), WARMUP (default 200), ROUNDS (default 3),
 # COMPILE_RUNS (default 2), PORTABLE=0 to skip the default-target Rust build. Arguments are passed
-# to harness.py: --robots KEY,KEY,... runs only those robots (default: all).
+# to harness.py: --robots KEY,KEY,... runs only those robots (default: all but the random chains
+# random_6_1, random_12_1 and random_24_1, which must be named).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"

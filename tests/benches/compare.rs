@@ -8,7 +8,9 @@
 //! `left_sole_link`; the drift is `<frame>_jacobian_dot_v` there); the JSON keys stay
 //! `tool_jacobian` and `tool_jacobian_dot_qdot` for all. Every robot: M, τ, g, J, J̇v, Y and the
 //! forward dynamics; a fixed base also the derivatives and M⁻¹, a floating base `A_g` and
-//! `C(q, v)` (robodyn generates no derivatives for a floating base yet).
+//! `C(q, v)` (robodyn generates no derivatives for a floating base yet). Built with
+//! `ROBODYN_BENCH_RANDOM_CHAINS=1` (tests/build.rs), also the seeded random chains of 6, 12 and 24
+//! generic revolute joints `random_6_1`, `random_12_1`, `random_24_1` (chains: the `tool` frame).
 //!
 //! One timing sample is one sweep over all states (one call per state) between two `Instant`
 //! readings; ns/call = sweep time / number of states; the minimum and the median over the samples
@@ -16,13 +18,16 @@
 //!
 //! Environment (all optional; `cargo bench -p robodyn-tests --bench compare` runs standalone):
 //! - `ROBODYN_COMPARE_STATES`: directory with `<robot>.txt` for each robot (`panda`, `ur5`,
-//!   `xarm7`, `iiwa`, `allegro_hand`, `panda_fingers`, `solo12`, `talos_reduced`) written by
+//!   `xarm7`, `iiwa`, `allegro_hand`, `panda_fingers`, `solo12`, `talos_reduced`, and the random
+//!   chains when built) written by
 //!   `benches/pinocchio/harness.py`; without it, 64 random states per robot (fixed seed).
 //! - `ROBODYN_COMPARE_ROBOTS`: comma-separated robots to run (default: all).
 //! - `ROBODYN_COMPARE_JSON`: write timings and the values at every state to this file.
 //! - `ROBODYN_COMPARE_PANDA_RS`: write the generated Panda module source to this file.
 //! - `ROBODYN_COMPARE_SAMPLES` (default 2000), `ROBODYN_COMPARE_WARMUP` (default 200): sweeps.
 //! - `ROBODYN_COMPARE_GENERATIONS` (default 3): how many times the Panda model is generated.
+//! - `ROBODYN_COMPARE_RANDOM_OUT`: write the random chains' URDF, model file and module to this
+//!   directory and time their generation instead of timing anything else.
 
 use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
@@ -30,6 +35,8 @@ use rand_chacha::ChaCha8Rng;
 use robodyn::model::DynamicsError;
 use robodyn_codegen::model::urdf::names::identifier;
 use robodyn_tests::{allegro_hand, iiwa, panda, panda_fingers, solo12, talos_reduced, ur5, xarm7};
+#[cfg(robodyn_random_chains)]
+use robodyn_tests::{random_6_1, random_12_1, random_24_1};
 use serde_json::{Map, Value, json};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
@@ -270,6 +277,13 @@ forward_timed!(
     left_sole_link_jacobian,
     left_sole_link_jacobian_dot_v
 );
+// Random chains of generic geometry (built only under ROBODYN_BENCH_RANDOM_CHAINS=1).
+#[cfg(robodyn_random_chains)]
+forward_timed!(fixed random_6_1::Random61);
+#[cfg(robodyn_random_chains)]
+forward_timed!(fixed random_12_1::Random121);
+#[cfg(robodyn_random_chains)]
+forward_timed!(fixed random_24_1::Random241);
 
 /// Run settings read from the environment.
 struct Settings {
@@ -719,7 +733,74 @@ where
 type RobotBench = (&'static str, fn(&Settings) -> Result<RobotReport, String>);
 
 /// Every robot, in the harness's order (the seeds are for standalone runs' random states).
-const ROBOTS: [RobotBench; 8] = [
+fn robots() -> Vec<RobotBench> {
+    FIXED_ROBOTS.iter().chain(RANDOM_ROBOTS).copied().collect()
+}
+
+/// The random chains, when the tests crate was built with `ROBODYN_BENCH_RANDOM_CHAINS=1`.
+#[cfg(robodyn_random_chains)]
+const RANDOM_ROBOTS: &[RobotBench] = &[
+    ("random_6_1", |s| {
+        bench_fixed("random_6_1", &random_6_1::Random61::default(), 19, s)
+    }),
+    ("random_12_1", |s| {
+        bench_fixed("random_12_1", &random_12_1::Random121::default(), 20, s)
+    }),
+    ("random_24_1", |s| {
+        bench_fixed("random_24_1", &random_24_1::Random241::default(), 21, s)
+    }),
+];
+#[cfg(not(robodyn_random_chains))]
+const RANDOM_ROBOTS: &[RobotBench] = &[];
+
+/// (joints, seed) of each of [`RANDOM_ROBOTS`] (`robodyn_tests::random_chain`).
+const RANDOM_SPECS: [(usize, u64); 3] = [(6, 1), (12, 1), (24, 1)];
+
+/// `ROBODYN_COMPARE_RANDOM_OUT=DIR`: instead of timing, writes for each random chain compiled
+/// into this bench `random_N_SEED.urdf` (for Pinocchio), `.toml` (the model file it was
+/// generated from) and `.rs` (its module, generated again here and timed), and
+/// `random_chains.json` with each one's generation time and source size.
+fn write_random_chains(dir: &Path) -> Result<(), String> {
+    if RANDOM_ROBOTS.is_empty() {
+        return Err(
+            "ROBODYN_COMPARE_RANDOM_OUT: this bench was built without the random chains \
+             (build the tests crate with ROBODYN_BENCH_RANDOM_CHAINS=1)"
+                .into(),
+        );
+    }
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut report = Map::new();
+    for (joints, seed) in RANDOM_SPECS {
+        let name = format!("random_{joints}_{seed}");
+        let write = |ext: &str, text: &str| {
+            let path = dir.join(format!("{name}.{ext}"));
+            std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
+        };
+        let toml = robodyn_tests::random_chain::toml(joints, seed);
+        write("urdf", &robodyn_tests::random_chain::urdf(joints, seed))?;
+        write("toml", &toml)?;
+        let t0 = Instant::now();
+        let source = robodyn_codegen::generate_str(&toml, &format!("{name}.toml"), &name)
+            .map_err(|e| format!("{name}.toml: {e}"))?;
+        let seconds = t0.elapsed().as_secs_f64();
+        write("rs", &source)?;
+        report.insert(
+            name,
+            json!({
+                "joints": joints,
+                "generation_s": seconds,
+                "source_bytes": source.len(),
+                "source_lines": source.lines().count(),
+            }),
+        );
+    }
+    let path = dir.join("random_chains.json");
+    let text = serde_json::to_string(&Value::Object(report)).map_err(|e| e.to_string())?;
+    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The robots always built: the shipped models'.
+const FIXED_ROBOTS: [RobotBench; 8] = [
     ("panda", |s| {
         bench_fixed("panda", &panda::Panda::default(), 11, s)
     }),
@@ -808,17 +889,26 @@ fn target_features() -> Vec<&'static str> {
 }
 
 fn run() -> Result<(), String> {
+    if let Some(dir) = std::env::var_os("ROBODYN_COMPARE_RANDOM_OUT") {
+        return write_random_chains(Path::new(&dir));
+    }
     let settings = Settings::from_env()?;
+    let robots = robots();
     if let Some(wanted) = &settings.robots {
-        if let Some(bad) = wanted.iter().find(|w| !ROBOTS.iter().any(|(n, _)| n == w)) {
-            let known: Vec<&str> = ROBOTS.iter().map(|(n, _)| *n).collect();
+        if let Some(bad) = wanted.iter().find(|w| !robots.iter().any(|(n, _)| n == w)) {
+            let known: Vec<&str> = robots.iter().map(|(n, _)| *n).collect();
+            let hint = if bad.starts_with("random_") && !cfg!(robodyn_random_chains) {
+                "; the random chains need the tests crate built with ROBODYN_BENCH_RANDOM_CHAINS=1"
+            } else {
+                ""
+            };
             return Err(format!(
-                "ROBODYN_COMPARE_ROBOTS: unknown robot `{bad}` (known: {})",
+                "ROBODYN_COMPARE_ROBOTS: unknown robot `{bad}` (known: {}){hint}",
                 known.join(", ")
             ));
         }
     }
-    let reports = ROBOTS
+    let reports = robots
         .iter()
         .filter(|(name, _)| settings.wants(name))
         .map(|(_, bench)| bench(&settings))
