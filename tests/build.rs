@@ -9,7 +9,7 @@
 //!
 //! With `ROBODYN_BENCH_RANDOM_CHAINS=1` in the environment (set by `benches/pinocchio/run.sh`
 //! when it times the random chains) it also generates the seeded random chains of 6, 12 and 24
-//! generic revolute joints of [`RANDOM_CHAINS`] (`robodyn_tests::random_6_1`, ...) and sets the
+//! generic revolute joints of `random_chain::BENCH` (`robodyn_tests::random_6_1`, ...) and sets the
 //! cfg `robodyn_random_chains` for the `compare` bench. They stay out of the registry (no test
 //! runs them), and without the variable they are not generated: the 24-joint chain alone is
 //! 37 MB of source.
@@ -33,11 +33,8 @@ const DIRS: [&str; 2] = ["../models", "models"];
 #[allow(dead_code)]
 mod random_chain;
 
-/// The environment variable that adds [`RANDOM_CHAINS`] to the generated models.
+/// The environment variable that adds the chains of `random_chain::BENCH` to the generated models.
 const RANDOM_ENV: &str = "ROBODYN_BENCH_RANDOM_CHAINS";
-
-/// (joints, seed) of the random chains generated under [`RANDOM_ENV`]: modules `random_{joints}_{seed}`.
-const RANDOM_CHAINS: [(usize, u64); 3] = [(6, 1), (12, 1), (24, 1)];
 
 /// Variants of shipped models with other generator choices: (model file, its name, the
 /// variant's name, the `[model]` keys added). The UR5 with the articulated-body forward
@@ -151,7 +148,7 @@ fn write_dated(target: &Path, text: &str, source: &Path) -> Result<(), String> {
         .map_err(|e| format!("{}: {e}", target.display()))
 }
 
-/// Writes the model file of each of [`RANDOM_CHAINS`] into `OUT_DIR/random/`, dated like
+/// Writes the model file of each chain of `random_chain::BENCH` into `OUT_DIR/random/`, dated like
 /// `src/random_chain.rs` that draws them.
 fn write_random_chains() -> Result<Vec<PathBuf>, String> {
     let manifest = std::env::var("CARGO_MANIFEST_DIR").map_err(|e| e.to_string())?;
@@ -160,7 +157,7 @@ fn write_random_chains() -> Result<Vec<PathBuf>, String> {
     let dir = Path::new(&out_dir).join("random");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut out = Vec::new();
-    for (joints, seed) in RANDOM_CHAINS {
+    for (joints, seed) in random_chain::BENCH {
         let target = dir.join(format!("random_{joints}_{seed}.toml"));
         write_dated(&target, &random_chain::toml(joints, seed), &source)?;
         out.push(target);

@@ -8,7 +8,7 @@
 //! own: see [`Copies`]; [`dispatch`] with [`Portable`] and [`Fused`] is the same without the
 //! modules). The fused instance runs
 //! inside a function compiled with `#[target_feature(enable = "avx2,fma")]`, so its
-//! [`Fused::mul_add`] is one FMA instruction and its sines and cosines are computed four lanes at
+//! `mul_add` ([`Arith::mul_add`]) is one FMA instruction and its sines and cosines are computed four lanes at
 //! a time with AVX intrinsics (the operations of [`crate::math::sin_cos_n`] in the same order,
 //! so the same values bit for bit). The CPU is queried once per process; a call then costs a
 //! relaxed atomic load, a thread-local read and a call.
@@ -45,57 +45,13 @@ pub trait Arith {
     fn piece<F: FnOnce()>(f: F);
 }
 
-/// The build target's arithmetic: [`crate::math::mul_add`] (fused only when the build targets FMA).
-#[derive(Debug, Clone, Copy)]
-pub struct Portable;
+/// The build target's arithmetic: [`crate::math::mul_add`] (fused only when the build targets
+/// FMA), its pieces compiled in this crate's codegen unit.
+pub type Portable = PortableIn<Here>;
 
 /// Fused multiply-adds (one rounding); fast only inside the AVX2+FMA copy that [`dispatch`] runs.
-#[derive(Debug, Clone, Copy)]
-pub struct Fused;
-
-impl Arith for Portable {
-    #[inline(always)]
-    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
-        crate::math::mul_add(a, b, c)
-    }
-    #[inline(always)]
-    fn mul_add_f32(a: f32, b: f32, c: f32) -> f32 {
-        crate::math::mul_add_f32(a, b, c)
-    }
-    #[inline(always)]
-    fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
-        crate::math::sin_cos_n(x)
-    }
-    #[inline(always)]
-    fn piece<F: FnOnce()>(f: F) {
-        Here::run(f);
-    }
-}
-
-impl Arith for Fused {
-    #[inline(always)]
-    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
-        a.mul_add(b, c)
-    }
-    #[inline(always)]
-    fn mul_add_f32(a: f32, b: f32, c: f32) -> f32 {
-        a.mul_add(b, c)
-    }
-    #[inline(always)]
-    fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
-        #[cfg(target_arch = "x86_64")]
-        if N >= 2 {
-            // SAFETY: `fused_known` is true only after the CPU check found AVX2 (which includes
-            // AVX), or in a build that targets it
-            return unsafe { avx::sin_cos_n(x, fused_known()) };
-        }
-        crate::math::sin_cos_n_wide(x)
-    }
-    #[inline(always)]
-    fn piece<F: FnOnce()>(f: F) {
-        fused_piece::<Here>(f);
-    }
-}
+/// Its pieces are compiled in this crate's codegen unit.
+pub type Fused = FusedIn<Here>;
 
 /// True when the fused copy is known to be runnable: the build targets AVX2 and FMA, or the CPU
 /// check has run and found them. Unlike [`fused_available`] it never runs the check itself, so
@@ -384,9 +340,10 @@ pub trait Copies {
     }
 }
 
-/// The copies of [`dispatch`], [`Portable`] and [`Fused`]: compiled in this crate's unit.
+/// The unit of [`dispatch`], [`Portable`] and [`Fused`]: their copies are compiled in this
+/// crate's codegen unit.
 #[derive(Debug, Clone, Copy)]
-struct Here;
+pub struct Here;
 
 impl Copies for Here {}
 
@@ -409,27 +366,29 @@ fn fused_piece<C: Copies>(f: impl FnOnce()) {
     C::run(f);
 }
 
-/// [`Portable`] with the pieces of long bodies compiled as instances of `C`'s [`Copies`]
-/// methods (in `C`'s codegen unit); see [`dispatch_in`].
+/// The build target's arithmetic ([`crate::math::mul_add`], fused only when the build targets
+/// FMA), with the pieces of long bodies compiled as instances of `C`'s [`Copies`] methods (in
+/// `C`'s codegen unit); see [`dispatch_in`].
 #[derive(Debug)]
 pub struct PortableIn<C>(PhantomData<C>);
 
-/// [`Fused`] with the pieces of long bodies compiled as instances of `C`'s [`Copies`] methods.
+/// Fused multiply-adds (one rounding), fast only inside an AVX2+FMA copy, with the pieces of long
+/// bodies compiled as instances of `C`'s [`Copies`] methods.
 #[derive(Debug)]
 pub struct FusedIn<C>(PhantomData<C>);
 
 impl<C: Copies> Arith for PortableIn<C> {
     #[inline(always)]
     fn mul_add(a: f64, b: f64, c: f64) -> f64 {
-        Portable::mul_add(a, b, c)
+        crate::math::mul_add(a, b, c)
     }
     #[inline(always)]
     fn mul_add_f32(a: f32, b: f32, c: f32) -> f32 {
-        Portable::mul_add_f32(a, b, c)
+        crate::math::mul_add_f32(a, b, c)
     }
     #[inline(always)]
     fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
-        Portable::sin_cos_n(x)
+        crate::math::sin_cos_n(x)
     }
     #[inline(always)]
     fn piece<F: FnOnce()>(f: F) {
@@ -440,15 +399,21 @@ impl<C: Copies> Arith for PortableIn<C> {
 impl<C: Copies> Arith for FusedIn<C> {
     #[inline(always)]
     fn mul_add(a: f64, b: f64, c: f64) -> f64 {
-        Fused::mul_add(a, b, c)
+        a.mul_add(b, c)
     }
     #[inline(always)]
     fn mul_add_f32(a: f32, b: f32, c: f32) -> f32 {
-        Fused::mul_add_f32(a, b, c)
+        a.mul_add(b, c)
     }
     #[inline(always)]
     fn sin_cos_n<const N: usize>(x: [f64; N]) -> [(f64, f64); N] {
-        Fused::sin_cos_n(x)
+        #[cfg(target_arch = "x86_64")]
+        if N >= 2 {
+            // SAFETY: `fused_known` is true only after the CPU check found AVX2 (which includes
+            // AVX), or in a build that targets it
+            return unsafe { avx::sin_cos_n(x, fused_known()) };
+        }
+        crate::math::sin_cos_n_wide(x)
     }
     #[inline(always)]
     fn piece<F: FnOnce()>(f: F) {

@@ -753,15 +753,12 @@ const RANDOM_ROBOTS: &[RobotBench] = &[
 #[cfg(not(robodyn_random_chains))]
 const RANDOM_ROBOTS: &[RobotBench] = &[];
 
-/// (joints, seed) of each of [`RANDOM_ROBOTS`] (`robodyn_tests::random_chain`).
-const RANDOM_SPECS: [(usize, u64); 3] = [(6, 1), (12, 1), (24, 1)];
-
 /// `ROBODYN_COMPARE_RANDOM_OUT=DIR`: instead of timing, writes for each random chain compiled
 /// into this bench `random_N_SEED.urdf` (for Pinocchio), `.toml` (the model file it was
 /// generated from) and `.rs` (its module, generated again here and timed), and
 /// `random_chains.json` with each one's generation time and source size.
 fn write_random_chains(dir: &Path) -> Result<(), String> {
-    if RANDOM_ROBOTS.is_empty() {
+    if !cfg!(robodyn_random_chains) {
         return Err(
             "ROBODYN_COMPARE_RANDOM_OUT: this bench was built without the random chains \
              (build the tests crate with ROBODYN_BENCH_RANDOM_CHAINS=1)"
@@ -770,7 +767,7 @@ fn write_random_chains(dir: &Path) -> Result<(), String> {
     }
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut report = Map::new();
-    for (joints, seed) in RANDOM_SPECS {
+    for (joints, seed) in robodyn_tests::random_chain::BENCH {
         let name = format!("random_{joints}_{seed}");
         let write = |ext: &str, text: &str| {
             let path = dir.join(format!("{name}.{ext}"));

@@ -7,6 +7,10 @@
 
 use std::fmt::Write as _;
 
+/// (joints, seed) of the chains that the Pinocchio harness times (`benches/pinocchio`, module
+/// `robodyn_tests::random_{joints}_{seed}` when `tests/build.rs` generates them).
+pub const BENCH: [(usize, u64); 3] = [(6, 1), (12, 1), (24, 1)];
+
 /// A small deterministic generator (SplitMix64), so that a seed gives the same chain everywhere.
 struct Rng(u64);
 
